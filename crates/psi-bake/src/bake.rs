@@ -1,0 +1,147 @@
+//! Filling a grid with Ψ: every node by quadrature, rows in parallel.
+//!
+//! Reproducibility: each entry depends only on its own node depths, which
+//! come from `psi_lookup::mapping` in f64 with `ln_1p`/`exp_m1`, and on the
+//! quadrature, which evaluates the same operations in the same order on any
+//! thread; the largest error estimate is a maximum, which does not depend on
+//! the order rows finish in. So the bytes are the same at any thread count.
+//! Across machines they are the same wherever `f64::ln_1p`, `exp_m1`, `exp`,
+//! `ln` and `sqrt` round the same (Rust's std calls the platform libm; on
+//! x86-64 Linux with glibc these are correctly rounded or identical across
+//! CPUs); `cargo xtask verify-tables` checks it.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use psi_lookup::{AxisMapping, Precision, PsiTable, TableMeta};
+use rayon::prelude::*;
+
+use crate::quadrature;
+use crate::BakeError;
+
+/// What to bake.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BakeConfig {
+    /// Columns (back axis nodes), 2..=MAX_SIDE.
+    pub width: usize,
+    /// Rows (front axis nodes).
+    pub height: usize,
+    /// Back axis mapping.
+    pub mapping_back: AxisMapping,
+    /// Front axis mapping.
+    pub mapping_front: AxisMapping,
+    /// Stored precision.
+    pub precision: Precision,
+    /// Absolute error target of every entry.
+    pub tolerance: f64,
+}
+
+/// The default error target of each entry.
+pub const DEFAULT_TOLERANCE: f64 = 1e-13;
+/// The default back-axis mapping (see docs/accuracy.md for the study).
+pub const DEFAULT_MAPPING_BACK: &str = "power:0.25,scale=2";
+/// The default front-axis mapping.
+pub const DEFAULT_MAPPING_FRONT: &str = "power:0.5,scale=3";
+
+/// The generator string stored in tables.
+#[must_use]
+pub fn generator() -> String {
+    format!("psi-bake {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Bake a table. `progress` is called once per finished row (from any
+/// thread); `cancel` is polled per row and stops the bake with
+/// [`BakeError::Interrupted`].
+pub fn bake(
+    config: &BakeConfig,
+    progress: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Result<(PsiTable, BakeStats), BakeError> {
+    let (w, h) = (config.width, config.height);
+    let back: Vec<f64> = (0..w)
+        .map(|i| config.mapping_back.node_depth(i, w))
+        .collect();
+    let front: Vec<f64> = (0..h)
+        .map(|j| config.mapping_front.node_depth(j, h))
+        .collect();
+    let mut values = vec![0f32; w * h];
+    let rows: Vec<Result<RowStats, BakeError>> = values
+        .par_chunks_mut(w)
+        .enumerate()
+        .map(|(j, row)| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(BakeError::Interrupted);
+            }
+            let mut stats = RowStats::default();
+            for (i, out) in row.iter_mut().enumerate() {
+                let q = quadrature::psi(back[i], front[j], config.tolerance);
+                if !q.converged {
+                    return Err(BakeError::NotConverged {
+                        tau_back_d: back[i],
+                        tau_front_d: front[j],
+                        error: q.error,
+                    });
+                }
+                stats.max_error = stats.max_error.max(q.error);
+                stats.evaluations += q.evaluations as u64;
+                *out = config.precision.round(q.value.clamp(0.0, 1.0) as f32);
+            }
+            progress();
+            Ok(stats)
+        })
+        .collect();
+    let mut total = BakeStats::default();
+    for r in rows {
+        let r = r?;
+        total.max_error_estimate = total.max_error_estimate.max(r.max_error);
+        total.evaluations += r.evaluations;
+    }
+    let meta = TableMeta {
+        width: w,
+        height: h,
+        mapping_back: config.mapping_back,
+        mapping_front: config.mapping_front,
+        precision: config.precision,
+        tolerance: config.tolerance,
+        max_error_estimate: total.max_error_estimate,
+        generator: generator(),
+    };
+    let table = PsiTable::new(meta, values)?;
+    Ok((table, total))
+}
+
+#[derive(Debug, Default, Clone, Copy)]
+struct RowStats {
+    max_error: f64,
+    evaluations: u64,
+}
+
+/// What a bake did.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct BakeStats {
+    /// The largest quadrature error estimate over all entries.
+    pub max_error_estimate: f64,
+    /// Integrand evaluations over all entries.
+    pub evaluations: u64,
+}
+
+/// Fill a grid with the closed form `psi_lookup::exact::psi` instead of
+/// quadrature: the yardstick the bake's speed is measured against, and a
+/// fast way to study mappings (the two agree to ~1e-14).
+#[must_use]
+pub fn fill_exact(config: &BakeConfig) -> Vec<f32> {
+    let (w, h) = (config.width, config.height);
+    let back: Vec<f64> = (0..w)
+        .map(|i| config.mapping_back.node_depth(i, w))
+        .collect();
+    let front: Vec<f64> = (0..h)
+        .map(|j| config.mapping_front.node_depth(j, h))
+        .collect();
+    let mut values = vec![0f32; w * h];
+    values.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
+        for (i, out) in row.iter_mut().enumerate() {
+            let v = psi_lookup::exact::psi(back[i], front[j]);
+            *out = config.precision.round(v.clamp(0.0, 1.0) as f32);
+        }
+    });
+    values
+}

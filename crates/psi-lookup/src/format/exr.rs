@@ -1,0 +1,253 @@
+//! Ψ tables as OpenEXR images (spec: `docs/table-format.md`).
+//!
+//! A single-part scanline image with one channel `Y` (HALF or FLOAT), data
+//! window (0, 0)–(width − 1, height − 1): column x is the back axis
+//! (γ_b = x/(width − 1)), row y the front axis (γ_f = y/(height − 1)).
+//! Header attributes:
+//!
+//! | name                   | type   | value                                  |
+//! |------------------------|--------|----------------------------------------|
+//! | `psi.format`           | int    | format version, 1                      |
+//! | `psi.mapping.back`     | string | e.g. `power:0.25`                      |
+//! | `psi.mapping.front`    | string | e.g. `power:0.5`                       |
+//! | `psi.tolerance`        | double | quadrature error target                |
+//! | `psi.maxErrorEstimate` | double | largest quadrature error estimate      |
+//! | `psi.generator`        | string | e.g. `psi-bake 0.1.0`                  |
+//!
+//! The writer is our own, because the `exr` crate keeps custom attributes in
+//! a `HashMap` and so writes them in a different order from run to run; ours
+//! writes attributes sorted by name, uncompressed, so that the same table
+//! gives the same bytes everywhere. The reader is the `exr` crate, so files
+//! re-saved by other tools (any compression) load too; the header is read and
+//! checked before any pixel memory is allocated.
+
+use std::io::Cursor;
+
+use exr::meta::attribute::{AttributeValue, SampleType, Text};
+
+use crate::error::TableError;
+use crate::format::{check_dimensions, Precision, TableMeta, EXR_MAGIC, FORMAT_VERSION};
+use crate::mapping::AxisMapping;
+use crate::table::PsiTable;
+
+/// The channel name the writer uses (any single channel is accepted).
+pub const CHANNEL: &str = "Y";
+
+enum Value<'a> {
+    Int(i32),
+    Double(f64),
+    Float(f32),
+    Str(&'a str),
+    Raw(&'static str, Vec<u8>),
+}
+
+/// Encode a table as an uncompressed single-channel OpenEXR file.
+#[must_use]
+pub fn encode(table: &PsiTable) -> Vec<u8> {
+    let meta = table.meta();
+    let (w, h) = (meta.width, meta.height);
+    let back = meta.mapping_back.to_string();
+    let front = meta.mapping_front.to_string();
+    let (pixel_type, sample_bytes) = match meta.precision {
+        Precision::F16 => (1i32, 2usize),
+        Precision::F32 => (2i32, 4usize),
+    };
+    let mut chlist = Vec::new();
+    chlist.extend_from_slice(CHANNEL.as_bytes());
+    chlist.push(0);
+    chlist.extend_from_slice(&pixel_type.to_le_bytes());
+    chlist.extend_from_slice(&[0, 0, 0, 0]); // pLinear, reserved
+    chlist.extend_from_slice(&1i32.to_le_bytes());
+    chlist.extend_from_slice(&1i32.to_le_bytes());
+    chlist.push(0);
+    let mut window = Vec::new();
+    for v in [0i32, 0, w as i32 - 1, h as i32 - 1] {
+        window.extend_from_slice(&v.to_le_bytes());
+    }
+    let mut attrs: Vec<(&str, Value<'_>)> = vec![
+        ("channels", Value::Raw("chlist", chlist)),
+        ("compression", Value::Raw("compression", vec![0])),
+        ("dataWindow", Value::Raw("box2i", window.clone())),
+        ("displayWindow", Value::Raw("box2i", window)),
+        ("lineOrder", Value::Raw("lineOrder", vec![0])),
+        ("pixelAspectRatio", Value::Float(1.0)),
+        ("psi.format", Value::Int(FORMAT_VERSION as i32)),
+        ("psi.generator", Value::Str(&meta.generator)),
+        ("psi.mapping.back", Value::Str(&back)),
+        ("psi.mapping.front", Value::Str(&front)),
+        ("psi.maxErrorEstimate", Value::Double(meta.max_error_estimate)),
+        ("psi.tolerance", Value::Double(meta.tolerance)),
+        ("screenWindowCenter", Value::Raw("v2f", [0u8; 8].to_vec())),
+        ("screenWindowWidth", Value::Float(1.0)),
+    ];
+    attrs.sort_by(|a, b| a.0.cmp(b.0));
+
+    let mut out = Vec::with_capacity(4096 + w * h * sample_bytes + h * 16);
+    out.extend_from_slice(&EXR_MAGIC);
+    out.extend_from_slice(&2u32.to_le_bytes()); // version 2, single-part scanline
+    for (name, value) in &attrs {
+        let (ty, bytes): (&str, Vec<u8>) = match value {
+            Value::Int(v) => ("int", v.to_le_bytes().to_vec()),
+            Value::Double(v) => ("double", v.to_le_bytes().to_vec()),
+            Value::Float(v) => ("float", v.to_le_bytes().to_vec()),
+            Value::Str(s) => ("string", s.as_bytes().to_vec()),
+            Value::Raw(ty, b) => (ty, b.clone()),
+        };
+        out.extend_from_slice(name.as_bytes());
+        out.push(0);
+        out.extend_from_slice(ty.as_bytes());
+        out.push(0);
+        out.extend_from_slice(&(bytes.len() as i32).to_le_bytes());
+        out.extend_from_slice(&bytes);
+    }
+    out.push(0); // end of header
+    // Offset table: one chunk (scanline) per row.
+    let row_bytes = w * sample_bytes;
+    let chunk_bytes = 8 + row_bytes;
+    let first = out.len() + 8 * h;
+    for y in 0..h {
+        out.extend_from_slice(&((first + y * chunk_bytes) as u64).to_le_bytes());
+    }
+    for (y, row) in table.values().chunks_exact(w).enumerate() {
+        out.extend_from_slice(&(y as i32).to_le_bytes());
+        out.extend_from_slice(&(row_bytes as i32).to_le_bytes());
+        match meta.precision {
+            Precision::F32 => row
+                .iter()
+                .for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            Precision::F16 => row
+                .iter()
+                .for_each(|v| out.extend_from_slice(&half::f16::from_f32(*v).to_le_bytes())),
+        }
+    }
+    out
+}
+
+fn exr_error(e: exr::error::Error) -> TableError {
+    TableError::Exr(e.to_string())
+}
+
+/// Decode an OpenEXR Ψ table.
+pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
+    // The header first: the exr crate has no allocation cap of its own, so
+    // dimensions and layout are checked before any pixel is read.
+    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
+        .map_err(exr_error)?;
+    if meta.headers.len() != 1 {
+        return Err(TableError::header(
+            "parts",
+            format!("{} parts (expected one)", meta.headers.len()),
+        ));
+    }
+    let header = &meta.headers[0];
+    if header.deep {
+        return Err(TableError::header("type", "deep data is not a Ψ table"));
+    }
+    let size = header.layer_size;
+    let (width, height) = check_dimensions(size.0 as u64, size.1 as u64)?;
+    if header.channels.list.len() != 1 {
+        return Err(TableError::header(
+            "channels",
+            format!("{} channels (expected one)", header.channels.list.len()),
+        ));
+    }
+    let channel = &header.channels.list[0];
+    let precision = match channel.sample_type {
+        SampleType::F16 => Precision::F16,
+        SampleType::F32 => Precision::F32,
+        SampleType::U32 => {
+            return Err(TableError::header("channels", "UINT samples (expected HALF or FLOAT)"))
+        }
+    };
+    if channel.sampling.0 != 1 || channel.sampling.1 != 1 {
+        return Err(TableError::header("channels", "subsampled channel"));
+    }
+    let attr = |name: &str| -> Option<&AttributeValue> {
+        let key = Text::from(name);
+        header
+            .own_attributes
+            .other
+            .get(&key)
+            .or_else(|| header.shared_attributes.other.get(&key))
+    };
+    let text = |name: &'static str| -> Result<String, TableError> {
+        match attr(name) {
+            Some(AttributeValue::Text(t)) => Ok(t.to_string()),
+            Some(_) => Err(TableError::header(name, "not a string")),
+            None => Err(TableError::header(name, "missing")),
+        }
+    };
+    let double = |name: &'static str| -> Result<f64, TableError> {
+        let v = match attr(name) {
+            Some(AttributeValue::F64(v)) => *v,
+            Some(AttributeValue::F32(v)) => f64::from(*v),
+            Some(_) => return Err(TableError::header(name, "not a number")),
+            None => return Err(TableError::header(name, "missing")),
+        };
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(TableError::header(name, format!("{v} is not a finite number ≥ 0")))
+        }
+    };
+    match attr("psi.format") {
+        Some(AttributeValue::I32(v)) if *v == FORMAT_VERSION as i32 => {}
+        Some(AttributeValue::I32(v)) => return Err(TableError::UnsupportedVersion(*v as u32)),
+        Some(_) => return Err(TableError::header("psi.format", "not an int")),
+        None => return Err(TableError::header("psi.format", "missing: not a Ψ table")),
+    }
+    let mapping_back: AxisMapping = text("psi.mapping.back")?.parse()?;
+    let mapping_front: AxisMapping = text("psi.mapping.front")?.parse()?;
+    let table_meta = TableMeta {
+        width,
+        height,
+        mapping_back,
+        mapping_front,
+        precision,
+        tolerance: double("psi.tolerance")?,
+        max_error_estimate: double("psi.maxErrorEstimate")?,
+        generator: text("psi.generator").unwrap_or_default(),
+    };
+    // An uncompressed file must hold every sample; refuse a short one from
+    // its length alone.
+    if header.compression == exr::compression::Compression::Uncompressed {
+        let needed = (width * height * precision.bytes()) as u64;
+        if (bytes.len() as u64) < needed {
+            return Err(TableError::Truncated {
+                what: "the OpenEXR pixels",
+                needed,
+                actual: bytes.len() as u64,
+            });
+        }
+    }
+
+    use exr::prelude::{ReadChannels, ReadLayers};
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .non_parallel()
+        .from_buffered(Cursor::new(bytes))
+        .map_err(exr_error)?;
+    let channels = &image.layer_data.channel_data.list;
+    let samples = &channels
+        .first()
+        .ok_or_else(|| TableError::header("channels", "no channel"))?
+        .sample_data;
+    let values: Vec<f32> = match samples {
+        exr::image::FlatSamples::F16(v) => v.iter().map(|s| s.to_f32()).collect(),
+        exr::image::FlatSamples::F32(v) => v.clone(),
+        exr::image::FlatSamples::U32(_) => {
+            return Err(TableError::header("channels", "UINT samples"))
+        }
+    };
+    if values.len() != width * height {
+        return Err(TableError::Exr(format!(
+            "decoded {} samples for a {width}×{height} image",
+            values.len()
+        )));
+    }
+    PsiTable::new(table_meta, values)
+}
