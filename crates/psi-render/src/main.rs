@@ -1,0 +1,34 @@
+//! `psi-render`: see `psi-render --help` and docs/psi-render.md.
+
+use clap::Parser;
+use std::process::ExitCode;
+use std::sync::Mutex;
+
+static PANIC_MESSAGE: Mutex<Option<String>> = Mutex::new(None);
+
+fn main() -> ExitCode {
+    // Panics are caught and reported as one line (the reader catches those of
+    // malformed files itself); keep the default hook from printing them.
+    std::panic::set_hook(Box::new(|info| {
+        if let Ok(mut m) = PANIC_MESSAGE.lock() {
+            *m = Some(info.to_string().replace('\n', " "));
+        }
+    }));
+    let cli = psi_render::cli::Cli::parse();
+    match std::panic::catch_unwind(|| psi_render::cli::run(cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("psi-render: error: {e}");
+            ExitCode::FAILURE
+        }
+        Err(_) => {
+            let msg = PANIC_MESSAGE
+                .lock()
+                .ok()
+                .and_then(|m| m.clone())
+                .unwrap_or_default();
+            eprintln!("psi-render: error: internal error (please report): {msg}");
+            ExitCode::from(2)
+        }
+    }
+}

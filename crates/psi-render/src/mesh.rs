@@ -1,0 +1,654 @@
+//! Tetrahedral meshes: reading VTK files with vtkio, validation, writing.
+//!
+//! Accepted: VTK XML `.vtu` (ASCII, inline binary, appended base64 or raw,
+//! uncompressed, zlib or LZ4) and legacy `.vtk` (ASCII, binary) unstructured
+//! grids whose cells are all tetrahedra (VTK type 10), with a one-component
+//! point-data array for the scalar. Every other cell type is refused with a
+//! message naming the cell; tetrahedralize first.
+
+use crate::camera::{cross, dot, sub, V3};
+use crate::Error;
+use std::path::{Path, PathBuf};
+use vtkio::model::{
+    Attribute, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, IOBuffer, Piece,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
+};
+
+/// Most points accepted.
+pub const MAX_POINTS: usize = 1 << 25;
+/// Most cells accepted.
+pub const MAX_CELLS: usize = 1 << 25;
+/// Largest mesh file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 8 << 30;
+
+/// A validated tetrahedral mesh with one scalar per point.
+#[derive(Debug, Clone)]
+pub struct TetMesh {
+    /// Point coordinates.
+    pub points: Vec<V3>,
+    /// Four point indices per tetrahedron.
+    pub tets: Vec<[u32; 4]>,
+    /// The scalar at each point.
+    pub scalars: Vec<f64>,
+    /// The scalar's name.
+    pub scalar_name: String,
+}
+
+impl TetMesh {
+    /// Validate points, cells and scalars: sizes, finite numbers, indices in
+    /// range, four distinct vertices, non-degenerate volume.
+    pub fn new(
+        points: Vec<V3>,
+        tets: Vec<[u32; 4]>,
+        scalars: Vec<f64>,
+        scalar_name: &str,
+    ) -> Result<TetMesh, Error> {
+        let bad = |message: String| Error::Mesh {
+            path: PathBuf::from("<mesh>"),
+            message,
+        };
+        if points.len() > MAX_POINTS || tets.len() > MAX_CELLS {
+            return Err(bad(format!(
+                "{} points and {} cells exceed the limits of {MAX_POINTS} and {MAX_CELLS}",
+                points.len(),
+                tets.len()
+            )));
+        }
+        if tets.is_empty() {
+            return Err(bad("the mesh has no cells".into()));
+        }
+        if scalars.len() != points.len() {
+            return Err(bad(format!(
+                "scalar \"{scalar_name}\" has {} values for {} points",
+                scalars.len(),
+                points.len()
+            )));
+        }
+        if let Some(i) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(bad(format!(
+                "point {i} has a non-finite coordinate {:?}",
+                points[i]
+            )));
+        }
+        if let Some(i) = scalars.iter().position(|s| !s.is_finite()) {
+            return Err(bad(format!(
+                "scalar \"{scalar_name}\" is {} at point {i}; every value must be finite",
+                scalars[i]
+            )));
+        }
+        let n = points.len() as u64;
+        for (c, t) in tets.iter().enumerate() {
+            if let Some(&v) = t.iter().find(|&&v| u64::from(v) >= n) {
+                return Err(bad(format!(
+                    "cell {c} refers to point {v}, but there are only {n} points"
+                )));
+            }
+            if (0..4).any(|a| (a + 1..4).any(|b| t[a] == t[b])) {
+                return Err(bad(format!(
+                    "cell {c} is a degenerate tetrahedron: it repeats a point ({t:?})"
+                )));
+            }
+            let p = t.map(|v| points[v as usize]);
+            let (e1, e2, e3) = (sub(p[1], p[0]), sub(p[2], p[0]), sub(p[3], p[0]));
+            let det = dot(e1, cross(e2, e3));
+            let longest = [
+                e1,
+                e2,
+                e3,
+                sub(p[2], p[1]),
+                sub(p[3], p[1]),
+                sub(p[3], p[2]),
+            ]
+            .iter()
+            .map(|e| dot(*e, *e))
+            .fold(0.0f64, f64::max)
+            .sqrt();
+            if det.abs() <= 1e-10 * longest * longest * longest {
+                return Err(bad(format!(
+                    "cell {c} is a degenerate tetrahedron: its four points {t:?} are (nearly) \
+                     coplanar, volume {:.3e}",
+                    det.abs() / 6.0
+                )));
+            }
+        }
+        Ok(TetMesh {
+            points,
+            tets,
+            scalars,
+            scalar_name: scalar_name.to_string(),
+        })
+    }
+
+    /// Axis-aligned bounds (min, max).
+    pub fn bounds(&self) -> (V3, V3) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &self.points {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Smallest and largest scalar.
+    pub fn scalar_range(&self) -> (f64, f64) {
+        self.scalars
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+                (a.min(s), b.max(s))
+            })
+    }
+}
+
+/// Read a `.vtu` or `.vtk` file and take point array `scalar` as the scalar.
+pub fn read(path: &Path, scalar: &str) -> Result<TetMesh, Error> {
+    let mesh_err = |message: String| Error::Mesh {
+        path: path.to_path_buf(),
+        message,
+    };
+    let parse_err = |message: String| Error::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if ext != "vtu" && ext != "vtk" {
+        return Err(mesh_err(
+            "unknown file type; expected a VTK XML unstructured grid (.vtu) or a legacy VTK file (.vtk)"
+                .into(),
+        ));
+    }
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(mesh_err(format!(
+            "file is {} bytes, more than the {MAX_FILE_BYTES} accepted",
+            meta.len()
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let parsed = std::panic::catch_unwind(|| -> Result<Vtk, String> {
+        if ext == "vtu" {
+            let converted = raw_appended_to_base64(&bytes)?;
+            let data = converted.as_deref().unwrap_or(&bytes);
+            Vtk::parse_xml(data).map_err(|e| e.to_string())
+        } else {
+            Vtk::parse_legacy_be(&bytes[..]).map_err(|e| e.to_string())
+        }
+    });
+    let vtk = match parsed {
+        Ok(Ok(vtk)) => vtk,
+        Ok(Err(message)) => return Err(parse_err(message)),
+        Err(_) => {
+            return Err(parse_err(
+                "the file is malformed or truncated (the VTK reader gave up)".into(),
+            ))
+        }
+    };
+    drop(bytes);
+    let extracted = std::panic::catch_unwind(move || extract(vtk, scalar));
+    match extracted {
+        Ok(Ok((points, tets, scalars))) => {
+            TetMesh::new(points, tets, scalars, scalar).map_err(|e| match e {
+                Error::Mesh { message, .. } => mesh_err(message),
+                other => other,
+            })
+        }
+        Ok(Err(message)) => Err(mesh_err(message)),
+        Err(_) => Err(parse_err(
+            "the file is malformed or truncated (its data do not match its header)".into(),
+        )),
+    }
+}
+
+type Parts = (Vec<V3>, Vec<[u32; 4]>, Vec<f64>);
+
+fn extract(vtk: Vtk, scalar: &str) -> Result<Parts, String> {
+    let pieces = match vtk.data {
+        DataSet::UnstructuredGrid { pieces, .. } => pieces,
+        other => {
+            return Err(format!(
+                "holds a {} data set; psi-render reads unstructured grids",
+                data_set_name(&other)
+            ))
+        }
+    };
+    let mut points: Vec<V3> = Vec::new();
+    let mut tets: Vec<[u32; 4]> = Vec::new();
+    let mut scalars: Vec<f64> = Vec::new();
+    let mut cell_base = 0usize;
+    for piece in pieces {
+        let piece: UnstructuredGridPiece = match piece {
+            Piece::Inline(p) => *p,
+            Piece::Source(src, _) => {
+                return Err(format!(
+                    "refers to piece file {src}; parallel (.pvtu) files are not supported, \
+                     open the piece itself"
+                ))
+            }
+            Piece::Loaded(_) => return Err("nested data sets are not supported".into()),
+        };
+        let np = piece.points.len() / 3;
+        if piece.points.len() % 3 != 0 {
+            return Err(format!(
+                "the points array has {} numbers, not a multiple of 3",
+                piece.points.len()
+            ));
+        }
+        let nc = piece.cells.types.len();
+        if points.len() + np > MAX_POINTS || tets.len() + nc > MAX_CELLS {
+            return Err(format!(
+                "{} points and {} cells exceed the limits of {MAX_POINTS} and {MAX_CELLS}",
+                points.len() + np,
+                tets.len() + nc
+            ));
+        }
+        let base = u32::try_from(points.len()).map_err(|_| "too many points".to_string())?;
+        let coords: Vec<f64> = piece
+            .points
+            .cast_into::<f64>()
+            .ok_or("the points array is not numeric")?;
+        points.extend(coords.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+        tets.reserve(nc);
+        for_each_cell(&piece.cells, |i, ty, verts| {
+            if ty != CellType::Tetra {
+                return Err(format!(
+                    "cell {} is a {ty:?} (VTK cell type {}); psi-render renders tetrahedra \
+                     (type 10) only and refuses other cells: tetrahedralize the mesh first \
+                     (ParaView: Filters > Tetrahedralize; VTK: vtkDataSetTriangleFilter)",
+                    cell_base + i,
+                    ty as u8
+                ));
+            }
+            if verts.len() != 4 {
+                return Err(format!(
+                    "cell {} is a tetrahedron with {} points instead of 4",
+                    cell_base + i,
+                    verts.len()
+                ));
+            }
+            let mut t = [0u32; 4];
+            for k in 0..4 {
+                let v = u32::try_from(verts[k])
+                    .ok()
+                    .and_then(|v| v.checked_add(base))
+                    .filter(|&v| (v as usize) < base as usize + np)
+                    .ok_or_else(|| {
+                        format!(
+                            "cell {} refers to point {}, but there are only {np} points",
+                            cell_base + i,
+                            verts[k]
+                        )
+                    })?;
+                t[k] = v;
+            }
+            tets.push(t);
+            Ok(())
+        })?;
+        cell_base += nc;
+        let values = find_scalar(&piece.data, scalar, np)?;
+        scalars.extend(values);
+    }
+    Ok((points, tets, scalars))
+}
+
+fn data_set_name(d: &DataSet) -> &'static str {
+    match d {
+        DataSet::ImageData { .. } => "image-data",
+        DataSet::StructuredGrid { .. } => "structured-grid",
+        DataSet::RectilinearGrid { .. } => "rectilinear-grid",
+        DataSet::PolyData { .. } => "poly-data",
+        DataSet::UnstructuredGrid { .. } => "unstructured-grid",
+        DataSet::Field { .. } => "field-data",
+    }
+}
+
+/// Call `f(index, type, vertices)` for every cell, checking the connectivity.
+fn for_each_cell(
+    cells: &Cells,
+    mut f: impl FnMut(usize, CellType, &[u64]) -> Result<(), String>,
+) -> Result<(), String> {
+    let nc = cells.types.len();
+    let mut verts: Vec<u64> = Vec::with_capacity(32);
+    match &cells.cell_verts {
+        VertexNumbers::Legacy {
+            num_cells,
+            vertices,
+        } => {
+            if *num_cells as usize != nc {
+                return Err(format!("{num_cells} cells in CELLS but {nc} in CELL_TYPES"));
+            }
+            let mut pos = 0usize;
+            for (i, &ty) in cells.types.iter().enumerate() {
+                let n = *vertices.get(pos).ok_or("the cell list is truncated")? as usize;
+                let list = vertices
+                    .get(pos + 1..pos + 1 + n)
+                    .ok_or("the cell list is truncated")?;
+                verts.clear();
+                verts.extend(list.iter().map(|&v| u64::from(v)));
+                f(i, ty, &verts)?;
+                pos += 1 + n;
+            }
+        }
+        VertexNumbers::XML {
+            connectivity,
+            offsets,
+        } => {
+            let offs: &[u64] = if offsets.len() == nc + 1 && offsets.first() == Some(&0) {
+                &offsets[1..]
+            } else {
+                offsets
+            };
+            if offs.len() != nc {
+                return Err(format!(
+                    "{} cell offsets for {nc} cell types",
+                    offsets.len()
+                ));
+            }
+            let mut start = 0usize;
+            for (i, &ty) in cells.types.iter().enumerate() {
+                let end = usize::try_from(offs[i]).map_err(|_| "bad cell offset")?;
+                let list = connectivity
+                    .get(start..end)
+                    .ok_or_else(|| format!("cell {i} has an invalid offset {end}"))?;
+                f(i, ty, list)?;
+                start = end;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn find_scalar(data: &vtkio::model::Attributes, name: &str, np: usize) -> Result<Vec<f64>, String> {
+    let mut available = Vec::new();
+    for attr in &data.point {
+        match attr {
+            Attribute::DataArray(DataArray { name: n, data, .. }) => {
+                if n == name {
+                    return scalar_values(data, name, np);
+                }
+                available.push(n.clone());
+            }
+            Attribute::Field { data_array, .. } => {
+                for fa in data_array {
+                    if fa.name == name {
+                        return scalar_values(&fa.data, name, np);
+                    }
+                    available.push(fa.name.clone());
+                }
+            }
+        }
+    }
+    let in_cells = data.cell.iter().any(|a| match a {
+        Attribute::DataArray(d) => d.name == name,
+        Attribute::Field { data_array, .. } => data_array.iter().any(|f| f.name == name),
+    });
+    if in_cells {
+        return Err(format!(
+            "\"{name}\" is cell data; psi-render needs a point-data scalar"
+        ));
+    }
+    Err(if available.is_empty() {
+        format!("no point-data array named \"{name}\" (the file has no point data)")
+    } else {
+        format!(
+            "no point-data array named \"{name}\"; the file has: {}",
+            available.join(", ")
+        )
+    })
+}
+
+fn scalar_values(data: &IOBuffer, name: &str, np: usize) -> Result<Vec<f64>, String> {
+    if data.len() != np {
+        if np > 0 && data.len() % np == 0 {
+            return Err(format!(
+                "point array \"{name}\" has {} components; psi-render needs a one-component scalar",
+                data.len() / np
+            ));
+        }
+        return Err(format!(
+            "point array \"{name}\" has {} values for {np} points",
+            data.len()
+        ));
+    }
+    data.cast_into::<f64>()
+        .ok_or_else(|| format!("point array \"{name}\" is not numeric"))
+}
+
+/// VTK's XML `AppendedData encoding="raw"` (VTK's and ParaView's default
+/// when writing `.vtu`) is not valid XML text, and vtkio reads appended data
+/// only when it is base64-encoded. Re-encode the raw blocks as base64 (as
+/// VTK itself writes them with `EncodeAppendedData`), fixing the offsets.
+/// Returns `None` when there is no raw appended data.
+pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, String> {
+    use base64::Engine as _;
+    let Some(tag_start) = find(bytes, b"<AppendedData") else {
+        return Ok(None);
+    };
+    let tag_len = find(&bytes[tag_start..], b">").ok_or("unterminated <AppendedData> tag")?;
+    let tag = String::from_utf8_lossy(&bytes[tag_start..tag_start + tag_len]);
+    if !tag.contains("\"raw\"") {
+        return Ok(None);
+    }
+    let head = std::str::from_utf8(&bytes[..tag_start])
+        .map_err(|_| "the XML before <AppendedData> is not UTF-8 text")?;
+    let mut pos = tag_start + tag_len + 1;
+    while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+        pos += 1;
+    }
+    if bytes.get(pos) != Some(&b'_') {
+        return Err("appended data does not start with '_'".into());
+    }
+    let blob_start = pos + 1;
+    let blob_end = rfind(bytes, b"</AppendedData>")
+        .filter(|&e| e >= blob_start)
+        .ok_or("the file is truncated: </AppendedData> is missing")?;
+    let blob = &bytes[blob_start..blob_end];
+
+    let vtkfile_tag = head
+        .find("<VTKFile")
+        .and_then(|s| head[s..].find('>').map(|e| &head[s..s + e]))
+        .ok_or("no <VTKFile> element")?;
+    let header_bytes = if vtkfile_tag.contains("header_type=\"UInt64\"") {
+        8
+    } else {
+        4
+    };
+    let big_endian = vtkfile_tag.contains("BigEndian");
+    let compressed = vtkfile_tag.contains("compressor=");
+    let read_num = |at: usize| -> Result<usize, String> {
+        let b = blob
+            .get(at..at + header_bytes)
+            .ok_or("the appended data is truncated")?;
+        let mut v: u64 = 0;
+        for k in 0..header_bytes {
+            let byte = if big_endian {
+                b[k]
+            } else {
+                b[header_bytes - 1 - k]
+            };
+            v = (v << 8) | u64::from(byte);
+        }
+        usize::try_from(v).map_err(|_| "bad size in appended data".to_string())
+    };
+
+    // Every `offset="N"` in the XML head, in order of appearance.
+    let mut sites: Vec<(usize, usize, usize)> = Vec::new(); // (start, end, value) of N's digits
+    let mut from = 0;
+    while let Some(i) = head[from..].find(" offset=\"") {
+        let s = from + i + " offset=\"".len();
+        let e = head[s..]
+            .find('"')
+            .map(|j| s + j)
+            .ok_or("unterminated offset attribute")?;
+        let v: usize = head[s..e]
+            .trim()
+            .parse()
+            .map_err(|_| format!("bad offset \"{}\"", &head[s..e]))?;
+        sites.push((s, e, v));
+        from = e;
+    }
+    let mut offsets: Vec<usize> = sites.iter().map(|s| s.2).collect();
+    offsets.sort_unstable();
+    offsets.dedup();
+    let engine = base64::engine::general_purpose::STANDARD;
+    let mut out_blob = String::new();
+    let mut new_offset = std::collections::HashMap::new();
+    for &off in &offsets {
+        new_offset.insert(off, out_blob.len());
+        if compressed {
+            let nb = read_num(off)?;
+            if nb > blob.len() / header_bytes.max(1) {
+                return Err("bad block count in appended data".into());
+            }
+            let hlen = (3 + nb) * header_bytes;
+            let header = blob
+                .get(off..off + hlen)
+                .ok_or("the appended data is truncated")?;
+            let mut total = 0usize;
+            for b in 0..nb {
+                total = total
+                    .checked_add(read_num(off + (3 + b) * header_bytes)?)
+                    .ok_or("bad size in appended data")?;
+            }
+            let data = blob
+                .get(off + hlen..off + hlen + total)
+                .ok_or("the appended data is truncated")?;
+            out_blob.push_str(&engine.encode(header));
+            out_blob.push_str(&engine.encode(data));
+        } else {
+            let n = read_num(off)?;
+            let block = blob
+                .get(off..off + header_bytes + n)
+                .ok_or("the appended data is truncated")?;
+            out_blob.push_str(&engine.encode(block));
+        }
+    }
+    let mut out = Vec::with_capacity(head.len() + out_blob.len() + 64);
+    let mut last = 0;
+    for &(s, e, v) in &sites {
+        out.extend_from_slice(head[last..s].as_bytes());
+        out.extend_from_slice(
+            new_offset
+                .get(&v)
+                .copied()
+                .unwrap_or(0)
+                .to_string()
+                .as_bytes(),
+        );
+        last = e;
+    }
+    out.extend_from_slice(head[last..].as_bytes());
+    out.extend_from_slice(b"<AppendedData encoding=\"base64\">\n_");
+    out.extend_from_slice(out_blob.as_bytes());
+    out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
+    Ok(Some(out))
+}
+
+fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    hay.windows(needle.len()).position(|w| w == needle)
+}
+
+fn rfind(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    hay.windows(needle.len()).rposition(|w| w == needle)
+}
+
+/// How [`write`] encodes a mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    /// XML `.vtu`, inline base64 binary.
+    Binary,
+    /// XML `.vtu`, inline base64 binary, zlib-compressed.
+    Zlib,
+    /// Legacy `.vtk`, ASCII.
+    LegacyAscii,
+    /// Legacy `.vtk`, binary (big-endian).
+    LegacyBinary,
+}
+
+/// Write a mesh with vtkio (atomically).
+pub fn write(mesh: &TetMesh, path: &Path, encoding: Encoding) -> Result<(), Error> {
+    let legacy = matches!(encoding, Encoding::LegacyAscii | Encoding::LegacyBinary);
+    let nc = mesh.tets.len();
+    let cells = if legacy {
+        let mut vertices = Vec::with_capacity(nc * 5);
+        for t in &mesh.tets {
+            vertices.push(4);
+            vertices.extend_from_slice(t);
+        }
+        VertexNumbers::Legacy {
+            num_cells: nc as u32,
+            vertices,
+        }
+    } else {
+        VertexNumbers::XML {
+            connectivity: mesh.tets.iter().flatten().map(|&v| u64::from(v)).collect(),
+            offsets: (1..=nc as u64).map(|i| 4 * i).collect(),
+        }
+    };
+    let piece = UnstructuredGridPiece {
+        points: IOBuffer::F64(mesh.points.iter().flatten().copied().collect()),
+        cells: Cells {
+            cell_verts: cells,
+            types: vec![CellType::Tetra; nc],
+        },
+        data: vtkio::model::Attributes {
+            point: vec![Attribute::DataArray(DataArray {
+                name: mesh.scalar_name.clone(),
+                elem: ElementType::Scalars {
+                    num_comp: 1,
+                    lookup_table: None,
+                },
+                data: IOBuffer::F64(mesh.scalars.clone()),
+            })],
+            cell: vec![],
+        },
+    };
+    let vtk = Vtk {
+        version: if legacy {
+            Version::new_legacy(4, 2)
+        } else {
+            Version::new_xml(1, 0)
+        },
+        byte_order: if legacy {
+            ByteOrder::BigEndian
+        } else {
+            ByteOrder::LittleEndian
+        },
+        title: String::from("psi-render generated mesh"),
+        file_path: None,
+        data: DataSet::inline(piece),
+    };
+    let bytes: Vec<u8> = match encoding {
+        Encoding::LegacyAscii => {
+            let mut s = String::new();
+            vtk.write_legacy_ascii(&mut s)
+                .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
+            s.into_bytes()
+        }
+        Encoding::LegacyBinary => {
+            let mut b = Vec::new();
+            vtk.write_legacy(&mut b)
+                .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
+            b
+        }
+        Encoding::Binary | Encoding::Zlib => {
+            let (comp, level) = if encoding == Encoding::Zlib {
+                (vtkio::xml::Compressor::ZLib, 6)
+            } else {
+                (vtkio::xml::Compressor::None, 0)
+            };
+            let file = vtk
+                .try_into_xml_format(comp, level)
+                .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
+            let text = file.to_string();
+            text.into_bytes()
+        }
+    };
+    psi_lookup::format::write_atomically(path, |w| std::io::Write::write_all(w, &bytes))
+        .map_err(|e| Error::io(path, e))
+}

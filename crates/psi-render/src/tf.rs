@@ -1,0 +1,242 @@
+//! Transfer functions: scalar → (color C, attenuation τ per unit length),
+//! piecewise linear between control points and clamped outside them (as
+//! VTK's `vtkColorTransferFunction`/`vtkPiecewiseFunction` clamp).
+//!
+//! File format (JSON):
+//!
+//! ```json
+//! {"points": [{"scalar": 0.0, "color": [0, 0, 0], "attenuation": 0.0},
+//!             {"scalar": 1.0, "color": [1, 0.5, 0], "attenuation": 8.0}]}
+//! ```
+
+use crate::Error;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Most control points a transfer function may have.
+pub const MAX_POINTS: usize = 4096;
+/// Largest transfer-function file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// One control point.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlPoint {
+    /// Scalar value at which this point sits.
+    pub scalar: f64,
+    /// Linear RGB emission color.
+    pub color: [f64; 3],
+    /// τ: attenuation per unit length in mesh coordinates.
+    pub attenuation: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TfFile {
+    points: Vec<ControlPoint>,
+}
+
+/// A validated transfer function (scalars strictly increasing, all values
+/// finite, attenuation and colors non-negative).
+#[derive(Debug, Clone)]
+pub struct TransferFunction {
+    /// Control-point scalars, strictly increasing.
+    pub(crate) x: Vec<f32>,
+    /// Per control point: τ, r, g, b.
+    pub(crate) v: Vec<[f32; 4]>,
+    /// Per interval k (between x[k] and x[k+1]): slope of τ, r, g, b per unit scalar.
+    pub(crate) slope: Vec<[f32; 4]>,
+    points: Vec<ControlPoint>,
+}
+
+impl TransferFunction {
+    /// Read and validate a transfer-function JSON file.
+    pub fn load(path: &Path) -> Result<TransferFunction, Error> {
+        let bad = |message: String| Error::TransferFunction {
+            path: path.to_path_buf(),
+            message,
+        };
+        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(bad(format!(
+                "file is {} bytes, more than the {MAX_FILE_BYTES} accepted",
+                meta.len()
+            )));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text).map_err(|e| match e {
+            Error::TransferFunction { message, .. } => bad(message),
+            other => other,
+        })
+    }
+
+    /// Parse and validate JSON text.
+    pub fn parse(text: &str) -> Result<TransferFunction, Error> {
+        let file: TfFile = serde_json::from_str(text).map_err(|e| tf_error(e.to_string()))?;
+        Self::new(file.points)
+    }
+
+    /// Validate control points.
+    pub fn new(points: Vec<ControlPoint>) -> Result<TransferFunction, Error> {
+        if points.is_empty() {
+            return Err(tf_error(
+                "\"points\" is empty; give at least one control point".into(),
+            ));
+        }
+        if points.len() > MAX_POINTS {
+            return Err(tf_error(format!(
+                "{} control points, more than the {MAX_POINTS} accepted",
+                points.len()
+            )));
+        }
+        for (i, p) in points.iter().enumerate() {
+            if !p.scalar.is_finite() || p.scalar.abs() > 1e30 {
+                return Err(tf_error(format!(
+                    "point {i}: scalar {} is not a finite number",
+                    p.scalar
+                )));
+            }
+            if !p.attenuation.is_finite() || p.attenuation < 0.0 || p.attenuation > 1e30 {
+                return Err(tf_error(format!(
+                    "point {i}: attenuation {} must be finite and non-negative",
+                    p.attenuation
+                )));
+            }
+            if p.color
+                .iter()
+                .any(|c| !c.is_finite() || *c < 0.0 || *c > 1e30)
+            {
+                return Err(tf_error(format!(
+                    "point {i}: color {:?} must be finite and non-negative",
+                    p.color
+                )));
+            }
+            if i > 0 && (p.scalar as f32) <= (points[i - 1].scalar as f32) {
+                return Err(tf_error(format!(
+                    "point {i}: scalar {} is not greater than the previous point's {}; \
+                     control points must be sorted by strictly increasing scalar",
+                    p.scalar,
+                    points[i - 1].scalar
+                )));
+            }
+        }
+        let x: Vec<f32> = points.iter().map(|p| p.scalar as f32).collect();
+        let v: Vec<[f32; 4]> = points
+            .iter()
+            .map(|p| {
+                [
+                    p.attenuation as f32,
+                    p.color[0] as f32,
+                    p.color[1] as f32,
+                    p.color[2] as f32,
+                ]
+            })
+            .collect();
+        let slope = (0..x.len().saturating_sub(1))
+            .map(|k| {
+                let dx = x[k + 1] - x[k];
+                let mut s = [0.0f32; 4];
+                for c in 0..4 {
+                    s[c] = (v[k + 1][c] - v[k][c]) / dx;
+                }
+                s
+            })
+            .collect();
+        Ok(TransferFunction {
+            x,
+            v,
+            slope,
+            points,
+        })
+    }
+
+    /// The control points as given.
+    pub fn points(&self) -> &[ControlPoint] {
+        &self.points
+    }
+
+    /// Index k of the interval holding `s`: 0 ≤ k ≤ n−1 where s < x[0]
+    /// gives 0 and x[k] ≤ s < x[k+1] gives k+1... see [`Self::eval`].
+    /// Returns the number of control points ≤ s (0..=n).
+    #[inline]
+    pub(crate) fn rank(&self, s: f32) -> usize {
+        // Few points: linear scan is fastest; binary search for long tables.
+        if self.x.len() <= 16 {
+            self.x.iter().take_while(|&&x| x <= s).count()
+        } else {
+            self.x.partition_point(|&x| x <= s)
+        }
+    }
+
+    /// (τ, r, g, b) at scalar `s` whose rank is `rank`.
+    #[inline]
+    pub(crate) fn eval_ranked(&self, s: f32, rank: usize) -> [f32; 4] {
+        let n = self.x.len();
+        if rank == 0 {
+            self.v[0]
+        } else if rank >= n {
+            self.v[n - 1]
+        } else {
+            let k = rank - 1;
+            let d = s - self.x[k];
+            let (v, sl) = (self.v[k], self.slope[k]);
+            [
+                v[0] + sl[0] * d,
+                v[1] + sl[1] * d,
+                v[2] + sl[2] * d,
+                v[3] + sl[3] * d,
+            ]
+        }
+    }
+
+    /// (τ, r, g, b) at scalar `s`.
+    #[inline]
+    pub fn eval(&self, s: f32) -> [f32; 4] {
+        self.eval_ranked(s, self.rank(s))
+    }
+
+    /// Control-point scalars.
+    pub fn scalars(&self) -> &[f32] {
+        &self.x
+    }
+}
+
+fn tf_error(message: String) -> Error {
+    Error::TransferFunction {
+        path: PathBuf::from("<transfer function>"),
+        message,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_interpolates() {
+        let tf = TransferFunction::parse(
+            r#"{"points": [{"scalar": 0, "color": [0,0,0], "attenuation": 0},
+                           {"scalar": 2, "color": [1,0.5,0], "attenuation": 4}]}"#,
+        )
+        .unwrap();
+        assert_eq!(tf.eval(1.0), [2.0, 0.5, 0.25, 0.0]);
+        assert_eq!(tf.eval(-5.0), [0.0; 4]);
+        assert_eq!(tf.eval(7.0), [4.0, 1.0, 0.5, 0.0]);
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        for bad in [
+            r#"{"points": []}"#,
+            r#"{"points": [{"scalar": 1, "color": [0,0,0], "attenuation": -1}]}"#,
+            r#"{"points": [{"scalar": 1, "color": [0,0], "attenuation": 1}]}"#,
+            r#"{"points": [{"scalar": 1, "color": [0,0,0], "attenuation": 1},
+                           {"scalar": 0, "color": [0,0,0], "attenuation": 1}]}"#,
+            r#"{"points": [{"scalar": 1, "color": [0,0,0], "attenuaton": 1}]}"#,
+            r#"{"points": [{"scalar": 1e999, "color": [0,0,0], "attenuation": 1}]}"#,
+            "not json",
+        ] {
+            assert!(TransferFunction::parse(bad).is_err(), "{bad}");
+        }
+    }
+}

@@ -1,0 +1,548 @@
+//! Ray traversal through a tetrahedral mesh.
+//!
+//! [`Scene`] holds what depends on the mesh alone: face adjacency (face f of
+//! a tetrahedron is the one opposite its vertex f), face planes and the
+//! linear scalar of every cell. [`Frame`] holds what depends on the camera
+//! too: the planes and scalar rewritten relative to the eye, and the
+//! boundary faces that face the eye binned into 8×8-pixel screen tiles.
+//!
+//! A ray starts in the cell holding the eye (if any) or at its nearest
+//! entering boundary face, and walks from cell to cell: in a cell entered
+//! through face e at parameter t, it leaves through the face f ≠ e with the
+//! smallest t_f = k_f / (n_f·d) among the faces it moves toward (n_f·d > 0),
+//! into the neighbor across f. The plane of a shared face is computed once
+//! from its three points in sorted order, so both cells see bitwise the
+//! same t: the walk is exact and crack-free. When the ray leaves through a
+//! boundary face it resumes at the next entering boundary face behind that
+//! point, so non-convex meshes and meshes with holes render correctly.
+
+use crate::camera::{cross, dot, sub, Camera, V3};
+use crate::mesh::TetMesh;
+use crate::Error;
+use std::path::PathBuf;
+
+/// No neighbor across this face.
+pub const NONE: u32 = u32::MAX;
+/// Pixel side of the screen tiles.
+pub const TILE: usize = 8;
+
+/// Vertices of face f (opposite vertex f), in an order that keeps the
+/// orientation consistent is not needed: planes are oriented explicitly.
+const FACE_VERTS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+
+/// Mesh-only data for traversal.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub(crate) mesh_points: Vec<V3>,
+    pub(crate) tets: Vec<[u32; 4]>,
+    pub(crate) scalars: Vec<f64>,
+    /// Neighbor across face f, or [`NONE`].
+    pub(crate) neighbor: Vec<[u32; 4]>,
+    /// Which face of the neighbor is the shared one.
+    pub(crate) neighbor_face: Vec<[u8; 4]>,
+    /// Outward plane of every face: n·x = d.
+    pub(crate) planes: Vec<[(V3, f64); 4]>,
+    /// Scalar gradient and value at vertex 0.
+    pub(crate) gradient: Vec<V3>,
+    /// Boundary faces (tet, face).
+    pub(crate) boundary: Vec<(u32, u8)>,
+    /// Scalar range.
+    pub scalar_range: (f64, f64),
+}
+
+impl Scene {
+    /// Build adjacency, planes and gradients. Errors on a non-manifold mesh
+    /// (a face shared by more than two cells).
+    pub fn new(mesh: &TetMesh) -> Result<Scene, Error> {
+        let nt = mesh.tets.len();
+        // Sort (sorted face key, tet*4+face) to pair faces.
+        let mut keys: Vec<([u32; 3], u32)> = Vec::with_capacity(nt * 4);
+        for (c, t) in mesh.tets.iter().enumerate() {
+            for (f, fv) in FACE_VERTS.iter().enumerate() {
+                let mut k = [t[fv[0]], t[fv[1]], t[fv[2]]];
+                k.sort_unstable();
+                keys.push((k, (c * 4 + f) as u32));
+            }
+        }
+        keys.sort_unstable();
+        let mut neighbor = vec![[NONE; 4]; nt];
+        let mut neighbor_face = vec![[4u8; 4]; nt];
+        let mut boundary = Vec::new();
+        let mut i = 0;
+        while i < keys.len() {
+            let mut j = i + 1;
+            while j < keys.len() && keys[j].0 == keys[i].0 {
+                j += 1;
+            }
+            match j - i {
+                1 => {
+                    let a = keys[i].1;
+                    boundary.push((a / 4, (a % 4) as u8));
+                }
+                2 => {
+                    let (a, b) = (keys[i].1, keys[i + 1].1);
+                    let (ta, fa, tb, fb) = (
+                        (a / 4) as usize,
+                        (a % 4) as usize,
+                        (b / 4) as usize,
+                        (b % 4) as usize,
+                    );
+                    neighbor[ta][fa] = tb as u32;
+                    neighbor_face[ta][fa] = fb as u8;
+                    neighbor[tb][fb] = ta as u32;
+                    neighbor_face[tb][fb] = fa as u8;
+                }
+                n => {
+                    return Err(Error::Mesh {
+                        path: PathBuf::from("<mesh>"),
+                        message: format!(
+                            "the face with points {:?} is shared by {n} cells (at most 2 may \
+                             share a face): the mesh has overlapping or duplicate cells",
+                            keys[i].0
+                        ),
+                    })
+                }
+            }
+            i = j;
+        }
+        drop(keys);
+        let p = &mesh.points;
+        let mut planes = Vec::with_capacity(nt);
+        let mut gradient = Vec::with_capacity(nt);
+        for t in &mesh.tets {
+            let mut pl = [([0.0; 3], 0.0); 4];
+            for (f, fv) in FACE_VERTS.iter().enumerate() {
+                let mut k = [t[fv[0]], t[fv[1]], t[fv[2]]];
+                k.sort_unstable();
+                let (a, b, c) = (p[k[0] as usize], p[k[1] as usize], p[k[2] as usize]);
+                let mut n = cross(sub(b, a), sub(c, a));
+                let mut d = dot(n, a);
+                let opposite = p[t[f] as usize];
+                if dot(n, opposite) - d > 0.0 {
+                    n = [-n[0], -n[1], -n[2]];
+                    d = -d;
+                }
+                pl[f] = (n, d);
+            }
+            planes.push(pl);
+            let q = t.map(|v| p[v as usize]);
+            let s = t.map(|v| mesh.scalars[v as usize]);
+            let (e1, e2, e3) = (sub(q[1], q[0]), sub(q[2], q[0]), sub(q[3], q[0]));
+            let (c23, c31, c12) = (cross(e2, e3), cross(e3, e1), cross(e1, e2));
+            let det = dot(e1, c23);
+            let (d1, d2, d3) = (s[1] - s[0], s[2] - s[0], s[3] - s[0]);
+            let g = [
+                (d1 * c23[0] + d2 * c31[0] + d3 * c12[0]) / det,
+                (d1 * c23[1] + d2 * c31[1] + d3 * c12[1]) / det,
+                (d1 * c23[2] + d2 * c31[2] + d3 * c12[2]) / det,
+            ];
+            gradient.push(g);
+        }
+        Ok(Scene {
+            mesh_points: mesh.points.clone(),
+            tets: mesh.tets.clone(),
+            scalars: mesh.scalars.clone(),
+            neighbor,
+            neighbor_face,
+            planes,
+            gradient,
+            boundary,
+            scalar_range: mesh.scalar_range(),
+        })
+    }
+
+    /// Number of tetrahedra.
+    pub fn num_tets(&self) -> usize {
+        self.tets.len()
+    }
+
+    /// Number of boundary faces.
+    pub fn num_boundary_faces(&self) -> usize {
+        self.boundary.len()
+    }
+
+    /// Linear scalar of cell `c` at point x.
+    pub(crate) fn scalar_at(&self, c: usize, x: V3) -> f64 {
+        let v0 = self.tets[c][0] as usize;
+        self.scalars[v0] + dot(self.gradient[c], sub(x, self.mesh_points[v0]))
+    }
+}
+
+/// Per-cell data relative to the eye, f32, laid out for the walk.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(16))]
+pub(crate) struct TetF {
+    nx: [f32; 4],
+    ny: [f32; 4],
+    nz: [f32; 4],
+    /// k_f = d_f − n_f·eye: the ray o + t·d crosses plane f at t = k_f/(n_f·d).
+    k: [f32; 4],
+    /// Scalar gradient and the scalar's linear function evaluated at the eye.
+    g: [f32; 3],
+    s_eye: f32,
+}
+
+/// An entering boundary face as the eye sees it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BFace {
+    /// Edge planes through the eye: the ray hits iff all three have one sign.
+    e: [[f32; 3]; 3],
+    tet: u32,
+    face: u8,
+}
+
+/// A boundary hit along a ray.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Hit {
+    pub t: f32,
+    pub tet: u32,
+    pub face: u8,
+}
+
+/// Camera-dependent data for one image.
+#[derive(Debug)]
+pub struct Frame<'s> {
+    pub(crate) camera: Camera,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) tets: Vec<TetF>,
+    pub(crate) neighbor: &'s [[u32; 4]],
+    pub(crate) neighbor_face: &'s [[u8; 4]],
+    pub(crate) faces: Vec<BFace>,
+    /// CSR: faces binned per screen tile.
+    bin_start: Vec<u32>,
+    bin_faces: Vec<u32>,
+    /// Faces that cross the eye's plane: tested by every ray.
+    global_faces: Vec<u32>,
+    /// Cell holding the eye, if any.
+    pub(crate) eye_cell: Option<u32>,
+    pub(crate) tiles_x: usize,
+    pub(crate) tiles_y: usize,
+    max_steps: usize,
+}
+
+/// Largest image side.
+pub const MAX_SIDE: usize = 16384;
+/// Most pixels in one image.
+pub const MAX_PIXELS: usize = 1 << 26;
+
+impl<'s> Frame<'s> {
+    /// Prepare a `width`×`height` image of `scene` seen by `camera`.
+    pub fn new(
+        scene: &'s Scene,
+        camera: &Camera,
+        width: usize,
+        height: usize,
+    ) -> Result<Frame<'s>, Error> {
+        if width == 0
+            || height == 0
+            || width > MAX_SIDE
+            || height > MAX_SIDE
+            || width * height > MAX_PIXELS
+        {
+            return Err(Error::Camera(format!(
+                "image size {width}x{height} must be at least 1x1, at most {MAX_SIDE} a side and {MAX_PIXELS} pixels"
+            )));
+        }
+        let o = camera.position;
+        let tets: Vec<TetF> = scene
+            .planes
+            .iter()
+            .zip(&scene.gradient)
+            .enumerate()
+            .map(|(c, (pl, g))| {
+                let mut t = TetF::default();
+                for f in 0..4 {
+                    let (n, d) = pl[f];
+                    t.nx[f] = n[0] as f32;
+                    t.ny[f] = n[1] as f32;
+                    t.nz[f] = n[2] as f32;
+                    t.k[f] = (d - dot(n, o)) as f32;
+                }
+                t.g = [g[0] as f32, g[1] as f32, g[2] as f32];
+                t.s_eye = scene.scalar_at(c, o) as f32;
+                t
+            })
+            .collect();
+
+        // The cell holding the eye: the one whose worst plane margin is best.
+        let mut eye_cell = None;
+        let mut best = f64::NEG_INFINITY;
+        for (c, pl) in scene.planes.iter().enumerate() {
+            let margin = pl
+                .iter()
+                .map(|(n, d)| (d - dot(*n, o)) / dot(*n, *n).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            if margin > best {
+                best = margin;
+                eye_cell = Some(c as u32);
+            }
+        }
+        let (lo, hi) = bounds(&scene.mesh_points);
+        let diag = crate::camera::norm(sub(hi, lo));
+        if best < -1e-9 * diag {
+            eye_cell = None;
+        }
+
+        // Entering boundary faces, with watertight edge planes through the eye.
+        let tiles_x = width.div_ceil(TILE);
+        let tiles_y = height.div_ceil(TILE);
+        let mut faces = Vec::new();
+        let mut global_faces = Vec::new();
+        let mut binned: Vec<(u32, u32)> = Vec::new(); // (tile, face)
+        for &(c, f) in &scene.boundary {
+            let (n, d) = scene.planes[c as usize][f as usize];
+            if d - dot(n, o) >= 0.0 {
+                continue; // back-facing: rays only leave through it
+            }
+            let t = scene.tets[c as usize];
+            let mut k = FACE_VERTS[f as usize].map(|v| t[v]);
+            k.sort_unstable();
+            let pts = k.map(|v| sub(scene.mesh_points[v as usize], o));
+            let e = [
+                cross(pts[0], pts[1]),
+                cross(pts[1], pts[2]),
+                cross(pts[2], pts[0]),
+            ]
+            .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32]);
+            let id = faces.len() as u32;
+            faces.push(BFace { e, tet: c, face: f });
+            let proj = k.map(|v| camera.project(scene.mesh_points[v as usize], width, height));
+            let near = 1e-9 * diag.max(f64::MIN_POSITIVE);
+            if proj.iter().all(|p| p.2 <= near) {
+                continue; // wholly behind the eye
+            }
+            if proj
+                .iter()
+                .any(|p| p.2 <= near || !p.0.is_finite() || !p.1.is_finite())
+            {
+                global_faces.push(id);
+                continue;
+            }
+            let x0 = proj.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) - 1.0;
+            let x1 = proj.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) + 1.0;
+            let y0 = proj.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) - 1.0;
+            let y1 = proj.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) + 1.0;
+            if x1 < 0.0 || y1 < 0.0 || x0 > width as f64 || y0 > height as f64 {
+                continue;
+            }
+            let tx0 = (x0.max(0.0) as usize / TILE).min(tiles_x - 1);
+            let tx1 = ((x1.min(width as f64)) as usize / TILE).min(tiles_x - 1);
+            let ty0 = (y0.max(0.0) as usize / TILE).min(tiles_y - 1);
+            let ty1 = ((y1.min(height as f64)) as usize / TILE).min(tiles_y - 1);
+            for ty in ty0..=ty1 {
+                for tx in tx0..=tx1 {
+                    binned.push(((ty * tiles_x + tx) as u32, id));
+                }
+            }
+        }
+        binned.sort_unstable();
+        let ntiles = tiles_x * tiles_y;
+        let mut bin_start = vec![0u32; ntiles + 1];
+        for &(tile, _) in &binned {
+            bin_start[tile as usize + 1] += 1;
+        }
+        for i in 0..ntiles {
+            bin_start[i + 1] += bin_start[i];
+        }
+        let bin_faces = binned.into_iter().map(|(_, f)| f).collect();
+        Ok(Frame {
+            camera: *camera,
+            width,
+            height,
+            tets,
+            neighbor: &scene.neighbor,
+            neighbor_face: &scene.neighbor_face,
+            faces,
+            bin_start,
+            bin_faces,
+            global_faces,
+            eye_cell,
+            tiles_x,
+            tiles_y,
+            max_steps: 4 * scene.tets.len() + 64,
+        })
+    }
+
+    /// Image size.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// Append the entering boundary hits of ray `dir` in tile `tile`, sorted by t.
+    pub(crate) fn boundary_hits(&self, tile: usize, dir: [f32; 3], hits: &mut Vec<Hit>) {
+        let start = hits.len();
+        let (a, b) = (
+            self.bin_start[tile] as usize,
+            self.bin_start[tile + 1] as usize,
+        );
+        for &id in self.bin_faces[a..b].iter().chain(&self.global_faces) {
+            let bf = &self.faces[id as usize];
+            let w = bf.e.map(|e| e[0] * dir[0] + e[1] * dir[1] + e[2] * dir[2]);
+            let inside = (w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0)
+                || (w[0] <= 0.0 && w[1] <= 0.0 && w[2] <= 0.0);
+            if !inside {
+                continue;
+            }
+            let tf = &self.tets[bf.tet as usize];
+            let f = bf.face as usize;
+            let den = tf.nx[f] * dir[0] + tf.ny[f] * dir[1] + tf.nz[f] * dir[2];
+            if den >= 0.0 {
+                continue;
+            }
+            let t = tf.k[f] / den;
+            if t > 0.0 && t.is_finite() {
+                hits.push(Hit {
+                    t,
+                    tet: bf.tet,
+                    face: bf.face,
+                });
+            }
+        }
+        // Insertion sort: a handful of hits.
+        let h = &mut hits[start..];
+        for i in 1..h.len() {
+            let mut j = i;
+            while j > 0 && h[j - 1].t > h[j].t {
+                h.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    }
+
+    /// Ray direction of pixel (i, j) as f32.
+    pub(crate) fn dir(&self, i: usize, j: usize) -> [f32; 3] {
+        let d = self.camera.ray_dir(i, j, self.width, self.height);
+        [d[0] as f32, d[1] as f32, d[2] as f32]
+    }
+}
+
+fn bounds(p: &[V3]) -> (V3, V3) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for q in p {
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// Where a ray is in its walk.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RayState {
+    pub dir: [f32; 3],
+    pub tet: u32,
+    pub entry_face: u8,
+    pub t: f32,
+    pub s: f32,
+    /// Range of this ray's boundary hits in the caller's hit buffer.
+    pub hit_next: u32,
+    pub hit_end: u32,
+    pub steps: u32,
+    pub done: bool,
+}
+
+impl Frame<'_> {
+    /// Start a ray: in the eye's cell, else at its first boundary hit.
+    pub(crate) fn start(
+        &self,
+        dir: [f32; 3],
+        hits: &[Hit],
+        hit_begin: u32,
+        hit_end: u32,
+    ) -> RayState {
+        let mut st = RayState {
+            dir,
+            tet: 0,
+            entry_face: 4,
+            t: 0.0,
+            s: 0.0,
+            hit_next: hit_begin,
+            hit_end,
+            steps: 0,
+            done: false,
+        };
+        if let Some(c) = self.eye_cell {
+            st.tet = c;
+            st.s = self.tets[c as usize].s_eye;
+        } else {
+            self.reenter(&mut st, hits, 0.0);
+        }
+        st
+    }
+
+    /// Move to the first boundary hit at t ≥ `after`, or finish.
+    #[inline]
+    fn reenter(&self, st: &mut RayState, hits: &[Hit], after: f32) {
+        while st.hit_next < st.hit_end {
+            let h = hits[st.hit_next as usize];
+            st.hit_next += 1;
+            if h.t >= after {
+                st.tet = h.tet;
+                st.entry_face = h.face;
+                st.t = h.t;
+                let tf = &self.tets[h.tet as usize];
+                st.s = tf.s_eye
+                    + h.t * (tf.g[0] * st.dir[0] + tf.g[1] * st.dir[1] + tf.g[2] * st.dir[2]);
+                return;
+            }
+        }
+        st.done = true;
+    }
+
+    /// Walk up to `max_cells` cells, calling `emit(t_front, t_back, s_front,
+    /// s_back)` for each cell crossed (t_front ≤ t_back).
+    #[inline]
+    pub(crate) fn advance(
+        &self,
+        st: &mut RayState,
+        hits: &[Hit],
+        max_cells: usize,
+        mut emit: impl FnMut(f32, f32, f32, f32),
+    ) {
+        let d = st.dir;
+        let mut n = 0;
+        while !st.done && n < max_cells {
+            n += 1;
+            st.steps += 1;
+            if st.steps as usize > self.max_steps {
+                st.done = true;
+                break;
+            }
+            let c = st.tet as usize;
+            let tf = &self.tets[c];
+            let mut t_exit = f32::INFINITY;
+            let mut exit = 4usize;
+            for f in 0..4 {
+                let den = tf.nx[f] * d[0] + tf.ny[f] * d[1] + tf.nz[f] * d[2];
+                let tc = tf.k[f] / den;
+                if den > 0.0 && f != st.entry_face as usize && tc < t_exit {
+                    t_exit = tc;
+                    exit = f;
+                }
+            }
+            if exit == 4 {
+                // Numerically flat cell: treat as leaving the mesh here.
+                let t = st.t;
+                self.reenter(st, hits, t);
+                continue;
+            }
+            let t_exit = t_exit.max(st.t);
+            let s_exit = tf.s_eye + t_exit * (tf.g[0] * d[0] + tf.g[1] * d[1] + tf.g[2] * d[2]);
+            if t_exit > st.t {
+                emit(st.t, t_exit, st.s, s_exit);
+            }
+            let next = self.neighbor[c][exit];
+            if next == NONE {
+                self.reenter(st, hits, t_exit);
+            } else {
+                st.entry_face = self.neighbor_face[c][exit];
+                st.tet = next;
+                st.t = t_exit;
+                st.s = s_exit;
+            }
+        }
+    }
+}
