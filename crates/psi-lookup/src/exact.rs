@@ -144,7 +144,10 @@ mod tests {
         for a in [1e-8, 0.1, 1.0, 10.0, 1e4, 1e12] {
             let want = (std::f64::consts::PI / (2.0 * a)).sqrt() * (a / 2.0f64).sqrt().erf();
             let got = psi(a, 0.0);
-            assert!((got - want).abs() <= 1e-13 * want, "a={a} got={got} want={want}");
+            assert!(
+                (got - want).abs() <= 1e-13 * want,
+                "a={a} got={got} want={want}"
+            );
         }
     }
 

@@ -244,9 +244,19 @@ mod tests {
     #[test]
     fn parse_rejects_bad_text() {
         for text in [
-            "", "power", "power:", "power:0", "power:-1", "power:1.5", "power:nan",
-            "power:inf", "gamma:1", "power:0.5,scale=0", "power:0.5,scale=-1",
-            "power:0.5,s=1", "power:0.5,scale=inf",
+            "",
+            "power",
+            "power:",
+            "power:0",
+            "power:-1",
+            "power:1.5",
+            "power:nan",
+            "power:inf",
+            "gamma:1",
+            "power:0.5,scale=0",
+            "power:0.5,scale=-1",
+            "power:0.5,s=1",
+            "power:0.5,scale=inf",
         ] {
             assert!(text.parse::<AxisMapping>().is_err(), "{text:?} parsed");
         }

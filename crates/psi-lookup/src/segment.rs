@@ -98,7 +98,12 @@ pub fn zeta(tau_back_d: f32, tau_front_d: f32) -> f32 {
 /// interpolation error) and forms the emitted color. NaN in Ψ or ζ gives NaN.
 #[inline]
 #[must_use]
-pub fn light_from(psi: f32, zeta: f32, color_back: [f32; 3], color_front: [f32; 3]) -> SegmentLight {
+pub fn light_from(
+    psi: f32,
+    zeta: f32,
+    color_back: [f32; 3],
+    color_front: [f32; 3],
+) -> SegmentLight {
     let psi = clamp_psi(psi, zeta);
     let wb = psi - zeta;
     let wf = 1.0 - psi;

@@ -30,6 +30,12 @@ use crate::segment::{Segment, SegmentLight};
 pub struct PsiTable {
     meta: TableMeta,
     values: Vec<f32>,
+    /// The four corners of every cell side by side,
+    /// `quads[j·(width − 1) + i] = [v(i, j), v(i + 1, j), v(i, j + 1), v(i + 1, j + 1)]`,
+    /// so a SIMD lane fetches its cell with one 16-byte load: gathers are
+    /// microcoded and slow on some CPUs (Zen 4: ~25 cycles per 8-element
+    /// gather, measured in docs/performance.md). 16 bytes a cell: 4 MiB at 512².
+    quads: Vec<[f32; 4]>,
     back: Axis,
     front: Axis,
 }
@@ -49,10 +55,7 @@ impl PsiTable {
         if values.len() != width * height {
             return Err(TableError::header(
                 "entries",
-                format!(
-                    "{} entries for a {width}×{height} table",
-                    values.len()
-                ),
+                format!("{} entries for a {width}×{height} table", values.len()),
             ));
         }
         if let Some(k) = values.iter().position(|v| !(0.0..=1.0).contains(v)) {
@@ -62,7 +65,20 @@ impl PsiTable {
                 value: values[k],
             });
         }
+        let quads = (0..height - 1)
+            .flat_map(|j| (0..width - 1).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let k = j * width + i;
+                [
+                    values[k],
+                    values[k + 1],
+                    values[k + width],
+                    values[k + width + 1],
+                ]
+            })
+            .collect();
         Ok(PsiTable {
+            quads,
             back: Axis::new(meta.mapping_back, width),
             front: Axis::new(meta.mapping_front, height),
             meta,
@@ -140,6 +156,7 @@ impl PsiTable {
     pub(crate) fn view(&self) -> View<'_> {
         View {
             values: &self.values,
+            quads: &self.quads,
             width: self.meta.width,
             back: self.back,
             front: self.front,

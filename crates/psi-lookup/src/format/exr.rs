@@ -75,7 +75,10 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
         ("psi.generator", Value::Str(&meta.generator)),
         ("psi.mapping.back", Value::Str(&back)),
         ("psi.mapping.front", Value::Str(&front)),
-        ("psi.maxErrorEstimate", Value::Double(meta.max_error_estimate)),
+        (
+            "psi.maxErrorEstimate",
+            Value::Double(meta.max_error_estimate),
+        ),
         ("psi.tolerance", Value::Double(meta.tolerance)),
         ("screenWindowCenter", Value::Raw("v2f", [0u8; 8].to_vec())),
         ("screenWindowWidth", Value::Float(1.0)),
@@ -101,7 +104,7 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
         out.extend_from_slice(&bytes);
     }
     out.push(0); // end of header
-    // Offset table: one chunk (scanline) per row.
+                 // Offset table: one chunk (scanline) per row.
     let row_bytes = w * sample_bytes;
     let chunk_bytes = 8 + row_bytes;
     let first = out.len() + 8 * h;
@@ -131,8 +134,8 @@ fn exr_error(e: exr::error::Error) -> TableError {
 pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     // The header first: the exr crate has no allocation cap of its own, so
     // dimensions and layout are checked before any pixel is read.
-    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
-        .map_err(exr_error)?;
+    let meta =
+        exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(exr_error)?;
     if meta.headers.len() != 1 {
         return Err(TableError::header(
             "parts",
@@ -156,7 +159,10 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
         SampleType::F16 => Precision::F16,
         SampleType::F32 => Precision::F32,
         SampleType::U32 => {
-            return Err(TableError::header("channels", "UINT samples (expected HALF or FLOAT)"))
+            return Err(TableError::header(
+                "channels",
+                "UINT samples (expected HALF or FLOAT)",
+            ))
         }
     };
     if channel.sampling.0 != 1 || channel.sampling.1 != 1 {
@@ -187,7 +193,10 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(TableError::header(name, format!("{v} is not a finite number ≥ 0")))
+            Err(TableError::header(
+                name,
+                format!("{v} is not a finite number ≥ 0"),
+            ))
         }
     };
     match attr("psi.format") {

@@ -154,14 +154,21 @@ pub fn parse_header(bytes: &[u8]) -> Result<TableMeta, TableError> {
             format!("{payload} bytes, but {width}×{height} {precision} samples take {expected}"),
         ));
     }
-    let mapping_back = AxisMapping::from_code(le_u32(bytes, 32), le_f64(bytes, 40), le_f64(bytes, 48))?;
+    let mapping_back =
+        AxisMapping::from_code(le_u32(bytes, 32), le_f64(bytes, 40), le_f64(bytes, 48))?;
     let mapping_front =
         AxisMapping::from_code(le_u32(bytes, 36), le_f64(bytes, 56), le_f64(bytes, 64))?;
     let tolerance = le_f64(bytes, 72);
     let max_error_estimate = le_f64(bytes, 80);
-    for (field, v) in [("tolerance", tolerance), ("largest error estimate", max_error_estimate)] {
+    for (field, v) in [
+        ("tolerance", tolerance),
+        ("largest error estimate", max_error_estimate),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(TableError::header(field, format!("{v} is not a finite number ≥ 0")));
+            return Err(TableError::header(
+                field,
+                format!("{v} is not a finite number ≥ 0"),
+            ));
         }
     }
     let raw = &bytes[96..96 + GENERATOR_BYTES];

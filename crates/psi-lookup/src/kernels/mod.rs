@@ -130,6 +130,8 @@ impl Axis {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct View<'a> {
     pub(crate) values: &'a [f32],
+    /// The corners of every cell, `(width − 1)` a row (see `PsiTable`).
+    pub(crate) quads: &'a [[f32; 4]],
     pub(crate) width: usize,
     pub(crate) back: Axis,
     pub(crate) front: Axis,

@@ -90,7 +90,11 @@ pub(crate) fn integrate_range(
             s.tau_back[k],
             s.tau_front[k],
             [s.color_back[0][k], s.color_back[1][k], s.color_back[2][k]],
-            [s.color_front[0][k], s.color_front[1][k], s.color_front[2][k]],
+            [
+                s.color_front[0][k],
+                s.color_front[1][k],
+                s.color_front[2][k],
+            ],
         );
         out.color[0][k] = color[0];
         out.color[1][k] = color[1];
