@@ -63,7 +63,7 @@ struct RenderArgs {
     threads: Option<usize>,
     /// Render by brute-force ray marching with this many samples per unit
     /// length instead (no Ψ), for comparison.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     reference: Option<f64>,
     /// Ψ table (.psit or .exr); default: the table built into psi-lookup.
     #[arg(long)]

@@ -114,7 +114,9 @@ impl SegBuf {
 
     #[inline]
     fn push(&mut self, length: f32, back: [f32; 4], front: [f32; 4]) {
-        if !(length > 0.0) || (back[0] <= 0.0 && front[0] <= 0.0) {
+        if length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            || (back[0] <= 0.0 && front[0] <= 0.0)
+        {
             return;
         }
         self.len.push(length);
@@ -222,7 +224,8 @@ pub fn render(
     let frame = Frame::new(scene, camera, width, height)?;
     let setup = start.elapsed();
     let ntiles = frame.tiles_x * frame.tiles_y;
-    let tiles: Vec<Result<(Vec<[f32; 3]>, TileStats), Error>> = (0..ntiles)
+    type TileResult = Result<(Vec<[f32; 3]>, TileStats), Error>;
+    let tiles: Vec<TileResult> = (0..ntiles)
         .into_par_iter()
         .map_init(Scratch::default, |sc, tile| {
             render_tile(&frame, tf, table, tile, sc)

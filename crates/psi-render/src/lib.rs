@@ -19,6 +19,8 @@
 //! # let _ = stats; Ok(()) }
 //! ```
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
+#![allow(clippy::needless_range_loop)]
 
 pub mod camera;
 pub mod cli;

@@ -531,7 +531,7 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     let mut out = Vec::with_capacity(head.len() + out_blob.len() + 64);
     let mut last = 0;
     for &(s, e, v) in &sites {
-        out.extend_from_slice(head[last..s].as_bytes());
+        out.extend_from_slice(&head.as_bytes()[last..s]);
         out.extend_from_slice(
             new_offset
                 .get(&v)
@@ -542,7 +542,7 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
         );
         last = e;
     }
-    out.extend_from_slice(head[last..].as_bytes());
+    out.extend_from_slice(&head.as_bytes()[last..]);
     out.extend_from_slice(b"<AppendedData encoding=\"base64\">\n_");
     out.extend_from_slice(out_blob.as_bytes());
     out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");

@@ -180,6 +180,8 @@ pub(crate) struct TetF {
     /// Scalar gradient and the scalar's linear function evaluated at the eye.
     g: [f32; 3],
     s_eye: f32,
+    /// Neighbor across each face as (cell << 2) | its face index, or [`NONE`].
+    nbr: [u32; 4],
 }
 
 /// An entering boundary face as the eye sees it.
@@ -206,8 +208,7 @@ pub struct Frame<'s> {
     pub(crate) width: usize,
     pub(crate) height: usize,
     pub(crate) tets: Vec<TetF>,
-    pub(crate) neighbor: &'s [[u32; 4]],
-    pub(crate) neighbor_face: &'s [[u8; 4]],
+    _scene: std::marker::PhantomData<&'s Scene>,
     pub(crate) faces: Vec<BFace>,
     /// CSR: faces binned per screen tile.
     bin_start: Vec<u32>,
@@ -261,6 +262,14 @@ impl<'s> Frame<'s> {
                 }
                 t.g = [g[0] as f32, g[1] as f32, g[2] as f32];
                 t.s_eye = scene.scalar_at(c, o) as f32;
+                for f in 0..4 {
+                    let n = scene.neighbor[c][f];
+                    t.nbr[f] = if n == NONE {
+                        NONE
+                    } else {
+                        (n << 2) | u32::from(scene.neighbor_face[c][f])
+                    };
+                }
                 t
             })
             .collect();
@@ -351,8 +360,7 @@ impl<'s> Frame<'s> {
             width,
             height,
             tets,
-            neighbor: &scene.neighbor,
-            neighbor_face: &scene.neighbor_face,
+            _scene: std::marker::PhantomData,
             faces,
             bin_start,
             bin_faces,
@@ -511,19 +519,27 @@ impl Frame<'_> {
                 st.done = true;
                 break;
             }
-            let c = st.tet as usize;
-            let tf = &self.tets[c];
-            let mut t_exit = f32::INFINITY;
-            let mut exit = 4usize;
-            for f in 0..4 {
-                let den = tf.nx[f] * d[0] + tf.ny[f] * d[1] + tf.nz[f] * d[2];
-                let tc = tf.k[f] / den;
-                if den > 0.0 && f != st.entry_face as usize && tc < t_exit {
-                    t_exit = tc;
+            let tf = &self.tets[st.tet as usize];
+            let entry = st.entry_face as usize;
+            // Branch-free over the four faces (vectorizes): the exit is the
+            // nearest plane the ray moves toward, other than the entry face.
+            let den: [f32; 4] =
+                std::array::from_fn(|f| tf.nx[f] * d[0] + tf.ny[f] * d[1] + tf.nz[f] * d[2]);
+            let tc: [f32; 4] = std::array::from_fn(|f| {
+                if den[f] > 0.0 && f != entry {
+                    tf.k[f] / den[f]
+                } else {
+                    f32::INFINITY
+                }
+            });
+            let (mut exit, mut t_exit) = (0usize, tc[0]);
+            for f in 1..4 {
+                if tc[f] < t_exit {
+                    t_exit = tc[f];
                     exit = f;
                 }
             }
-            if exit == 4 {
+            if t_exit == f32::INFINITY {
                 // Numerically flat cell: treat as leaving the mesh here.
                 let t = st.t;
                 self.reenter(st, hits, t);
@@ -534,12 +550,12 @@ impl Frame<'_> {
             if t_exit > st.t {
                 emit(st.t, t_exit, st.s, s_exit);
             }
-            let next = self.neighbor[c][exit];
+            let next = tf.nbr[exit];
             if next == NONE {
                 self.reenter(st, hits, t_exit);
             } else {
-                st.entry_face = self.neighbor_face[c][exit];
-                st.tet = next;
+                st.entry_face = (next & 3) as u8;
+                st.tet = next >> 2;
                 st.t = t_exit;
                 st.s = s_exit;
             }

@@ -1,0 +1,170 @@
+#!/usr/bin/env python3
+"""Write tetrahedral meshes with VTK itself (pip install vtk==9.7.2).
+
+    python3 make_vtk_meshes.py small DIR   # the small test files committed here
+    python3 make_vtk_meshes.py bench OUT.vtu [N]   # the Delaunay cube benchmark
+    python3 make_vtk_meshes.py time OUT.vtu SIZE  # time VTK's own renderer on it
+
+Every mesh is vtkDelaunay3D of random points in the unit cube (its eight
+corners included, so the hull is the cube), with the point scalar
+"density" = a smooth function of position.
+"""
+import math
+import sys
+import time
+
+import vtk
+
+
+def delaunay_cube(n, seed):
+    rng = vtk.vtkMinimalStandardRandomSequence()
+    rng.SetSeed(seed)
+    pts = vtk.vtkPoints()
+    pts.SetDataTypeToDouble()
+    for c in range(8):
+        pts.InsertNextPoint(c & 1, (c >> 1) & 1, (c >> 2) & 1)
+    for _ in range(n - 8):
+        p = []
+        for _ in range(3):
+            p.append(rng.GetValue())
+            rng.Next()
+        pts.InsertNextPoint(*p)
+    poly = vtk.vtkPolyData()
+    poly.SetPoints(pts)
+    d = vtk.vtkDelaunay3D()
+    d.SetInputData(poly)
+    d.Update()
+    grid = d.GetOutput()
+    dens = vtk.vtkDoubleArray()
+    dens.SetName("density")
+    for i in range(grid.GetNumberOfPoints()):
+        x, y, z = grid.GetPoint(i)
+        r2 = (x - 0.5) ** 2 + (y - 0.5) ** 2 + (z - 0.5) ** 2
+        dens.InsertNextValue(math.exp(-4.0 * r2) * (0.75 + 0.25 * math.sin(9.0 * x) * math.cos(7.0 * y)))
+    grid.GetPointData().AddArray(dens)
+    grid.GetPointData().SetActiveScalars("density")
+    return grid
+
+
+def write_xml(grid, path, mode, compress, header64=True):
+    w = vtk.vtkXMLUnstructuredGridWriter()
+    w.SetInputData(grid)
+    w.SetFileName(path)
+    if mode == "ascii":
+        w.SetDataModeToAscii()
+    elif mode == "binary":
+        w.SetDataModeToBinary()
+    elif mode == "appended-raw":
+        w.SetDataModeToAppended()
+        w.EncodeAppendedDataOff()
+    elif mode == "appended-base64":
+        w.SetDataModeToAppended()
+        w.EncodeAppendedDataOn()
+    if compress:
+        w.SetCompressorTypeToZLib()
+    else:
+        w.SetCompressorTypeToNone()
+    if header64:
+        w.SetHeaderTypeToUInt64()
+    else:
+        w.SetHeaderTypeToUInt32()
+    assert w.Write() == 1, path
+
+
+def write_legacy(grid, path, binary):
+    w = vtk.vtkUnstructuredGridWriter()
+    w.SetInputData(grid)
+    w.SetFileName(path)
+    if binary:
+        w.SetFileTypeToBinary()
+    else:
+        w.SetFileTypeToASCII()
+    assert w.Write() == 1, path
+
+
+def small(out):
+    g = delaunay_cube(40, 7)
+    print("small mesh:", g.GetNumberOfPoints(), "points,", g.GetNumberOfCells(), "cells")
+    write_xml(g, f"{out}/vtk-ascii.vtu", "ascii", False)
+    write_xml(g, f"{out}/vtk-binary.vtu", "binary", False)
+    write_xml(g, f"{out}/vtk-binary-zlib.vtu", "binary", True, header64=False)
+    write_xml(g, f"{out}/vtk-appended-raw.vtu", "appended-raw", False)
+    write_xml(g, f"{out}/vtk-appended-raw-zlib.vtu", "appended-raw", True)
+    write_xml(g, f"{out}/vtk-appended-base64.vtu", "appended-base64", False, header64=False)
+    write_legacy(g, f"{out}/vtk-legacy-ascii.vtk", False)
+    write_legacy(g, f"{out}/vtk-legacy-binary.vtk", True)
+    # A hexahedral grid, which psi-render refuses.
+    img = vtk.vtkImageData()
+    img.SetDimensions(3, 3, 3)
+    a = vtk.vtkDoubleArray()
+    a.SetName("density")
+    for i in range(27):
+        a.InsertNextValue(i / 26.0)
+    img.GetPointData().AddArray(a)
+    conv = vtk.vtkAppendFilter()
+    conv.SetInputData(img)
+    conv.Update()
+    write_xml(conv.GetOutput(), f"{out}/vtk-hexahedra.vtu", "ascii", False)
+
+
+def bench(path, n):
+    g = delaunay_cube(n, 1)
+    print(path, g.GetNumberOfPoints(), "points,", g.GetNumberOfCells(), "tetrahedra")
+    write_xml(g, path, "appended-raw", True)
+
+
+def time_vtk(path, size, frames=5):
+    r = vtk.vtkXMLUnstructuredGridReader()
+    r.SetFileName(path)
+    r.Update()
+    grid = r.GetOutput()
+    grid.GetPointData().SetActiveScalars("density")
+    color = vtk.vtkColorTransferFunction()
+    opac = vtk.vtkPiecewiseFunction()
+    for s, rgb, a in [(0.0, (0, 0, 0), 0.0), (0.35, (0.1, 0.3, 1.0), 1.0), (0.6, (1.0, 0.6, 0.1), 3.0), (0.8, (1, 1, 0.9), 6.0)]:
+        color.AddRGBPoint(s, *rgb)
+        opac.AddPoint(s, a)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opac)
+    prop.SetScalarOpacityUnitDistance(1.0)
+    mapper = vtk.vtkUnstructuredGridVolumeRayCastMapper()
+    mapper.SetInputData(grid)
+    mapper.SetRayIntegrator(vtk.vtkUnstructuredGridPartialPreIntegration())
+    mapper.SetNumberOfThreads(2)
+    vol = vtk.vtkVolume()
+    vol.SetMapper(mapper)
+    vol.SetProperty(prop)
+    ren = vtk.vtkRenderer()
+    ren.AddVolume(vol)
+    cam = ren.GetActiveCamera()
+    cam.SetPosition(2.2, 1.9, 2.6)
+    cam.SetFocalPoint(0.5, 0.5, 0.5)
+    cam.SetViewUp(0, 0, 1)
+    cam.SetViewAngle(30)
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.AddRenderer(ren)
+    win.SetSize(size, size)
+    win.Render()
+    times = []
+    for _ in range(frames):
+        cam.Azimuth(0.01)
+        t = time.perf_counter()
+        win.Render()
+        times.append(time.perf_counter() - t)
+    print(f"VTK {vtk.vtkVersion.GetVTKVersion()} vtkUnstructuredGridVolumeRayCastMapper + PartialPreIntegration, "
+          f"{grid.GetNumberOfCells()} tets, {size}x{size}, 2 threads: best {min(times):.3f} s, median {sorted(times)[len(times)//2]:.3f} s per frame")
+
+
+if __name__ == "__main__":
+    cmd = sys.argv[1]
+    if cmd == "small":
+        small(sys.argv[2])
+    elif cmd == "bench":
+        bench(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 2700)
+    elif cmd == "time":
+        time_vtk(sys.argv[2], int(sys.argv[3]))
+    elif cmd == "count":
+        for n in range(int(sys.argv[2]), int(sys.argv[3])):
+            print(n, delaunay_cube(n, 1).GetNumberOfCells(), flush=True)
