@@ -8,6 +8,7 @@ use crate::traverse::Scene;
 use crate::{generate, image, integrate, reference, Error};
 use clap::{Parser, Subcommand};
 use psi_lookup::PsiTable;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Unstructured tetrahedral volume rendering with partial pre-integration.
@@ -109,7 +110,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     ib.height
                 ))
             })?;
-            println!("max difference: {:.0}/255", d * 255.0);
+            let _ = writeln!(std::io::stdout(), "max difference: {:.0}/255", d * 255.0);
             Ok(())
         }
     }
@@ -281,6 +282,9 @@ fn print_stats(
     h: usize,
     bfaces: usize,
 ) {
+    let mut out = std::io::stdout().lock();
+    // A closed stdout (e.g. `| head`) is not an error of the render.
+    macro_rules! say { ($($a:tt)*) => { let _ = writeln!(out, $($a)*); } }
     let mode = match args.reference {
         Some(r) => format!("reference ray marching, {r} samples/unit"),
         None => format!(
@@ -288,14 +292,14 @@ fn print_stats(
             psi_lookup::Kernel::active().name()
         ),
     };
-    println!(
+    say!(
         "rendered {w}x{h} ({} rays) of {} tetrahedra ({bfaces} boundary faces) in {:.4} s on {} threads [{mode}]",
         s.rays,
         s.tets,
         s.wall.as_secs_f64(),
         s.threads
     );
-    println!(
+    say!(
         "rays/s: {:.3e}   tetrahedra/s: {:.3e}   cell segments: {} ({:.3e}/s)",
         s.rays_per_sec(),
         s.tets_per_sec(),
@@ -304,7 +308,7 @@ fn print_stats(
     );
     if args.reference.is_none() {
         let total = s.traversal_secs + s.integration_secs;
-        println!(
+        say!(
             "time split (thread time): traversal {:.1}%, integration {:.1}% ({} segments integrated); camera setup {:.1} ms; mesh load {:.1} ms",
             100.0 * s.traversal_secs / total.max(1e-30),
             100.0 * s.integration_secs / total.max(1e-30),
@@ -313,7 +317,7 @@ fn print_stats(
             load.as_secs_f64() * 1e3
         );
     }
-    println!("wrote {}", args.output.display());
+    say!("wrote {}", args.output.display());
 }
 
 fn generate_cmd(args: GenerateArgs) -> Result<(), Error> {
@@ -342,7 +346,8 @@ fn generate_cmd(args: GenerateArgs) -> Result<(), Error> {
     };
     let mesh = generate::generate(&args.name, args.resolution)?;
     mesh::write(&mesh, Path::new(&args.output), encoding)?;
-    println!(
+    let _ = writeln!(
+        std::io::stdout(),
         "wrote {} ({} points, {} tetrahedra, scalar \"{}\")",
         args.output.display(),
         mesh.points.len(),

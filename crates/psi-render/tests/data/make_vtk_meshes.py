@@ -162,7 +162,7 @@ if __name__ == "__main__":
     if cmd == "small":
         small(sys.argv[2])
     elif cmd == "bench":
-        bench(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 2700)
+        bench(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 2720)
     elif cmd == "time":
         time_vtk(sys.argv[2], int(sys.argv[3]))
     elif cmd == "count":
