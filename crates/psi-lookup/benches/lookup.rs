@@ -37,7 +37,7 @@ struct Data {
 impl Data {
     fn new(n: usize) -> Data {
         let mut rng = Rng(0x1234_5678_9abc_def1);
-        let mut inputs = vec![Vec::with_capacity(n); 9];
+        let mut inputs: Vec<Vec<f32>> = (0..9).map(|_| Vec::with_capacity(n)).collect();
         for _ in 0..n {
             let len = 0.001 + 0.099 * rng.unit();
             inputs[0].push(len);

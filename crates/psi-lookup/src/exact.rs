@@ -136,13 +136,14 @@ mod tests {
         assert!(psi(1.0, f64::NAN).is_nan());
         assert_eq!(psi(f64::INFINITY, 0.0), 0.0);
         assert_eq!(psi(0.0, f64::INFINITY), 0.0);
-        for x in [1e-300, 1e-12, 1e-3, 0.5, 1.0, 7.0, 1e5, 1e300] {
+        for x in [1e-300f64, 1e-12, 1e-3, 0.5, 1.0, 7.0, 1e5, 1e300] {
             let want = -(-x).exp_m1() / x;
             assert!((psi(x, x) - want).abs() <= 1e-15 * want, "x={x}");
         }
-        // Ψ(0, b) = (1 − e^(−b/2)... no closed elementary form; Ψ(a, 0) = √(π/2a)·erf(√(a/2)).
+        // Ψ(a, 0) = √(π/2a)·erf(√(a/2)).
         for a in [1e-8, 0.1, 1.0, 10.0, 1e4, 1e12] {
-            let want = (std::f64::consts::PI / (2.0 * a)).sqrt() * (a / 2.0f64).sqrt().erf();
+            let want = (std::f64::consts::PI / (2.0 * a)).sqrt()
+                * RealErrorFunctions::erf((a / 2.0f64).sqrt());
             let got = psi(a, 0.0);
             assert!(
                 (got - want).abs() <= 1e-13 * want,

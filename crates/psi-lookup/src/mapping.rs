@@ -123,11 +123,14 @@ impl AxisMapping {
     }
 
     pub(crate) fn kind(&self) -> PowerKind {
-        match self.power {
-            p if p == 1.0 => PowerKind::One,
-            p if p == 0.5 => PowerKind::Half,
-            p if p == 0.25 => PowerKind::Quarter,
-            _ => PowerKind::General,
+        if self.power == 1.0 {
+            PowerKind::One
+        } else if self.power == 0.5 {
+            PowerKind::Half
+        } else if self.power == 0.25 {
+            PowerKind::Quarter
+        } else {
+            PowerKind::General
         }
     }
 

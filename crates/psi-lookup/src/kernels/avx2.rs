@@ -16,48 +16,74 @@ use crate::mapping::PowerKind;
 
 const LANES: usize = 8;
 
-/// Cell index and fraction on one axis for sanitised depths (x ≥ 0, no NaN).
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn cell(ax: &Axis, x: __m256) -> (__m256i, __m256) {
-    let one = _mm256_set1_ps(1.0);
-    let z = _mm256_fmadd_ps(x, _mm256_set1_ps(ax.inv_scale), one);
-    let r = match ax.kind {
-        PowerKind::One => _mm256_div_ps(one, z),
-        PowerKind::Half => _mm256_div_ps(one, _mm256_sqrt_ps(z)),
-        // P = ¼ (and, never reached, General: the dispatcher sends it to scalar).
-        _ => _mm256_div_ps(one, _mm256_sqrt_ps(_mm256_sqrt_ps(z))),
-    };
-    let g = _mm256_sub_ps(one, r);
-    let last = _mm256_set1_ps(ax.last);
-    let t = _mm256_min_ps(
-        _mm256_max_ps(_mm256_mul_ps(g, last), _mm256_setzero_ps()),
-        last,
-    );
-    let i = _mm256_min_epi32(
-        _mm256_cvttps_epi32(t),
-        _mm256_set1_epi32(ax.cells as i32 - 1),
-    );
-    (i, _mm256_sub_ps(t, _mm256_cvtepi32_ps(i)))
+/// The lower node of the cell (as a float, exact) and the fraction within
+/// it, on one axis, for sanitised depths (x ≥ 0, no NaN). Exact `sqrt` and
+/// division: AVX2's 12-bit `rsqrt` would need two Newton steps.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA (checked by the dispatcher).
+#[inline(always)]
+unsafe fn cell(ax: &Axis, x: __m256) -> (__m256, __m256) {
+    // SAFETY: the caller guarantees AVX2 and FMA.
+    unsafe {
+        let one = _mm256_set1_ps(1.0);
+        let z = _mm256_fmadd_ps(x, _mm256_set1_ps(ax.inv_scale), one);
+        let r = match ax.kind {
+            PowerKind::One => _mm256_div_ps(one, z),
+            PowerKind::Half => _mm256_div_ps(one, _mm256_sqrt_ps(z)),
+            // P = ¼ (General never reaches a SIMD kernel: the dispatcher sends it to scalar).
+            _ => _mm256_div_ps(one, _mm256_sqrt_ps(_mm256_sqrt_ps(z))),
+        };
+        let last = _mm256_set1_ps(ax.last);
+        let t = _mm256_min_ps(
+            _mm256_max_ps(
+                _mm256_mul_ps(_mm256_sub_ps(one, r), last),
+                _mm256_setzero_ps(),
+            ),
+            last,
+        );
+        // floor(t), at most n − 2 so that the cell's far corner exists.
+        let node = _mm256_min_ps(
+            _mm256_round_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t),
+            _mm256_set1_ps(ax.last - 1.0),
+        );
+        (node, _mm256_sub_ps(t, node))
+    }
 }
 
-/// Bilinear Ψ for sanitised depths.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn lookup(view: &View<'_>, a: __m256, b: __m256) -> __m256 {
+/// Bilinear Ψ for sanitised depths, from the table's cell quads.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA (checked by the dispatcher).
+#[inline(always)]
+unsafe fn lookup(view: &View<'_>, a: __m256, b: __m256) -> __m256 {
+    // SAFETY: the caller guarantees AVX2 and FMA; memory accesses as noted.
     unsafe {
         let (i, fx) = cell(&view.back, a);
         let (j, fy) = cell(&view.front, b);
-        let w = _mm256_set1_epi32(view.width as i32);
-        let k0 = _mm256_add_epi32(_mm256_mullo_epi32(j, w), i);
-        let k1 = _mm256_add_epi32(k0, w);
-        let p = view.values.as_ptr();
-        // SAFETY: i ≤ width − 2 and j ≤ height − 2 by construction in `cell`, so
-        // k0 + 1 + width ≤ width·height − 1: every index is inside `values`.
-        let v00 = _mm256_i32gather_ps::<4>(p, k0);
-        let v10 = _mm256_i32gather_ps::<4>(p.add(1), k0);
-        let v01 = _mm256_i32gather_ps::<4>(p, k1);
-        let v11 = _mm256_i32gather_ps::<4>(p.add(1), k1);
+        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
+        let k = _mm256_cvtps_epi32(_mm256_fmadd_ps(j, _mm256_set1_ps(view.back.last), i));
+        let mut idx = [0u32; LANES];
+        _mm256_storeu_si256(idx.as_mut_ptr().cast(), k);
+        let q = view.quads.as_ptr();
+        // 0 ≤ i ≤ width − 2 and 0 ≤ j ≤ height − 2 by construction in `cell`,
+        // so k ≤ (width − 1)(height − 1) − 1, the last cell of `quads`; each
+        // cell is a [f32; 4], 16 readable bytes.
+        let load = |l: usize| _mm_loadu_ps((*q.add(idx[l] as usize)).as_ptr());
+        // Z_m holds lanes m and 4 + m; two rounds of unpacks leave the corners
+        // v00, v10, v01, v11 in lane order (see avx512.rs).
+        let z = |m: usize| _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(m)), load(4 + m));
+        let (z0, z1, z2, z3) = (z(0), z(1), z(2), z(3));
+        let t0 = _mm256_unpacklo_ps(z0, z1);
+        let t1 = _mm256_unpackhi_ps(z0, z1);
+        let t2 = _mm256_unpacklo_ps(z2, z3);
+        let t3 = _mm256_unpackhi_ps(z2, z3);
+        let pd = _mm256_castps_pd;
+        let ps = _mm256_castpd_ps;
+        let v00 = ps(_mm256_unpacklo_pd(pd(t0), pd(t2)));
+        let v10 = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
+        let v01 = ps(_mm256_unpacklo_pd(pd(t1), pd(t3)));
+        let v11 = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
         let lo = _mm256_fmadd_ps(fx, _mm256_sub_ps(v10, v00), v00);
         let hi = _mm256_fmadd_ps(fx, _mm256_sub_ps(v11, v01), v01);
         _mm256_fmadd_ps(fy, _mm256_sub_ps(hi, lo), lo)
@@ -65,50 +91,54 @@ fn lookup(view: &View<'_>, a: __m256, b: __m256) -> __m256 {
 }
 
 /// e^x for x ≤ 0 (and −∞): Cephes `expf` range reduction and polynomial.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-pub(super) fn exp(x: __m256) -> __m256 {
-    let min = _mm256_set1_ps(-87.336_55); // ln(f32::MIN_POSITIVE)
-    let under = _mm256_cmp_ps::<_CMP_LT_OQ>(x, min);
-    let x = _mm256_max_ps(x, min);
-    let n = _mm256_round_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(_mm256_mul_ps(
-        x,
-        _mm256_set1_ps(core::f32::consts::LOG2_E),
-    ));
-    let r = _mm256_fnmadd_ps(n, _mm256_set1_ps(0.693_359_375), x);
-    let r = _mm256_fnmadd_ps(n, _mm256_set1_ps(-2.121_944_4e-4), r);
-    let mut y = _mm256_set1_ps(1.987_569_1e-4);
-    for c in [
-        1.398_199_9e-3,
-        8.333_452e-3,
-        4.166_579_6e-2,
-        1.666_666_5e-1,
-        5.000_000_1e-1,
-    ] {
-        y = _mm256_fmadd_ps(y, r, _mm256_set1_ps(c));
+#[inline(always)]
+pub(super) unsafe fn exp(x: __m256) -> __m256 {
+    // SAFETY: only called from the entry points below, whose
+    // #[target_feature] the dispatcher checked at run time.
+    unsafe {
+        let min = _mm256_set1_ps(-87.336_55); // ln(f32::MIN_POSITIVE)
+        let under = _mm256_cmp_ps::<_CMP_LT_OQ>(x, min);
+        let x = _mm256_max_ps(x, min);
+        let n = _mm256_round_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
+            _mm256_mul_ps(x, _mm256_set1_ps(core::f32::consts::LOG2_E)),
+        );
+        let r = _mm256_fnmadd_ps(n, _mm256_set1_ps(0.693_359_375), x);
+        let r = _mm256_fnmadd_ps(n, _mm256_set1_ps(-2.121_944_4e-4), r);
+        let mut y = _mm256_set1_ps(1.987_569_1e-4);
+        for c in [
+            1.398_199_9e-3,
+            8.333_452e-3,
+            4.166_579_6e-2,
+            1.666_666_5e-1,
+            5.000_000_1e-1,
+        ] {
+            y = _mm256_fmadd_ps(y, r, _mm256_set1_ps(c));
+        }
+        let r2 = _mm256_mul_ps(r, r);
+        y = _mm256_fmadd_ps(y, r2, _mm256_add_ps(r, _mm256_set1_ps(1.0)));
+        let pow2 = _mm256_slli_epi32::<23>(_mm256_add_epi32(
+            _mm256_cvtps_epi32(n),
+            _mm256_set1_epi32(127),
+        ));
+        let out = _mm256_mul_ps(y, _mm256_castsi256_ps(pow2));
+        _mm256_andnot_ps(under, out)
     }
-    let r2 = _mm256_mul_ps(r, r);
-    y = _mm256_fmadd_ps(y, r2, _mm256_add_ps(r, _mm256_set1_ps(1.0)));
-    let pow2 = _mm256_slli_epi32::<23>(_mm256_add_epi32(
-        _mm256_cvtps_epi32(n),
-        _mm256_set1_epi32(127),
-    ));
-    let out = _mm256_mul_ps(y, _mm256_castsi256_ps(pow2));
-    _mm256_andnot_ps(under, out)
 }
 
 /// (NaN mask, sanitised a, sanitised b).
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn sanitize(a: __m256, b: __m256) -> (__m256, __m256, __m256) {
-    let nan = _mm256_cmp_ps::<_CMP_UNORD_Q>(a, b);
-    let zero = _mm256_setzero_ps();
-    // maxps returns its second operand when the first is NaN: NaN → 0, −0 → +0.
-    (nan, _mm256_max_ps(a, zero), _mm256_max_ps(b, zero))
+#[inline(always)]
+unsafe fn sanitize(a: __m256, b: __m256) -> (__m256, __m256, __m256) {
+    // SAFETY: only called from the entry points below, whose
+    // #[target_feature] the dispatcher checked at run time.
+    unsafe {
+        let nan = _mm256_cmp_ps::<_CMP_UNORD_Q>(a, b);
+        let zero = _mm256_setzero_ps();
+        // maxps returns its second operand when the first is NaN: NaN → 0, −0 → +0.
+        (nan, _mm256_max_ps(a, zero), _mm256_max_ps(b, zero))
+    }
 }
 
-#[inline]
-#[target_feature(enable = "avx2,fma")]
+#[inline(always)]
 unsafe fn psi8(view: &View<'_>, a: *const f32, b: *const f32, out: *mut f32) {
     unsafe {
         let (nan, a, b) = sanitize(_mm256_loadu_ps(a), _mm256_loadu_ps(b));
@@ -157,8 +187,7 @@ struct Lanes {
     transmittance: *mut f32,
 }
 
-#[inline]
-#[target_feature(enable = "avx2,fma")]
+#[inline(always)]
 unsafe fn segment8(view: &View<'_>, p: &Lanes) {
     unsafe {
         let len = _mm256_loadu_ps(p.length);
@@ -246,8 +275,8 @@ pub(super) unsafe fn integrate_batch(
                 transmittance: o3.as_mut_ptr(),
             };
             segment8(view, &p);
-            for c in 0..3 {
-                out.color[c][k..].copy_from_slice(&outp[c][..m]);
+            for (dst, src) in out.color.iter_mut().zip(&outp) {
+                dst[k..].copy_from_slice(&src[..m]);
             }
             out.transmittance[k..].copy_from_slice(&outp[3][..m]);
         }
