@@ -3,7 +3,7 @@
 
     python3 make_vtk_meshes.py small DIR   # the small test files committed here
     python3 make_vtk_meshes.py bench OUT.vtu [N]   # the Delaunay cube benchmark
-    python3 make_vtk_meshes.py time OUT.vtu SIZE  # time VTK's own renderer on it
+    python3 make_vtk_meshes.py time MESH.vtu SIZE [OUT.png]  # time VTK's own renderer on it
 
 Every mesh is vtkDelaunay3D of random points in the unit cube (its eight
 corners included, so the hull is the cube), with the point scalar
@@ -113,7 +113,7 @@ def bench(path, n):
     write_xml(g, path, "appended-raw", True)
 
 
-def time_vtk(path, size, frames=5):
+def time_vtk(path, size, frames=5, png=None):
     r = vtk.vtkXMLUnstructuredGridReader()
     r.SetFileName(path)
     r.Update()
@@ -153,6 +153,14 @@ def time_vtk(path, size, frames=5):
         t = time.perf_counter()
         win.Render()
         times.append(time.perf_counter() - t)
+    if png:
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(win)
+        grab.Update()
+        w = vtk.vtkPNGWriter()
+        w.SetFileName(png)
+        w.SetInputConnection(grab.GetOutputPort())
+        w.Write()
     print(f"VTK {vtk.vtkVersion.GetVTKVersion()} vtkUnstructuredGridVolumeRayCastMapper + PartialPreIntegration, "
           f"{grid.GetNumberOfCells()} tets, {size}x{size}, 2 threads: best {min(times):.3f} s, median {sorted(times)[len(times)//2]:.3f} s per frame")
 
@@ -164,7 +172,7 @@ if __name__ == "__main__":
     elif cmd == "bench":
         bench(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 2720)
     elif cmd == "time":
-        time_vtk(sys.argv[2], int(sys.argv[3]))
+        time_vtk(sys.argv[2], int(sys.argv[3]), png=sys.argv[4] if len(sys.argv) > 4 else None)
     elif cmd == "count":
         for n in range(int(sys.argv[2]), int(sys.argv[3])):
             print(n, delaunay_cube(n, 1).GetNumberOfCells(), flush=True)
