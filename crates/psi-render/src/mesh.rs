@@ -233,7 +233,7 @@ fn extract(vtk: Vtk, scalar: &str) -> Result<Parts, String> {
             Piece::Loaded(_) => return Err("nested data sets are not supported".into()),
         };
         let np = piece.points.len() / 3;
-        if piece.points.len() % 3 != 0 {
+        if !piece.points.len().is_multiple_of(3) {
             return Err(format!(
                 "the points array has {} numbers, not a multiple of 3",
                 piece.points.len()
@@ -404,7 +404,7 @@ fn find_scalar(data: &vtkio::model::Attributes, name: &str, np: usize) -> Result
 
 fn scalar_values(data: &IOBuffer, name: &str, np: usize) -> Result<Vec<f64>, String> {
     if data.len() != np {
-        if np > 0 && data.len() % np == 0 {
+        if np > 0 && data.len().is_multiple_of(np) {
             return Err(format!(
                 "point array \"{name}\" has {} components; psi-render needs a one-component scalar",
                 data.len() / np
