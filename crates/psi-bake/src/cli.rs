@@ -295,9 +295,7 @@ fn run_bake(args: &BakeArgs) -> Result<(), Failure> {
         // rename in either case.
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
+    let pool = crate::thread_pool(args.threads.unwrap_or(0))
         .map_err(|e| Failure::new(format!("--threads: {e}")))?;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let bar = indicatif::ProgressBar::new(config.height as u64);

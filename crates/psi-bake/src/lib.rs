@@ -30,3 +30,11 @@ pub enum BakeError {
     #[error(transparent)]
     Table(#[from] psi_lookup::TableError),
 }
+
+pub use rayon::ThreadPool;
+
+/// A rayon pool of `threads` workers (0: one per core), the pool `psi-bake`
+/// bakes in; exposed so tests can check that the output does not depend on it.
+pub fn thread_pool(threads: usize) -> Result<ThreadPool, rayon::ThreadPoolBuildError> {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build()
+}
