@@ -1,0 +1,1127 @@
+//! The two table file formats: round trips, the byte layout of `.psit` v1 as
+//! `docs/table-format.md` specifies it, every refusal with its exact
+//! [`TableError`] variant, and bytes that must never panic the reader.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use psi_lookup::format::{self, psit, Format, EXR_MAGIC, FORMAT_VERSION};
+use psi_lookup::mapping::MappingError;
+use psi_lookup::{AxisMapping, Precision, PsiTable, TableError, TableMeta, MAX_ENTRIES, MAX_SIDE};
+
+/// Fixed seed of the mutation loop, so a failure reproduces.
+const SEED: u64 = 0x7ab1_e5ee_d000_2026;
+/// Single-byte mutations tried per format.
+const MUTATIONS: usize = 2_000;
+
+/// SplitMix64: a tiny seeded generator.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+fn mapping(text: &str) -> AxisMapping {
+    text.parse().unwrap()
+}
+
+/// Every kind the lookup specialises on (P = 1, ½, ¼, general), with and
+/// without a scale.
+const MAPPINGS: [&str; 6] = [
+    "power:1",
+    "power:0.5",
+    "power:0.25",
+    "power:0.37",
+    "power:0.25,scale=2",
+    "power:0.5,scale=0.125",
+];
+
+/// A table with entries in [0, 1] that are not representable in f16 (so the
+/// f16 round trip has something to round), plus exact 0 and 1.
+fn table(w: usize, h: usize, back: &str, front: &str, precision: Precision) -> PsiTable {
+    let mut values: Vec<f32> = (0..w * h)
+        .map(|k| {
+            let (i, j) = ((k % w) as f32, (k / w) as f32);
+            1.0 / (1.0 + 0.313 * i + 0.771 * j * j)
+        })
+        .collect();
+    values[0] = 1.0;
+    values[w * h - 1] = 0.0;
+    let meta = TableMeta {
+        width: w,
+        height: h,
+        mapping_back: mapping(back),
+        mapping_front: mapping(front),
+        precision,
+        tolerance: 1e-13,
+        max_error_estimate: 3.25e-15,
+        generator: "formats test".into(),
+    };
+    PsiTable::new(meta, values).unwrap()
+}
+
+fn small(precision: Precision) -> PsiTable {
+    table(5, 3, "power:0.25,scale=2", "power:0.5,scale=3", precision)
+}
+
+fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
+    PsiTable::from_bytes(bytes)
+}
+
+fn err(bytes: &[u8]) -> TableError {
+    match decode(bytes) {
+        Ok(t) => panic!("decoded a {}×{} table", t.width(), t.height()),
+        Err(e) => e,
+    }
+}
+
+fn find(haystack: &[u8], needle: &[u8]) -> usize {
+    haystack
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .unwrap_or_else(|| panic!("{:?} not found", String::from_utf8_lossy(needle)))
+}
+
+// ---------------------------------------------------------------- .psit bytes
+
+fn u32_at(b: &[u8], off: usize) -> u32 {
+    u32::from_le_bytes(b[off..off + 4].try_into().unwrap())
+}
+fn u64_at(b: &[u8], off: usize) -> u64 {
+    u64::from_le_bytes(b[off..off + 8].try_into().unwrap())
+}
+fn f64_at(b: &[u8], off: usize) -> f64 {
+    f64::from_le_bytes(b[off..off + 8].try_into().unwrap())
+}
+fn set_u32(b: &mut [u8], off: usize, v: u32) {
+    b[off..off + 4].copy_from_slice(&v.to_le_bytes());
+}
+fn set_u64(b: &mut [u8], off: usize, v: u64) {
+    b[off..off + 8].copy_from_slice(&v.to_le_bytes());
+}
+fn set_f64(b: &mut [u8], off: usize, v: f64) {
+    b[off..off + 8].copy_from_slice(&v.to_le_bytes());
+}
+/// Recompute the header CRC (bytes 124..128 = CRC-32 of bytes 0..124).
+fn fix_header_crc(b: &mut [u8]) {
+    let crc = crc32fast::hash(&b[..124]);
+    set_u32(b, 124, crc);
+}
+/// Recompute the payload CRC (bytes 28..32), then the header CRC.
+fn fix_crcs(b: &mut [u8]) {
+    let crc = crc32fast::hash(&b[psit::HEADER_BYTES..]);
+    set_u32(b, 28, crc);
+    fix_header_crc(b);
+}
+/// `.psit` bytes with one header field changed and both CRCs valid, so that
+/// the reader gets past the checksums to the check under test.
+fn psit_with(table: &PsiTable, edit: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
+    let mut b = psit::encode(table);
+    edit(&mut b);
+    fix_crcs(&mut b);
+    b
+}
+
+fn assert_same(a: &PsiTable, b: &PsiTable) {
+    assert_eq!(a.meta(), b.meta());
+    assert_eq!(a.values().len(), b.values().len());
+    for (k, (x, y)) in a.values().iter().zip(b.values()).enumerate() {
+        assert_eq!(x.to_bits(), y.to_bits(), "entry {k}: {x} vs {y}");
+    }
+}
+
+/// What a file of this precision gives back for `t`: entries rounded.
+fn rounded(t: &PsiTable) -> Vec<f32> {
+    let p = t.meta().precision;
+    t.values().iter().map(|&v| p.round(v)).collect()
+}
+
+// ------------------------------------------------------------------ round trips
+
+#[test]
+fn round_trips_both_formats_both_precisions_every_mapping() {
+    let mut formats = vec![Format::Psit];
+    if cfg!(feature = "exr") {
+        formats.push(Format::Exr);
+    }
+    let shapes = [(2, 2), (5, 3), (3, 7), (16, 16), (33, 2)];
+    for format in formats {
+        for precision in [Precision::F32, Precision::F16] {
+            for (k, &(w, h)) in shapes.iter().enumerate() {
+                for (m, back) in MAPPINGS.iter().enumerate() {
+                    let front = MAPPINGS[(m + k + 1) % MAPPINGS.len()];
+                    let t = table(w, h, back, front, precision);
+                    let bytes = format::encode(&t, format).unwrap();
+                    assert_eq!(Format::sniff(&bytes), Some(format));
+                    let back_again = format::decode(&bytes).unwrap();
+                    let what = format!("{format:?} {precision} {w}×{h} {back} / {front}");
+                    assert_eq!(back_again.meta(), t.meta(), "{what}");
+                    let want = rounded(&t);
+                    for (i, (x, y)) in want.iter().zip(back_again.values()).enumerate() {
+                        assert_eq!(x.to_bits(), y.to_bits(), "{what}: entry {i}");
+                    }
+                    // Encoding is deterministic and a second trip is exact.
+                    assert_eq!(format::encode(&back_again, format).unwrap(), bytes);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn f16_rounds_to_half_precision() {
+    let t = small(Precision::F16);
+    let d = decode(&psit::encode(&t)).unwrap();
+    let mut changed = 0;
+    for (&orig, &got) in t.values().iter().zip(d.values()) {
+        assert_eq!(got, half::f16::from_f32(orig).to_f32());
+        assert!((got - orig).abs() <= orig * 2f32.powi(-11));
+        changed += usize::from(got != orig);
+    }
+    assert!(changed > 0, "the test table should have entries f16 rounds");
+}
+
+#[test]
+fn generator_is_truncated_to_28_bytes_on_a_char_boundary() {
+    let mut meta = small(Precision::F32).meta().clone();
+    // 27 ASCII bytes and a 2-byte character: the character does not fit.
+    meta.generator = format!("{}é", "g".repeat(27));
+    let t = PsiTable::new(meta, small(Precision::F32).values().to_vec()).unwrap();
+    let d = decode(&psit::encode(&t)).unwrap();
+    assert_eq!(d.meta().generator, "g".repeat(27));
+}
+
+// ---------------------------------------------------------- sniff, extensions
+
+#[test]
+fn sniff_tells_formats_by_content() {
+    let p = psit::encode(&small(Precision::F32));
+    assert_eq!(Format::sniff(&p), Some(Format::Psit));
+    assert_eq!(Format::sniff(&psit::MAGIC), Some(Format::Psit));
+    assert_eq!(Format::sniff(&EXR_MAGIC), Some(Format::Exr));
+    assert_eq!(Format::sniff(&[]), None);
+    assert_eq!(Format::sniff(&psit::MAGIC[..7]), None);
+    assert_eq!(Format::sniff(&EXR_MAGIC[..3]), None);
+    // The PNG signature shares the first byte with .psit.
+    assert_eq!(Format::sniff(b"\x89PNG\r\n\x1a\n"), None);
+    assert_eq!(Format::sniff(b"junk junk junk"), None);
+    assert_eq!(psit::MAGIC, *b"\x89PSI\r\n\x1a\n");
+}
+
+#[test]
+fn extensions_choose_the_format() {
+    use std::path::Path;
+    assert_eq!(
+        Format::from_extension(Path::new("a.psit")),
+        Some(Format::Psit)
+    );
+    assert_eq!(
+        Format::from_extension(Path::new("a.PSIT")),
+        Some(Format::Psit)
+    );
+    assert_eq!(
+        Format::from_extension(Path::new("d/a.Exr")),
+        Some(Format::Exr)
+    );
+    assert_eq!(Format::from_extension(Path::new("a.txt")), None);
+    assert_eq!(Format::from_extension(Path::new("psit")), None);
+    assert_eq!(Format::from_extension(Path::new("a.psit.tmp")), None);
+}
+
+// ------------------------------------------------------------ .psit layout
+
+/// Every field at the offset docs/table-format.md gives.
+#[test]
+fn psit_header_layout_is_as_documented() {
+    let t = table(
+        5,
+        3,
+        "power:0.25,scale=2",
+        "power:0.5,scale=3",
+        Precision::F32,
+    );
+    let b = psit::encode(&t);
+    assert_eq!(psit::HEADER_BYTES, 128);
+    assert_eq!(b.len(), 128 + 5 * 3 * 4);
+    assert_eq!(b[0..8], [0x89, 0x50, 0x53, 0x49, 0x0d, 0x0a, 0x1a, 0x0a]);
+    assert_eq!(u32_at(&b, 8), 1);
+    assert_eq!(FORMAT_VERSION, 1);
+    assert_eq!(u32_at(&b, 12), 128);
+    assert_eq!(u32_at(&b, 16), 5);
+    assert_eq!(u32_at(&b, 20), 3);
+    assert_eq!(u32_at(&b, 24), 32);
+    assert_eq!(u32_at(&b, 28), crc32fast::hash(&b[128..]));
+    assert_eq!(u32_at(&b, 32), 1);
+    assert_eq!(u32_at(&b, 36), 1);
+    assert_eq!(f64_at(&b, 40), 0.25);
+    assert_eq!(f64_at(&b, 48), 2.0);
+    assert_eq!(f64_at(&b, 56), 0.5);
+    assert_eq!(f64_at(&b, 64), 3.0);
+    assert_eq!(f64_at(&b, 72), 1e-13);
+    assert_eq!(f64_at(&b, 80), 3.25e-15);
+    assert_eq!(u64_at(&b, 88), 5 * 3 * 4);
+    assert_eq!(&b[96..96 + 12], b"formats test");
+    assert!(b[96 + 12..124].iter().all(|&c| c == 0));
+    assert_eq!(u32_at(&b, 124), crc32fast::hash(&b[..124]));
+    // Payload: row j (front node j) after row j − 1, column i = back node i.
+    for j in 0..3 {
+        for i in 0..5 {
+            let off = 128 + (j * 5 + i) * 4;
+            let v = f32::from_le_bytes(b[off..off + 4].try_into().unwrap());
+            assert_eq!(Some(v), t.node(i, j));
+        }
+    }
+    let h = psit::encode(&table(5, 3, "power:1", "power:1", Precision::F16));
+    assert_eq!(u32_at(&h, 24), 16);
+    assert_eq!(u64_at(&h, 88), 5 * 3 * 2);
+    assert_eq!(h.len(), 128 + 5 * 3 * 2);
+}
+
+/// The CRC is CRC-32/ISO-HDLC (zlib.crc32, PNG): check value 0xCBF43926.
+#[test]
+fn crc_variant_is_iso_hdlc() {
+    assert_eq!(crc32fast::hash(b"123456789"), 0xcbf4_3926);
+}
+
+// ------------------------------------------------------------ .psit refusals
+
+#[test]
+fn psit_wrong_magic_is_unknown_format() {
+    let mut b = psit::encode(&small(Precision::F32));
+    b[1] = b'Q';
+    assert!(matches!(err(&b), TableError::UnknownFormat));
+    assert!(matches!(err(&[]), TableError::UnknownFormat));
+    assert!(matches!(err(&b"\x89PSI"[..]), TableError::UnknownFormat));
+    assert!(matches!(err(&[0u8; 200]), TableError::UnknownFormat));
+    // psit::decode on its own says the same.
+    assert!(matches!(psit::decode(&b), Err(TableError::UnknownFormat)));
+}
+
+#[test]
+fn psit_unsupported_version() {
+    let t = small(Precision::F32);
+    for v in [0, 2, u32::MAX] {
+        let b = psit_with(&t, |b| set_u32(b, 8, v));
+        assert!(
+            matches!(err(&b), TableError::UnsupportedVersion(got) if got == v),
+            "{v}"
+        );
+    }
+}
+
+#[test]
+fn psit_truncated_header() {
+    let b = psit::encode(&small(Precision::F32));
+    for n in [8, 9, 100, 127] {
+        match err(&b[..n]) {
+            TableError::Truncated {
+                needed: 128,
+                actual,
+                ..
+            } => assert_eq!(actual, n as u64),
+            e => panic!("{n} bytes: {e:?}"),
+        }
+    }
+}
+
+#[test]
+fn psit_truncated_payload_and_trailing_bytes() {
+    let b = psit::encode(&small(Precision::F32));
+    let full = b.len() as u64;
+    for n in [128, 129, b.len() - 1] {
+        match err(&b[..n]) {
+            TableError::Truncated { needed, actual, .. } => {
+                assert_eq!((needed, actual), (full, n as u64));
+            }
+            e => panic!("{n} bytes: {e:?}"),
+        }
+    }
+    let mut long = b.clone();
+    long.extend_from_slice(&[0, 0, 0]);
+    assert!(matches!(err(&long), TableError::TrailingBytes(3)));
+}
+
+#[test]
+fn psit_bad_dimensions() {
+    let t = small(Precision::F32);
+    let side = MAX_SIDE as u32;
+    let over = (MAX_ENTRIES / MAX_SIDE + 1) as u32;
+    for (w, h) in [
+        (0, 3),
+        (5, 0),
+        (1, 3),
+        (5, 1),
+        (0, 0),
+        (side + 1, 3),
+        (5, side + 1),
+        (side, side),
+        (side, over),
+        (u32::MAX, u32::MAX),
+    ] {
+        let b = psit_with(&t, |b| {
+            set_u32(b, 16, w);
+            set_u32(b, 20, h);
+        });
+        match err(&b) {
+            TableError::BadDimensions { width, height } => {
+                assert_eq!((width, height), (u64::from(w), u64::from(h)));
+            }
+            e => panic!("{w}×{h}: {e:?}"),
+        }
+    }
+    // The limits themselves are fine as far as the header goes (the payload
+    // size then decides): MAX_SIDE × 2 with a matching payload size field.
+    let b = psit_with(&t, |b| {
+        set_u32(b, 16, side);
+        set_u32(b, 20, 2);
+        set_u64(b, 88, u64::from(side) * 2 * 4);
+    });
+    assert!(matches!(err(&b), TableError::Truncated { .. }));
+}
+
+#[test]
+fn psit_bad_header_fields() {
+    let t = small(Precision::F32);
+    let field = |b: &[u8]| match err(b) {
+        TableError::BadHeader { field, .. } => field,
+        e => panic!("{e:?}"),
+    };
+    for bits in [0, 8, 24, 64, 33] {
+        assert_eq!(
+            field(&psit_with(&t, |b| set_u32(b, 24, bits))),
+            "sample bits"
+        );
+    }
+    // Sample bits 16 with the f32 payload size: the size field disagrees.
+    assert_eq!(
+        field(&psit_with(&t, |b| set_u32(b, 24, 16))),
+        "payload size"
+    );
+    for size in [0, 5 * 3 * 4 - 1, 5 * 3 * 4 + 1, 5 * 3 * 2, u64::MAX] {
+        assert_eq!(
+            field(&psit_with(&t, |b| set_u64(b, 88, size))),
+            "payload size"
+        );
+    }
+    for hs in [0, 64, 127, 129, 256] {
+        assert_eq!(field(&psit_with(&t, |b| set_u32(b, 12, hs))), "header size");
+    }
+    for v in [f64::NAN, -1e-13, f64::INFINITY] {
+        assert_eq!(field(&psit_with(&t, |b| set_f64(b, 72, v))), "tolerance");
+        assert_eq!(
+            field(&psit_with(&t, |b| set_f64(b, 80, v))),
+            "largest error estimate"
+        );
+    }
+    assert_eq!(field(&psit_with(&t, |b| b[96] = 0xff)), "generator");
+}
+
+#[test]
+fn psit_header_checksum_mismatch() {
+    let t = small(Precision::F32);
+    for off in [12, 16, 33, 50, 100, 123, 124, 127] {
+        let mut b = psit::encode(&t);
+        b[off] ^= 0x10;
+        match err(&b) {
+            TableError::ChecksumMismatch {
+                what: "header",
+                stored,
+                computed,
+            } => assert_ne!(stored, computed),
+            e => panic!("byte {off}: {e:?}"),
+        }
+    }
+}
+
+#[test]
+fn psit_payload_checksum_mismatch() {
+    let t = small(Precision::F32);
+    let n = psit::encode(&t).len();
+    for off in [128, 129, 128 + (n - 128) / 2, n - 1] {
+        let mut b = psit::encode(&t);
+        b[off] ^= 0x01;
+        assert!(
+            matches!(
+                err(&b),
+                TableError::ChecksumMismatch {
+                    what: "payload",
+                    ..
+                }
+            ),
+            "byte {off}"
+        );
+    }
+    // A wrong payload CRC field with a valid header CRC.
+    let mut b = psit::encode(&t);
+    let stored = u32_at(&b, 28) ^ 1;
+    set_u32(&mut b, 28, stored);
+    fix_header_crc(&mut b);
+    assert!(matches!(
+        err(&b),
+        TableError::ChecksumMismatch { what: "payload", stored: s, .. } if s == stored
+    ));
+}
+
+#[test]
+fn psit_bad_entries_with_valid_checksums() {
+    let t = small(Precision::F32);
+    // (column, row) = (3, 1): entry 1·5 + 3 = 8.
+    let entry = 128 + 8 * 4;
+    for v in [f32::NAN, 1.5, -0.25, f32::INFINITY, 1.000_001] {
+        let b = psit_with(&t, |b| {
+            b[entry..entry + 4].copy_from_slice(&v.to_le_bytes())
+        });
+        match err(&b) {
+            TableError::BadEntry { column, row, value } => {
+                assert_eq!((column, row), (3, 1));
+                assert_eq!(value.to_bits(), v.to_bits());
+            }
+            e => panic!("{v}: {e:?}"),
+        }
+    }
+    // In an f16 payload.
+    let t = small(Precision::F16);
+    let entry = 128 + 8 * 2;
+    for v in [half::f16::NAN, half::f16::from_f32(1.5)] {
+        let b = psit_with(&t, |b| {
+            b[entry..entry + 2].copy_from_slice(&v.to_le_bytes())
+        });
+        assert!(
+            matches!(
+                err(&b),
+                TableError::BadEntry {
+                    column: 3,
+                    row: 1,
+                    ..
+                }
+            ),
+            "{v}"
+        );
+    }
+    // −0 is 0 and accepted.
+    let t = small(Precision::F32);
+    let b = psit_with(&t, |b| {
+        b[entry..entry + 4].copy_from_slice(&(-0.0f32).to_le_bytes());
+    });
+    decode(&b).unwrap();
+}
+
+#[test]
+fn psit_bad_mappings() {
+    let t = small(Precision::F32);
+    let mapping_err = |b: &[u8]| match err(b) {
+        TableError::Mapping(m) => m,
+        e => panic!("{e:?}"),
+    };
+    for (off, code) in [(32, 0), (32, 2), (36, 7), (36, u32::MAX)] {
+        let b = psit_with(&t, |b| set_u32(b, off, code));
+        assert_eq!(mapping_err(&b), MappingError::UnknownCode(code));
+    }
+    for (off, p) in [(40, 0.0), (40, 1.5), (56, -0.5), (56, 1.000_000_1)] {
+        let b = psit_with(&t, |b| set_f64(b, off, p));
+        assert_eq!(mapping_err(&b), MappingError::BadPower(p));
+    }
+    for off in [40, 56] {
+        let b = psit_with(&t, |b| set_f64(b, off, f64::NAN));
+        assert!(matches!(mapping_err(&b), MappingError::BadPower(p) if p.is_nan()));
+    }
+    for (off, s) in [(48, 0.0), (48, -1.0), (64, f64::INFINITY)] {
+        let b = psit_with(&t, |b| set_f64(b, off, s));
+        assert_eq!(mapping_err(&b), MappingError::BadScale(s));
+    }
+    // P = 1 exactly is the top of the range and fine.
+    let b = psit_with(&t, |b| set_f64(b, 40, 1.0));
+    assert_eq!(
+        decode(&b).unwrap().meta().mapping_back,
+        mapping("power:1,scale=2")
+    );
+}
+
+/// The order docs/table-format.md gives: length, magic, version, header CRC,
+/// header size, dimensions, sample bits, payload size, mappings, numbers;
+/// then payload length, payload CRC, entries.
+#[test]
+fn psit_checks_run_in_the_documented_order() {
+    let t = small(Precision::F32);
+    // Version before the header CRC.
+    let mut b = psit::encode(&t);
+    set_u32(&mut b, 8, 9);
+    assert!(matches!(err(&b), TableError::UnsupportedVersion(9)));
+    // Header CRC before dimensions.
+    let mut b = psit::encode(&t);
+    set_u32(&mut b, 16, 0);
+    assert!(matches!(
+        err(&b),
+        TableError::ChecksumMismatch { what: "header", .. }
+    ));
+    // Dimensions before sample bits.
+    let b = psit_with(&t, |b| {
+        set_u32(b, 16, 0);
+        set_u32(b, 24, 8);
+    });
+    assert!(matches!(err(&b), TableError::BadDimensions { .. }));
+    // Payload size before mappings.
+    let b = psit_with(&t, |b| {
+        set_u64(b, 88, 1);
+        set_u32(b, 32, 5);
+    });
+    assert!(matches!(
+        err(&b),
+        TableError::BadHeader {
+            field: "payload size",
+            ..
+        }
+    ));
+    // Mappings before the tolerance.
+    let b = psit_with(&t, |b| {
+        set_u32(b, 32, 5);
+        set_f64(b, 72, f64::NAN);
+    });
+    assert!(matches!(err(&b), TableError::Mapping(_)));
+    // A bad header wins over a short payload.
+    let b = psit_with(&t, |b| set_u32(b, 24, 8));
+    assert!(matches!(err(&b[..130]), TableError::BadHeader { .. }));
+    // Payload length before the payload CRC.
+    let mut b = psit::encode(&t);
+    b[130] ^= 1;
+    b.push(0);
+    assert!(matches!(err(&b), TableError::TrailingBytes(1)));
+    // Payload CRC before the entries.
+    let mut b = psit::encode(&t);
+    b[128..132].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert!(matches!(
+        err(&b),
+        TableError::ChecksumMismatch {
+            what: "payload",
+            ..
+        }
+    ));
+}
+
+// ------------------------------------------------------------ saving to files
+
+/// A scratch directory under the system temp dir, removed on drop.
+struct Scratch(std::path::PathBuf);
+impl Scratch {
+    fn new(tag: &str) -> Scratch {
+        let dir =
+            std::env::temp_dir().join(format!("psi-lookup-formats-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+    fn entries(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn save_and_load_files() {
+    let dir = Scratch::new("save");
+    let t = small(Precision::F32);
+    let mut names = vec!["t.psit", "T.PSIT"];
+    if cfg!(feature = "exr") {
+        names.extend(["t.exr", "T.EXR"]);
+    }
+    for name in &names {
+        let path = dir.0.join(name);
+        t.save(&path).unwrap();
+        assert_same(&PsiTable::load(&path).unwrap(), &t);
+        // Saving again replaces the file.
+        t.save(&path).unwrap();
+    }
+    let mut want: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(dir.entries(), want);
+
+    // Unknown extension: refused before anything is written.
+    let e = t.save(dir.0.join("t.txt")).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TableError::BadHeader {
+                field: "file name",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // Missing directory: an I/O error naming the path, no temp file.
+    let missing = dir.0.join("no/such/dir/t.psit");
+    match t.save(&missing).unwrap_err() {
+        TableError::Io { path, .. } => assert_eq!(path, missing),
+        e => panic!("{e:?}"),
+    }
+    match PsiTable::load(dir.0.join("absent.psit")).unwrap_err() {
+        TableError::Io { source, .. } => {
+            assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+        }
+        e => panic!("{e:?}"),
+    }
+    assert_eq!(dir.entries(), want);
+}
+
+#[test]
+fn write_atomically_keeps_the_old_file_on_error() {
+    let dir = Scratch::new("atomic");
+    let path = dir.0.join("keep.psit");
+    std::fs::write(&path, b"old").unwrap();
+    let tmp = format::temporary_path(&path);
+    assert_eq!(
+        tmp.file_name().unwrap().to_string_lossy(),
+        format!(".keep.psit.{}.tmp", std::process::id())
+    );
+    assert_eq!(tmp.parent(), path.parent());
+    let r = format::write_atomically(&path, |w| {
+        std::io::Write::write_all(w, b"partial new content")?;
+        Err(std::io::Error::other("disk on fire"))
+    });
+    assert!(r.is_err());
+    assert_eq!(std::fs::read(&path).unwrap(), b"old");
+    assert_eq!(dir.entries(), ["keep.psit"]);
+    format::write_atomically(&path, |w| std::io::Write::write_all(w, b"new")).unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), b"new");
+    assert_eq!(dir.entries(), ["keep.psit"]);
+}
+
+// ------------------------------------------------------------------- OpenEXR
+
+#[cfg(feature = "exr")]
+mod exr_format {
+    use super::*;
+    use exr::prelude::{
+        AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, LayerAttributes,
+        SmallVec, Text, WritableImage,
+    };
+    use psi_lookup::format::exr as psi_exr;
+
+    fn read_generic(bytes: &[u8]) -> exr::image::FlatImage {
+        use exr::prelude::{ReadChannels, ReadLayers};
+        exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .all_layers()
+            .all_attributes()
+            .non_parallel()
+            .from_buffered(std::io::Cursor::new(bytes))
+            .unwrap()
+    }
+
+    /// Our EXR, read by the `exr` crate's generic reader.
+    #[test]
+    fn our_exr_reads_with_the_generic_reader() {
+        for precision in [Precision::F32, Precision::F16] {
+            let t = table(6, 4, "power:0.25,scale=2", "power:0.5,scale=3", precision);
+            let bytes = psi_exr::encode(&t);
+            let image = read_generic(&bytes);
+            assert_eq!(image.layer_data.len(), 1);
+            let layer = &image.layer_data[0];
+            assert_eq!(layer.size.0, 6);
+            assert_eq!(layer.size.1, 4);
+            assert_eq!(
+                layer.encoding.compression,
+                exr::compression::Compression::Uncompressed
+            );
+            let channels = &layer.channel_data.list;
+            assert_eq!(channels.len(), 1);
+            assert_eq!(channels[0].name, Text::from(psi_exr::CHANNEL));
+            let values: Vec<f32> = match (&channels[0].sample_data, precision) {
+                (FlatSamples::F32(v), Precision::F32) => v.clone(),
+                (FlatSamples::F16(v), Precision::F16) => v.iter().map(|s| s.to_f32()).collect(),
+                (other, p) => panic!("{p}: unexpected samples {other:?}"),
+            };
+            // x = column = back node, y = row = front node.
+            assert_eq!(values, rounded(&t));
+            let other = &layer.attributes.other;
+            let get = |n: &str| other.get(&Text::from(n)).cloned();
+            assert_eq!(get("psi.format"), Some(AttributeValue::I32(1)));
+            assert_eq!(
+                get("psi.mapping.back"),
+                Some(AttributeValue::Text(Text::from("power:0.25,scale=2")))
+            );
+            assert_eq!(
+                get("psi.mapping.front"),
+                Some(AttributeValue::Text(Text::from("power:0.5,scale=3")))
+            );
+            assert_eq!(get("psi.tolerance"), Some(AttributeValue::F64(1e-13)));
+            assert_eq!(
+                get("psi.maxErrorEstimate"),
+                Some(AttributeValue::F64(3.25e-15))
+            );
+            assert_eq!(
+                get("psi.generator"),
+                Some(AttributeValue::Text(Text::from("formats test")))
+            );
+        }
+    }
+
+    /// Write an EXR with the `exr` crate (not our writer), with our
+    /// attributes and the given channels and encoding.
+    fn foreign_exr(
+        t: &PsiTable,
+        channels: &[&str],
+        encoding: Encoding,
+        skip_attr: Option<&str>,
+    ) -> Vec<u8> {
+        let m = t.meta();
+        let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
+            .iter()
+            .map(|name| AnyChannel::new(*name, FlatSamples::F32(t.values().to_vec())))
+            .collect();
+        let mut attributes = LayerAttributes::default();
+        for (name, value) in [
+            ("psi.format", AttributeValue::I32(1)),
+            (
+                "psi.mapping.back",
+                AttributeValue::Text(Text::from(m.mapping_back.to_string().as_str())),
+            ),
+            (
+                "psi.mapping.front",
+                AttributeValue::Text(Text::from(m.mapping_front.to_string().as_str())),
+            ),
+            ("psi.tolerance", AttributeValue::F64(m.tolerance)),
+            (
+                "psi.maxErrorEstimate",
+                AttributeValue::F64(m.max_error_estimate),
+            ),
+            (
+                "psi.generator",
+                AttributeValue::Text(Text::from(m.generator.as_str())),
+            ),
+        ] {
+            if skip_attr != Some(name) {
+                attributes.other.insert(Text::from(name), value);
+            }
+        }
+        let layer = exr::image::Layer::new(
+            (m.width, m.height),
+            attributes,
+            encoding,
+            AnyChannels::sort(list),
+        );
+        let mut out = std::io::Cursor::new(Vec::new());
+        Image::from_layer(layer)
+            .write()
+            .non_parallel()
+            .to_buffered(&mut out)
+            .unwrap();
+        out.into_inner()
+    }
+
+    /// Files other tools write (compressed, tiled) load too.
+    #[test]
+    fn foreign_exr_loads() {
+        let t = table(9, 5, "power:0.37", "power:1", Precision::F32);
+        for encoding in [
+            Encoding::UNCOMPRESSED,
+            Encoding::SMALL_LOSSLESS,
+            Encoding::FAST_LOSSLESS,
+        ] {
+            let bytes = foreign_exr(&t, &["Y"], encoding, None);
+            assert_same(&decode(&bytes).unwrap(), &t);
+        }
+        // Any single channel name is accepted.
+        let bytes = foreign_exr(&t, &["psi"], Encoding::SMALL_LOSSLESS, None);
+        assert_same(&decode(&bytes).unwrap(), &t);
+    }
+
+    #[test]
+    fn exr_two_channels_are_refused() {
+        let t = small(Precision::F32);
+        let bytes = foreign_exr(&t, &["Y", "Z"], Encoding::UNCOMPRESSED, None);
+        assert!(matches!(
+            err(&bytes),
+            TableError::BadHeader {
+                field: "channels",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn exr_missing_attributes() {
+        let t = small(Precision::F32);
+        // Renamed in our own bytes: same length, so the file stays valid.
+        let mut b = psi_exr::encode(&t);
+        let at = find(&b, b"psi.format\0");
+        b[at + 9] = b'X';
+        assert!(matches!(
+            err(&b),
+            TableError::BadHeader {
+                field: "psi.format",
+                ..
+            }
+        ));
+        // Written by the exr crate without it, or without another attribute.
+        for name in [
+            "psi.format",
+            "psi.mapping.back",
+            "psi.mapping.front",
+            "psi.tolerance",
+            "psi.maxErrorEstimate",
+        ] {
+            let b = foreign_exr(&t, &["Y"], Encoding::UNCOMPRESSED, Some(name));
+            match err(&b) {
+                TableError::BadHeader { field, .. } => assert_eq!(field, name),
+                e => panic!("{name}: {e:?}"),
+            }
+        }
+        // The generator is optional.
+        let b = foreign_exr(&t, &["Y"], Encoding::UNCOMPRESSED, Some("psi.generator"));
+        assert_eq!(decode(&b).unwrap().meta().generator, "");
+    }
+
+    #[test]
+    fn exr_bad_attribute_values() {
+        let t = table(4, 4, "power:1", "power:1", Precision::F32);
+        // psi.format = 2.
+        let mut b = psi_exr::encode(&t);
+        let at = find(&b, b"psi.format\0int\0") + 15 + 4;
+        b[at..at + 4].copy_from_slice(&2i32.to_le_bytes());
+        assert!(matches!(err(&b), TableError::UnsupportedVersion(2)));
+        // psi.mapping.back = power:2 (same length as power:1).
+        let mut b = psi_exr::encode(&t);
+        let at = find(&b, b"psi.mapping.back\0string\0") + 24 + 4;
+        assert_eq!(&b[at..at + 7], b"power:1");
+        b[at + 6] = b'2';
+        assert!(matches!(
+            err(&b),
+            TableError::Mapping(MappingError::BadPower(p)) if p == 2.0
+        ));
+        // An unknown family.
+        b[at..at + 7].copy_from_slice(b"gamma:1");
+        assert!(matches!(
+            err(&b),
+            TableError::Mapping(MappingError::UnknownFamily(f)) if f == "gamma"
+        ));
+        // A negative tolerance.
+        let mut b = psi_exr::encode(&t);
+        let at = find(&b, b"psi.tolerance\0double\0") + 21 + 4;
+        b[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
+        assert!(matches!(
+            err(&b),
+            TableError::BadHeader {
+                field: "psi.tolerance",
+                ..
+            }
+        ));
+        // An entry of 1.5 in the pixels.
+        let mut b = psi_exr::encode(&t);
+        let n = b.len();
+        b[n - 4..].copy_from_slice(&1.5f32.to_le_bytes());
+        assert!(matches!(
+            err(&b),
+            TableError::BadEntry {
+                column: 3,
+                row: 3,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn exr_huge_data_window_is_refused_before_allocating() {
+        let t = small(Precision::F32);
+        let mut b = psi_exr::encode(&t);
+        let at = find(&b, b"dataWindow\0box2i\0") + 17;
+        assert_eq!(&b[at..at + 4], &16i32.to_le_bytes());
+        let bx = at + 4;
+        b[bx + 8..bx + 12].copy_from_slice(&99_999i32.to_le_bytes());
+        b[bx + 12..bx + 16].copy_from_slice(&99_999i32.to_le_bytes());
+        match err(&b) {
+            TableError::BadDimensions { width, height } => {
+                assert_eq!((width, height), (100_000, 100_000));
+            }
+            e => panic!("{e:?}"),
+        }
+        // Within each side's limit but over MAX_ENTRIES.
+        let mut b = psi_exr::encode(&t);
+        b[bx + 8..bx + 12].copy_from_slice(&8191i32.to_le_bytes());
+        b[bx + 12..bx + 16].copy_from_slice(&8191i32.to_le_bytes());
+        assert!(matches!(
+            err(&b),
+            TableError::BadDimensions {
+                width: 8192,
+                height: 8192
+            }
+        ));
+        // One pixel wide.
+        let mut b = psi_exr::encode(&t);
+        b[bx + 8..bx + 12].copy_from_slice(&0i32.to_le_bytes());
+        assert!(matches!(
+            err(&b),
+            TableError::BadDimensions { width: 1, .. }
+        ));
+        // Overflowing and inverted windows: refused, never a panic.
+        for (x0, x1) in [
+            (i32::MIN, i32::MAX),
+            (10, 0),
+            (-5, i32::MAX),
+            (i32::MAX, i32::MIN),
+        ] {
+            let mut b = psi_exr::encode(&t);
+            b[bx..bx + 4].copy_from_slice(&x0.to_le_bytes());
+            b[bx + 8..bx + 12].copy_from_slice(&x1.to_le_bytes());
+            survives(&b).unwrap_or_else(|m| panic!("window x {x0}..{x1}: panicked: {m}"));
+            assert!(decode(&b).is_err(), "window x {x0}..{x1}");
+        }
+    }
+
+    #[test]
+    fn exr_truncated() {
+        let t = table(32, 32, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        // Shorter than the pixels alone: refused from the length.
+        assert!(matches!(
+            err(&b[..b.len() / 2]),
+            TableError::Truncated { .. }
+        ));
+        // Header cut: the exr crate says so.
+        let header_end = find(&b, b"screenWindowWidth");
+        assert!(matches!(err(&b[..header_end]), TableError::Exr(_)));
+        // Last scanline cut short.
+        assert!(matches!(
+            err(&b[..b.len() - 1]),
+            TableError::Exr(_) | TableError::Truncated { .. }
+        ));
+        assert!(matches!(err(&EXR_MAGIC), TableError::Exr(_)));
+    }
+
+    /// The EXR writer is deterministic (attributes sorted by name).
+    #[test]
+    fn exr_attributes_are_sorted_and_bytes_stable() {
+        let t = small(Precision::F16);
+        let b = psi_exr::encode(&t);
+        assert_eq!(b[..4], EXR_MAGIC);
+        assert_eq!(b[4..8], [2, 0, 0, 0]);
+        let names = [
+            "channels",
+            "compression",
+            "dataWindow",
+            "displayWindow",
+            "lineOrder",
+            "pixelAspectRatio",
+            "psi.format",
+            "psi.generator",
+            "psi.mapping.back",
+            "psi.mapping.front",
+            "psi.maxErrorEstimate",
+            "psi.tolerance",
+            "screenWindowCenter",
+            "screenWindowWidth",
+        ];
+        let at: Vec<usize> = names
+            .iter()
+            .map(|n| find(&b, format!("{n}\0").as_bytes()))
+            .collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{at:?}");
+        assert_eq!(psi_exr::encode(&t), b);
+    }
+}
+
+// --------------------------------------------------------- never panic
+
+fn tiny_files() -> Vec<(&'static str, Vec<u8>)> {
+    let t = table(4, 3, "power:0.25,scale=2", "power:0.5", Precision::F32);
+    let h = table(3, 2, "power:1", "power:0.37", Precision::F16);
+    let mut files = vec![
+        ("psit f32", psit::encode(&t)),
+        ("psit f16", psit::encode(&h)),
+    ];
+    if cfg!(feature = "exr") {
+        files.push(("exr f32", format::encode(&t, Format::Exr).unwrap()));
+        files.push(("exr f16", format::encode(&h, Format::Exr).unwrap()));
+    }
+    files
+}
+
+/// Decode without letting a panic escape; `Err(message)` if it panicked.
+fn survives(bytes: &[u8]) -> Result<(), String> {
+    catch_unwind(AssertUnwindSafe(|| {
+        let _ = PsiTable::from_bytes(bytes);
+    }))
+    .map_err(|p| {
+        p.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default()
+    })
+}
+
+#[test]
+fn every_prefix_is_refused_without_panic() {
+    let mut panics = Vec::new();
+    for (name, file) in tiny_files() {
+        decode(&file).unwrap();
+        for n in 0..file.len() {
+            match catch_unwind(AssertUnwindSafe(|| PsiTable::from_bytes(&file[..n]))) {
+                Ok(Ok(_)) => panic!("{name}: a {n}-byte prefix of {} decoded", file.len()),
+                Ok(Err(_)) => {}
+                Err(_) => panics.push(format!("{name}: prefix of {n} bytes")),
+            }
+        }
+    }
+    assert!(panics.is_empty(), "panicked on: {panics:#?}");
+}
+
+#[test]
+fn single_byte_mutations_never_panic() {
+    let mut rng = Rng(SEED);
+    let mut panics = Vec::new();
+    for (name, file) in tiny_files() {
+        let mut refused = 0;
+        for _ in 0..MUTATIONS {
+            let mut b = file.clone();
+            let at = rng.below(b.len());
+            // Never a no-op: XOR with 1..=255.
+            let x = 1 + rng.below(255) as u8;
+            b[at] ^= x;
+            if let Err(msg) = survives(&b) {
+                panics.push(format!("{name}: byte {at} ^= {x:#04x}: {msg}"));
+            }
+            refused += usize::from(PsiTable::from_bytes(&b).is_err());
+        }
+        // Both CRCs cover every .psit byte: no mutation gets through.
+        if name.starts_with("psit") {
+            assert_eq!(refused, MUTATIONS, "{name}");
+        }
+    }
+    assert!(panics.is_empty(), "panicked on: {panics:#?}");
+}
+
+#[test]
+fn junk_never_panics() {
+    let mut rng = Rng(SEED ^ 1);
+    let mut panics = Vec::new();
+    for len in [0, 1, 4, 7, 8, 64, 127, 128, 129, 300, 4096] {
+        for prefix in [&b""[..], &psit::MAGIC[..], &EXR_MAGIC[..]] {
+            for _ in 0..8 {
+                let mut b = prefix.to_vec();
+                b.extend((0..len).map(|_| rng.next() as u8));
+                if let Err(msg) = survives(&b) {
+                    panics.push(format!("{} junk bytes after {prefix:02x?}: {msg}", len));
+                }
+                assert!(decode(&b).is_err());
+            }
+        }
+    }
+    assert!(panics.is_empty(), "panicked on: {panics:#?}");
+}
