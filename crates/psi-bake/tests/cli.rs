@@ -654,3 +654,219 @@ fn ctrl_c_leaves_no_file() {
         stray_files(d)
     );
 }
+
+// --------------------------------------------- the readers in the format doc
+
+const FORMAT_DOC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/table-format.md");
+const DEFAULT_TABLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tables/default-512.psit");
+
+/// The body of the first fenced block of `lang` in the format doc.
+fn doc_block(lang: &str) -> String {
+    let doc = std::fs::read_to_string(FORMAT_DOC).unwrap();
+    let open = format!("\n```{lang}\n");
+    let start = doc
+        .find(&open)
+        .unwrap_or_else(|| panic!("no ```{lang} block"))
+        + open.len();
+    let len = doc[start..].find("\n```\n").unwrap();
+    format!("{}\n", &doc[start..start + len])
+}
+
+fn tool_works(program: &str, args: &[&str]) -> bool {
+    std::process::Command::new(program)
+        .args(args)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// Tables for the doc readers: two baked (f32 non-square, f16 with a
+/// general P) and the shipped default, plus two bad files.
+fn doc_reader_tables(d: &Path) -> Vec<PathBuf> {
+    ok(
+        d,
+        &["bake", "--width", "8", "--height", "5", "-o", "a.psit"],
+    );
+    ok(
+        d,
+        &[
+            "bake",
+            "--size",
+            "16",
+            "--precision",
+            "f16",
+            "--mapping-back",
+            "power:0.37,scale=0.5",
+            "--mapping-front",
+            "power:1",
+            "-o",
+            "h.psit",
+        ],
+    );
+    let good = std::fs::read(d.join("a.psit")).unwrap();
+    std::fs::write(d.join("short.psit"), &good[..100]).unwrap();
+    std::fs::write(d.join("cut.psit"), &good[..good.len() - 1]).unwrap();
+    let mut long = good.clone();
+    long.push(0);
+    std::fs::write(d.join("long.psit"), &long).unwrap();
+    let mut flipped = good.clone();
+    flipped[128 + 7] ^= 0x20;
+    std::fs::write(d.join("flipped.psit"), &flipped).unwrap();
+    vec![
+        d.join("a.psit"),
+        d.join("h.psit"),
+        PathBuf::from(DEFAULT_TABLE),
+    ]
+}
+
+const BAD_READS: [(&str, &str); 4] = [
+    ("short.psit", "truncated header"),
+    ("cut.psit", "truncated payload"),
+    ("long.psit", "trailing bytes"),
+    ("flipped.psit", "payload checksum mismatch"),
+];
+
+#[test]
+fn doc_readers_read_baked_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let tables = doc_reader_tables(d);
+    let mut ran = 0;
+
+    if tool_works("python3", &["-c", "import numpy"]) {
+        ran += 1;
+        std::fs::write(d.join("read_psit.py"), doc_block("python")).unwrap();
+        std::fs::write(
+            d.join("driver.py"),
+            r#"import sys
+from read_psit import read_psit, node_depths
+psi, m = read_psit(sys.argv[1])
+assert psi.shape == (m["height"], m["width"]) and psi.dtype == "float32"
+open(sys.argv[2], "wb").write(psi.astype("<f4").tobytes())
+for n, (p, s), k in ((m["width"], m["back"], "back"), (m["height"], m["front"], "front")):
+    open(sys.argv[2] + "." + k, "wb").write(node_depths(p, s, n).astype("<f8").tobytes())
+print(m["width"], m["height"], m["bits"], *(repr(v) for v in (*m["back"], *m["front"])),
+      repr(m["tolerance"]), repr(m["max_error_estimate"]))
+print(m["generator"])
+"#,
+        )
+        .unwrap();
+        for table in &tables {
+            let t = PsiTable::load(table).unwrap();
+            let m = t.meta();
+            let out = d.join("values.bin");
+            let run = std::process::Command::new("python3")
+                .current_dir(d)
+                .arg("driver.py")
+                .arg(table)
+                .arg(&out)
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&run.stderr);
+            assert!(run.status.success(), "{}: {stderr}", table.display());
+            let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+            let mut lines = stdout.lines();
+            let fields: Vec<&str> = lines.next().unwrap().split(' ').collect();
+            let num = |k: usize| fields[k].parse::<f64>().unwrap();
+            assert_eq!(fields[0], m.width.to_string());
+            assert_eq!(fields[1], m.height.to_string());
+            assert_eq!(fields[2], m.precision.bits().to_string());
+            assert_eq!(num(3), m.mapping_back.exponent());
+            assert_eq!(num(4), m.mapping_back.scale());
+            assert_eq!(num(5), m.mapping_front.exponent());
+            assert_eq!(num(6), m.mapping_front.scale());
+            assert_eq!(num(7), m.tolerance);
+            assert_eq!(num(8), m.max_error_estimate);
+            assert_eq!(lines.next(), Some(m.generator.as_str()));
+            let bytes = std::fs::read(&out).unwrap();
+            let values: Vec<f32> = bytes
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+                .collect();
+            assert_eq!(values.len(), t.values().len());
+            for (k, (a, b)) in values.iter().zip(t.values()).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "{}: entry {k}", table.display());
+            }
+            for (axis, mapping, n) in [
+                ("back", m.mapping_back, m.width),
+                ("front", m.mapping_front, m.height),
+            ] {
+                let raw = std::fs::read(format!("{}.{axis}", out.display())).unwrap();
+                for (i, c) in raw.chunks_exact(8).enumerate() {
+                    let got = f64::from_le_bytes(c.try_into().unwrap());
+                    let want = mapping.node_depth(i, n);
+                    assert!(
+                        got == want || ((got - want) / want).abs() < 1e-13,
+                        "{axis} node {i}: {got} vs {want}"
+                    );
+                }
+            }
+        }
+        for (name, why) in BAD_READS {
+            let run = std::process::Command::new("python3")
+                .current_dir(d)
+                .args(["read_psit.py", name])
+                .output()
+                .unwrap();
+            assert!(!run.status.success(), "{name} was read");
+            let stderr = String::from_utf8_lossy(&run.stderr);
+            assert!(stderr.contains(why), "{name}: {stderr}");
+        }
+    } else {
+        eprintln!("note: python3 with numpy missing; the numpy reader was not run");
+    }
+
+    if tool_works("cc", &["--version"]) {
+        ran += 1;
+        std::fs::write(d.join("read_psit.c"), doc_block("c")).unwrap();
+        let cc = std::process::Command::new("cc")
+            .current_dir(d)
+            .args([
+                "-std=c99",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-O1",
+            ])
+            .args(["-o", "read_psit", "read_psit.c", "-lm"])
+            .output()
+            .unwrap();
+        assert!(
+            cc.status.success(),
+            "the C reader does not compile:\n{}",
+            String::from_utf8_lossy(&cc.stderr)
+        );
+        for table in &tables {
+            let t = PsiTable::load(table).unwrap();
+            let run = std::process::Command::new(d.join("read_psit"))
+                .arg(table)
+                .output()
+                .unwrap();
+            let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+            assert!(run.status.success(), "{}: {stdout}", table.display());
+            let f: Vec<&str> = stdout.split_whitespace().collect();
+            assert_eq!(f[0], t.width().to_string());
+            assert_eq!(f[1], t.height().to_string());
+            assert_eq!(f[2], t.meta().precision.bits().to_string());
+            let sum: f64 = t.values().iter().map(|&v| f64::from(v)).sum();
+            let got: f64 = f[3].parse().unwrap();
+            assert!((got - sum).abs() <= 1e-12 * sum, "sum {got} vs {sum}");
+            assert_eq!(f[4].parse::<f32>().unwrap(), t.node(2, 1).unwrap());
+        }
+        for (name, why) in BAD_READS {
+            let run = std::process::Command::new(d.join("read_psit"))
+                .current_dir(d)
+                .arg(name)
+                .output()
+                .unwrap();
+            assert_eq!(run.status.code(), Some(1), "{name}");
+            let stderr = String::from_utf8_lossy(&run.stderr);
+            assert!(stderr.contains(why), "{name}: {stderr}");
+        }
+    } else {
+        eprintln!("note: no C compiler; the C reader was not run");
+    }
+    if ran == 0 {
+        eprintln!("note: doc_readers_read_baked_tables checked nothing here");
+    }
+}

@@ -82,13 +82,6 @@ fn err(bytes: &[u8]) -> TableError {
     }
 }
 
-fn find(haystack: &[u8], needle: &[u8]) -> usize {
-    haystack
-        .windows(needle.len())
-        .position(|w| w == needle)
-        .unwrap_or_else(|| panic!("{:?} not found", String::from_utf8_lossy(needle)))
-}
-
 // ---------------------------------------------------------------- .psit bytes
 
 fn u32_at(b: &[u8], off: usize) -> u32 {
@@ -711,6 +704,14 @@ mod exr_format {
         SmallVec, Text, WritableImage,
     };
     use psi_lookup::format::exr as psi_exr;
+
+    /// Offset of the first occurrence of `needle`.
+    fn find(haystack: &[u8], needle: &[u8]) -> usize {
+        haystack
+            .windows(needle.len())
+            .position(|w| w == needle)
+            .unwrap_or_else(|| panic!("{:?} not found", String::from_utf8_lossy(needle)))
+    }
 
     fn read_generic(bytes: &[u8]) -> exr::image::FlatImage {
         use exr::prelude::{ReadChannels, ReadLayers};
