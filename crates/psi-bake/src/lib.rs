@@ -5,6 +5,7 @@
 
 pub mod bake;
 pub mod cli;
+pub mod gk15;
 pub mod plot;
 pub mod quadrature;
 pub mod verify;

@@ -30,12 +30,29 @@
 //! a < b:  2σ·e^(σ² − V')    / √(w(V')² + 2(b − a)σ²)
 //! ```
 //!
-//! smooth and bounded, a Gaussian times a gentle factor. It is integrated
-//! with bilby's adaptive G7K15 (QUADPACK's error estimate, floored at
-//! rounding), seeded with break points at σ = 1.5 and 3 within range that
-//! split the Gaussian's dynamic range.
+//! For entries where 1/w is nearly singular on the range (the distance of
+//! its branch point from [0, T] below 1: a thin front face under a thick back
+//! face, or the reverse), the v-form is replaced by the u-form itself,
+//! exp(−φ(u)) on [0, u(V)], an entire function, with break points where
+//! φ = 2, 8, 20.
+//!
+//! Elsewhere the v-integral runs over the exponential map
+//! v = −8·ln(1 − s), e^(−v) dv = 8(1 − s)⁷ ds, s ∈ [0, 1 − e^(−T/8)], which
+//! turns the unbounded, exponentially weighted range into a finite one whose
+//! integrand 8(1 − s)⁷/w vanishes smoothly at s = 1: no cut is needed.
+//!
+//! # Rule and error estimate
+//!
+//! Globally adaptive 7/15-point Gauss–Kronrod ([`crate::gk15`]) with
+//! QUADPACK's error estimate: the panel with the largest estimate is bisected
+//! until the sum of estimates is within the target. bilby's
+//! `AdaptiveIntegrator` computes the same thing and was used first; it falls
+//! short only in speed, because it builds its rule and a heap on every call,
+//! which at ~50 evaluations an entry cost as much again as the evaluations
+//! themselves (docs/performance.md). The tests hold the estimate to the true
+//! error on 7,000 reference points.
 
-use bilby::{AdaptiveIntegrator, GKPair};
+use crate::gk15::{self, Outcome};
 
 /// The result of one quadrature: the value, its error estimate, the work.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,9 +76,10 @@ pub fn cut_depth(tolerance: f64) -> f64 {
 /// Largest number of integrand evaluations one entry may use.
 pub const MAX_EVALUATIONS: usize = 20_000;
 
-/// Rate of the exponential map v = −C·ln(1 − s); see the module docs.
-pub const MAP_RATE: f64 = MAP_C;
-const MAP_C: f64 = 4.0;
+/// Rate C of the exponential map v = −C·ln(1 − s); the integrand carries
+/// (1 − s)^(C − 1).
+const MAP_C: f64 = 8.0;
+const MAP_POWER: i32 = MAP_C as i32 - 1;
 
 /// Ψ(a, b) to an absolute error target `tolerance` (> 0). Arguments as in
 /// `psi_lookup::exact::psi`: ∞ in either gives 0 exactly (the limit); the
@@ -86,11 +104,6 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
     }
     let t = 0.5 * a + 0.5 * b;
     let delta = a - b;
-    let integrator = AdaptiveIntegrator::default()
-        .with_pair(GKPair::G7K15)
-        .with_abs_tol(tolerance)
-        .with_rel_tol(0.0)
-        .with_max_evals(MAX_EVALUATIONS);
     // Distance in v from the range [0, T] to the singularity of 1/w.
     let distance = if delta > 0.0 {
         b * b / (2.0 * delta)
@@ -107,14 +120,14 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
         // v-space, exponential map v = −C ln(1 − s): e^(−v) dv = C (1 − s)^(C−1) ds.
         let s_end = -(-t / MAP_C).exp_m1();
         let b2 = b * b;
-        integrator.integrate(0.0, s_end, |s: f64| {
+        gk15::integrate(0.0, s_end, &[], tolerance, MAX_EVALUATIONS, |s: f64| {
             let r = 1.0 - s;
             let v = -MAP_C * (-s).ln_1p();
             let w2 = (b2 + 2.0 * delta * v).max(0.0);
             if w2 == 0.0 {
                 0.0
             } else {
-                MAP_C * (r * r * r) / w2.sqrt()
+                MAP_C * r.powi(MAP_POWER) / w2.sqrt()
             }
         })
     } else {
@@ -136,39 +149,45 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
             }
         };
         let u_end = if t > cut { u_at(cut).min(1.0) } else { 1.0 };
-        let breaks: Vec<f64> = [2.0, 8.0, 20.0]
-            .into_iter()
-            .map(u_at)
-            .filter(|&u| u < u_end * 0.999)
-            .collect();
-        integrator
-            .integrate_with_breaks(0.0, u_end, &breaks, |u: f64| (-(b * u + d * u * u)).exp())
-            .map(|mut r| {
-                if t > cut {
-                    r.error_estimate += (-cut).exp();
-                }
-                r
-            })
+        let mut breaks = [0.0f64; 3];
+        let mut nb = 0;
+        for u in [2.0, 8.0, 20.0].map(u_at) {
+            if u < u_end * 0.999 {
+                breaks[nb] = u;
+                nb += 1;
+            }
+        }
+        let mut r = gk15::integrate(
+            0.0,
+            u_end,
+            &breaks[..nb],
+            tolerance,
+            MAX_EVALUATIONS,
+            |u: f64| (-(b * u + d * u * u)).exp(),
+        );
+        if t > cut {
+            r.error += (-cut).exp();
+        }
+        r
     };
-    match result {
-        Ok(r) => Estimate {
-            value: r.value,
-            error: r.error_estimate,
-            evaluations: r.num_evals,
-            converged: r.converged || r.roundoff_limited,
-        },
-        // Only invalid settings make bilby refuse; report non-convergence.
-        Err(_) => Estimate {
-            value: f64::NAN,
-            error: f64::INFINITY,
-            evaluations: 0,
-            converged: false,
-        },
+    let Outcome {
+        value,
+        error,
+        evaluations,
+        converged,
+    } = result;
+    Estimate {
+        value,
+        error,
+        evaluations,
+        converged,
     }
 }
 
-/// Below this distance of 1/w's singularity from the range, the u-space form is used.
-const SINGULAR_DISTANCE: f64 = 1.0;
+/// Below this distance of 1/w's branch point from the range, the u-form is used
+/// (3 measured best, 52 evaluations an entry on a 256² default grid, against
+/// 67 at 0.1 and 58 at 100).
+const SINGULAR_DISTANCE: f64 = 3.0;
 
 #[cfg(test)]
 mod tests {
