@@ -29,7 +29,7 @@ enum Command {
         /// The table (.exr or .psit).
         file: PathBuf,
         /// Largest acceptable bilinear lookup error.
-        #[arg(long, default_value_t = 3e-6)]
+        #[arg(long, default_value_t = 3e-6, allow_negative_numbers = true)]
         max_error: f64,
         /// Lookup points per cell and axis.
         #[arg(long, default_value_t = 5)]
@@ -74,7 +74,7 @@ struct BakeArgs {
     #[arg(long, default_value = "f32")]
     precision: String,
     /// Absolute error target of each entry.
-    #[arg(long, default_value_t = bake::DEFAULT_TOLERANCE)]
+    #[arg(long, default_value_t = bake::DEFAULT_TOLERANCE, allow_negative_numbers = true)]
     tolerance: f64,
     /// Worker threads (default: all cores). The output does not depend on it.
     #[arg(long)]
@@ -145,7 +145,12 @@ impl BakeArgs {
             (None, Some(w), Some(h)) => (w, h),
             _ => (DEFAULT_SIZE, DEFAULT_SIZE),
         };
-        for (flag, n) in [("width", width), ("height", height)] {
+        let flags = if self.size.is_some() {
+            ["size", "size"]
+        } else {
+            ["width", "height"]
+        };
+        for (flag, n) in [(flags[0], width), (flags[1], height)] {
             if !(2..=psi_lookup::MAX_SIDE).contains(&n) {
                 return Err(Failure::new(format!(
                     "--{flag} {n}: a table needs 2 to {} nodes a side",
@@ -201,6 +206,40 @@ fn load(path: &Path) -> Result<PsiTable, Failure> {
         other => Failure::new(format!("{}: {other}", path.display())),
     })
 }
+
+/// Print a command-line parse error as one line (help and version requests
+/// print as usual) and give the exit code: 0 for help/version, 2 otherwise.
+pub fn report_usage_error(e: &clap::Error) -> std::process::ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = e.print();
+        return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+            std::process::ExitCode::from(2)
+        } else {
+            std::process::ExitCode::SUCCESS
+        };
+    }
+    // clap's message up to its usage block, joined into one line.
+    let text = e.render().to_string();
+    let message: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let message = message.join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    eprintln!("psi-bake: error: {message} (see psi-bake --help)");
+    std::process::ExitCode::from(2)
+}
+
+/// Most worker threads `--threads` accepts.
+pub const MAX_THREADS: usize = 1024;
 
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> Result<(), Failure> {
@@ -294,6 +333,13 @@ fn run_bake(args: &BakeArgs) -> Result<(), Failure> {
         // kills the process; no partial file can exist before the final
         // rename in either case.
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
+    }
+    if let Some(n) = args.threads {
+        if !(1..=MAX_THREADS).contains(&n) {
+            return Err(Failure::new(format!(
+                "--threads {n}: must be 1 to {MAX_THREADS}"
+            )));
+        }
     }
     let pool = crate::thread_pool(args.threads.unwrap_or(0))
         .map_err(|e| Failure::new(format!("--threads: {e}")))?;

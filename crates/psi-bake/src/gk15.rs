@@ -234,7 +234,8 @@ mod tests {
     fn agrees_with_bilby() {
         // The same rule and estimate as bilby's adaptive G7K15, written
         // allocation-free: the values must agree.
-        let cases: [(f64, f64, fn(f64) -> f64); 3] = [
+        type Case = (f64, f64, fn(f64) -> f64);
+        let cases: [Case; 3] = [
             (0.0, 1.0, |x| (-30.0 * x).exp()),
             (0.0, 5.0, |x| (-x * x).exp() * x.cos()),
             (0.0, 1.0, |x| (1.0 - x).powi(7) / (1.0 + 50.0 * x).sqrt()),

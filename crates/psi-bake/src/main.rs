@@ -5,7 +5,10 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let cli = psi_bake::cli::Cli::parse();
+    let cli = match psi_bake::cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return psi_bake::cli::report_usage_error(&e),
+    };
     match psi_bake::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {

@@ -151,16 +151,19 @@ fn bad_bake_arguments_write_nothing() {
     let f = Fixture::new();
     let d = f.path();
     let cases: &[(&[&str], &str)] = &[
-        (&["--size", "0"], "--width 0"),
-        (&["--size", "1"], "--width 1"),
-        (&["--size", "100000"], "--width 100000"),
-        (&["--size", "8193"], "--width 8193"),
+        (&["--size", "0"], "--size 0"),
+        (&["--size", "1"], "--size 1"),
+        (&["--size", "100000"], "--size 100000"),
+        (&["--size", "8193"], "--size 8193"),
         (
             &["--width", "8192", "--height", "4096"],
             "exceeds the limit",
         ),
         (&["--width", "8", "--height", "1"], "--height 1"),
         (&["--size", "8", "--tolerance=-1"], "--tolerance -1"),
+        (&["--size", "8", "--tolerance", "-1"], "--tolerance -1"),
+        (&["--size", "8", "--threads", "0"], "--threads 0"),
+        (&["--size", "8", "--threads", "100000"], "--threads 100000"),
         (&["--size", "8", "--tolerance", "NaN"], "--tolerance NaN"),
         (&["--size", "8", "--tolerance", "0"], "--tolerance 0"),
         (&["--size", "8", "--tolerance", "inf"], "--tolerance inf"),
