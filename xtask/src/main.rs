@@ -1,7 +1,8 @@
 //! `cargo xtask tables`: rebake every shipped table and rewrite
 //! `tables/manifest.toml`. `cargo xtask verify-tables`: check every file
 //! against the manifest (checksum, metadata, accuracy) and that a fresh bake
-//! reproduces it byte for byte.
+//! reproduces it byte for byte. `cargo xtask study [K]`: the mapping study
+//! of docs/accuracy.md.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -231,12 +232,73 @@ fn verify_tables() -> Result<(), String> {
     }
 }
 
+/// The mapping study of docs/accuracy.md: every mapping × size × precision,
+/// filled with the closed form (which agrees with the quadrature to ~1e-14,
+/// far below f32 rounding), measured by `psi_bake::verify` at `samples`²
+/// points a cell. Prints Markdown table rows.
+fn study(samples: usize) -> Result<(), String> {
+    use psi_bake::bake::fill_exact;
+    use psi_lookup::TableMeta;
+    let mappings: &[(&str, &str)] = &[
+        ("power:1", "power:1"),
+        ("power:0.5", "power:0.5"),
+        ("power:0.25", "power:0.25"),
+        ("power:0.25", "power:0.4"),
+        ("power:0.25", "power:0.5"),
+        ("power:0.25,scale=2", "power:0.5,scale=3"),
+        ("power:0.25,scale=3", "power:0.5,scale=3"),
+    ];
+    println!("| back | front | size | precision | max error | RMS error | worst at (τ_bD, τ_fD) |");
+    println!("|---|---|---|---|---|---|---|");
+    for &(mb, mf) in mappings {
+        for n in [256usize, 512, 1024] {
+            for precision in [Precision::F32, Precision::F16] {
+                let is_default = mb == psi_bake::bake::DEFAULT_MAPPING_BACK;
+                if precision == Precision::F16 && !(n == 512 && (is_default || mb == "power:1")) {
+                    continue;
+                }
+                let config = BakeConfig {
+                    width: n,
+                    height: n,
+                    mapping_back: mb.parse().map_err(|e| format!("{e}"))?,
+                    mapping_front: mf.parse().map_err(|e| format!("{e}"))?,
+                    precision,
+                    tolerance: psi_bake::bake::DEFAULT_TOLERANCE,
+                };
+                let meta = TableMeta {
+                    width: n,
+                    height: n,
+                    mapping_back: config.mapping_back,
+                    mapping_front: config.mapping_front,
+                    precision,
+                    tolerance: config.tolerance,
+                    max_error_estimate: 0.0,
+                    generator: "xtask study".into(),
+                };
+                let table = PsiTable::new(meta, fill_exact(&config)).map_err(|e| e.to_string())?;
+                let r = psi_bake::verify::verify(&table, samples).lookup;
+                println!(
+                    "| `{mb}` | `{mf}` | {n}² | {precision} | {:.2e} | {:.2e} | ({:.3e}, {:.3e}) |",
+                    r.max, r.rms, r.worst_back, r.worst_front
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
-    let task = std::env::args().nth(1).unwrap_or_default();
+    let mut args = std::env::args().skip(1);
+    let task = args.next().unwrap_or_default();
     let result = match task.as_str() {
         "tables" => tables(),
         "verify-tables" => verify_tables(),
-        _ => Err("usage: cargo xtask <tables|verify-tables>".into()),
+        "study" => match args.next().map(|s| s.parse::<usize>()) {
+            None => study(VERIFY_SAMPLES),
+            Some(Ok(k)) if (1..=64).contains(&k) => study(k),
+            Some(_) => Err("usage: cargo xtask study [SAMPLES 1..=64]".into()),
+        },
+        _ => Err("usage: cargo xtask <tables|verify-tables|study [SAMPLES]>".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

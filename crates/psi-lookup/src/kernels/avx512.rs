@@ -66,50 +66,6 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
     }
 }
 
-#[inline(always)]
-unsafe fn lookup(view: &View<'_>, a: __m512, b: __m512) -> __m512 {
-    // SAFETY: only called from the entry points below, whose
-    // #[target_feature] the dispatcher checked at run time.
-    unsafe {
-        let (i, fx) = cell(&view.back, a);
-        let (j, fy) = cell(&view.front, b);
-        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
-        let k = _mm512_cvtps_epi32(_mm512_fmadd_ps(j, _mm512_set1_ps(view.back.last), i));
-        let mut idx = [0u32; LANES];
-        // SAFETY: `idx` holds 16 u32, the size of one unaligned 512-bit store.
-        _mm512_storeu_si512(idx.as_mut_ptr().cast(), k);
-        let q = view.quads.as_ptr();
-        let load = |l: usize| -> __m128 {
-            // SAFETY: 0 ≤ i ≤ width − 2 and 0 ≤ j ≤ height − 2 by construction in
-            // `cell`, so k = j(width − 1) + i ≤ (width − 1)(height − 1) − 1, the
-            // last cell of `quads`; each cell is a [f32; 4], 16 readable bytes.
-            _mm_loadu_ps((*q.add(idx[l] as usize)).as_ptr())
-        };
-        // Z_m holds lanes m, 4 + m, 8 + m, 12 + m (one cell's corners per 128 bits);
-        // two rounds of unpacks then leave v00, v10, v01, v11 in lane order.
-        let z = |m: usize| {
-            let v = _mm512_castps128_ps512(load(m));
-            let v = _mm512_insertf32x4::<1>(v, load(4 + m));
-            let v = _mm512_insertf32x4::<2>(v, load(8 + m));
-            _mm512_insertf32x4::<3>(v, load(12 + m))
-        };
-        let (z0, z1, z2, z3) = (z(0), z(1), z(2), z(3));
-        let t0 = _mm512_unpacklo_ps(z0, z1);
-        let t1 = _mm512_unpackhi_ps(z0, z1);
-        let t2 = _mm512_unpacklo_ps(z2, z3);
-        let t3 = _mm512_unpackhi_ps(z2, z3);
-        let pd = _mm512_castps_pd;
-        let ps = _mm512_castpd_ps;
-        let v00 = ps(_mm512_unpacklo_pd(pd(t0), pd(t2)));
-        let v10 = ps(_mm512_unpackhi_pd(pd(t0), pd(t2)));
-        let v01 = ps(_mm512_unpacklo_pd(pd(t1), pd(t3)));
-        let v11 = ps(_mm512_unpackhi_pd(pd(t1), pd(t3)));
-        let lo = _mm512_fmadd_ps(fx, _mm512_sub_ps(v10, v00), v00);
-        let hi = _mm512_fmadd_ps(fx, _mm512_sub_ps(v11, v01), v01);
-        _mm512_fmadd_ps(fy, _mm512_sub_ps(hi, lo), lo)
-    }
-}
-
 /// e^x for x ≤ 0 (and −∞), as [`super::avx2::exp`].
 #[inline(always)]
 unsafe fn exp(x: __m512) -> __m512 {
@@ -161,115 +117,151 @@ fn tail_mask(m: usize) -> __mmask16 {
     ((1u32 << m) - 1) as __mmask16
 }
 
-/// Load lanes `k..k + 16` of `p` (only those in `mask` when `MASKED`).
+/// Segments a block holds: the two passes over a block keep the loop bodies
+/// short, so that the out-of-order core overlaps several iterations (one
+/// fused loop was latency-bound at ~250 µops an iteration, see
+/// docs/performance.md). The scratch arrays (3 KiB) stay in L1.
+const BLOCK: usize = 256;
+
+/// Per-lane results of the first pass.
+struct Scratch {
+    /// Cell index j·(width − 1) + i.
+    cell: [u32; BLOCK],
+    /// Fraction along the back axis; NaN marks a NaN input.
+    fx: [f32; BLOCK],
+    /// Fraction along the front axis.
+    fy: [f32; BLOCK],
+}
+
+impl Scratch {
+    fn new() -> Scratch {
+        Scratch {
+            cell: [0; BLOCK],
+            fx: [0.0; BLOCK],
+            fy: [0.0; BLOCK],
+        }
+    }
+}
+
+/// First pass for 16 lanes at scratch offset `o`: the cell and fractions of
+/// sanitised depths `a`, `b`; lanes in `nan` get fx = NaN.
 ///
 /// # Safety
-/// `k + 16 ≤ p.len()`, or `MASKED` and every lane in `mask` is below `p.len()`.
+/// AVX-512F (checked by the dispatcher); `o + 16 ≤ BLOCK`.
 #[inline(always)]
-unsafe fn load<const MASKED: bool>(p: &[f32], k: usize, mask: __mmask16) -> __m512 {
+unsafe fn locate(view: &View<'_>, a: __m512, b: __m512, nan: __mmask16, s: &mut Scratch, o: usize) {
+    // SAFETY: the caller guarantees AVX-512F and o + 16 ≤ BLOCK, so every
+    // store below writes inside its 256-element array.
+    unsafe {
+        let (i, fx) = cell(&view.back, a);
+        let (j, fy) = cell(&view.front, b);
+        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
+        let k = _mm512_cvtps_epi32(_mm512_fmadd_ps(j, _mm512_set1_ps(view.back.last), i));
+        _mm512_storeu_si512(s.cell.as_mut_ptr().add(o).cast(), k);
+        let fx = _mm512_mask_blend_ps(nan, fx, _mm512_set1_ps(f32::NAN));
+        _mm512_storeu_ps(s.fx.as_mut_ptr().add(o), fx);
+        _mm512_storeu_ps(s.fy.as_mut_ptr().add(o), fy);
+    }
+}
+
+/// Second pass for 16 lanes at scratch offset `o`: the four corners of each
+/// lane's cell, one 16-byte load a lane, and the bilinear value.
+///
+/// # Safety
+/// AVX-512F (checked by the dispatcher); `o + 16 ≤ BLOCK`; the lanes were
+/// written by [`locate`] for this view.
+#[inline(always)]
+unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m512 {
+    // SAFETY: as the contract says; the quad loads are in bounds because
+    // `cell` makes 0 ≤ i ≤ width − 2 and 0 ≤ j ≤ height − 2, so every index
+    // is at most (width − 1)(height − 1) − 1, the last cell of `quads`, and
+    // each cell is a [f32; 4], 16 readable bytes.
+    unsafe {
+        let q = view.quads.as_ptr();
+        let c = s.cell.as_ptr().add(o);
+        let load = |l: usize| _mm_loadu_ps((*q.add(*c.add(l) as usize)).as_ptr());
+        // Z_m holds lanes m, 4 + m, 8 + m, 12 + m (one cell's corners per 128
+        // bits); two rounds of unpacks leave v00, v10, v01, v11 in lane order.
+        let z = |m: usize| {
+            let v = _mm512_castps128_ps512(load(m));
+            let v = _mm512_insertf32x4::<1>(v, load(4 + m));
+            let v = _mm512_insertf32x4::<2>(v, load(8 + m));
+            _mm512_insertf32x4::<3>(v, load(12 + m))
+        };
+        let (z0, z1, z2, z3) = (z(0), z(1), z(2), z(3));
+        let t0 = _mm512_unpacklo_ps(z0, z1);
+        let t1 = _mm512_unpackhi_ps(z0, z1);
+        let t2 = _mm512_unpacklo_ps(z2, z3);
+        let t3 = _mm512_unpackhi_ps(z2, z3);
+        let pd = _mm512_castps_pd;
+        let ps = _mm512_castpd_ps;
+        let v00 = ps(_mm512_unpacklo_pd(pd(t0), pd(t2)));
+        let v10 = ps(_mm512_unpackhi_pd(pd(t0), pd(t2)));
+        let v01 = ps(_mm512_unpacklo_pd(pd(t1), pd(t3)));
+        let v11 = ps(_mm512_unpackhi_pd(pd(t1), pd(t3)));
+        let fx = _mm512_loadu_ps(s.fx.as_ptr().add(o));
+        let fy = _mm512_loadu_ps(s.fy.as_ptr().add(o));
+        let lo = _mm512_fmadd_ps(fx, _mm512_sub_ps(v10, v00), v00);
+        let hi = _mm512_fmadd_ps(fx, _mm512_sub_ps(v11, v01), v01);
+        _mm512_fmadd_ps(fy, _mm512_sub_ps(hi, lo), lo)
+    }
+}
+
+/// Load lanes `k..k + 16` of `p`, or only those in `mask` (the rest read as 0).
+///
+/// # Safety
+/// AVX-512F; every lane in `mask` is below `p.len()`.
+#[inline(always)]
+unsafe fn load(p: &[f32], k: usize, mask: __mmask16) -> __m512 {
     // SAFETY: per the contract; masked-off lanes are never read. Zen 4 runs
-    // masked loads and stores far slower than plain ones, so full chunks
+    // masked loads and stores far slower than plain ones, so full vectors
     // use plain ones.
     unsafe {
-        if MASKED {
-            _mm512_maskz_loadu_ps(mask, p.as_ptr().add(k))
-        } else {
+        if mask == 0xffff {
             _mm512_loadu_ps(p.as_ptr().add(k))
+        } else {
+            _mm512_maskz_loadu_ps(mask, p.as_ptr().add(k))
         }
     }
 }
 
-/// Store lanes `k..k + 16` of `p`; contract as [`load`].
+/// Store lanes `k..k + 16` of `p`, or only those in `mask`; contract as [`load`].
 #[inline(always)]
-unsafe fn store<const MASKED: bool>(p: &mut [f32], k: usize, mask: __mmask16, v: __m512) {
+unsafe fn store(p: &mut [f32], k: usize, mask: __mmask16, v: __m512) {
     // SAFETY: per the contract; masked-off lanes are never written.
     unsafe {
-        if MASKED {
-            _mm512_mask_storeu_ps(p.as_mut_ptr().add(k), mask, v)
-        } else {
+        if mask == 0xffff {
             _mm512_storeu_ps(p.as_mut_ptr().add(k), v)
+        } else {
+            _mm512_mask_storeu_ps(p.as_mut_ptr().add(k), mask, v)
         }
     }
 }
 
-/// Ψ for lanes `k..k + 16` (or those in `mask`).
-#[inline(always)]
-unsafe fn psi16<const MASKED: bool>(
-    view: &View<'_>,
-    a: &[f32],
-    b: &[f32],
-    out: &mut [f32],
-    k: usize,
-    mask: __mmask16,
-) {
-    // SAFETY: forwarded contract of `load`/`store`; the slices have one length.
-    unsafe {
-        let (nan, x, y) = sanitize(load::<MASKED>(a, k, mask), load::<MASKED>(b, k, mask));
-        let psi = _mm512_mask_blend_ps(nan, lookup(view, x, y), _mm512_set1_ps(f32::NAN));
-        store::<MASKED>(out, k, mask, psi);
-    }
+/// The vectors of the block starting at `start`: (offset in block, mask).
+fn vectors(start: usize, n: usize) -> impl Iterator<Item = (usize, __mmask16)> {
+    let m = (n - start).min(BLOCK);
+    (0..m.div_ceil(LANES)).map(move |v| (v * LANES, tail_mask((m - v * LANES).min(LANES))))
 }
 
 /// Ψ for each pair; lengths checked by the caller.
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn psi_batch(view: &View<'_>, a: &[f32], b: &[f32], out: &mut [f32]) {
     let n = out.len();
-    let full = n - n % LANES;
-    let mut k = 0;
-    // SAFETY: k + 16 ≤ n in the loop; the tail's mask covers lanes < n only.
+    let mut s = Scratch::new();
+    // SAFETY: AVX-512F is enabled; `vectors` yields offsets o < BLOCK with
+    // o + 16 ≤ BLOCK (BLOCK is a multiple of 16) and masks covering only
+    // lanes start + o + l < n, the common length of the slices.
     unsafe {
-        while k < full {
-            psi16::<false>(view, a, b, out, k, 0);
-            k += LANES;
+        for start in (0..n).step_by(BLOCK) {
+            for (o, mask) in vectors(start, n) {
+                let (nan, x, y) = sanitize(load(a, start + o, mask), load(b, start + o, mask));
+                locate(view, x, y, nan, &mut s, o);
+            }
+            for (o, mask) in vectors(start, n) {
+                store(out, start + o, mask, interpolate(view, &s, o));
+            }
         }
-        if k < n {
-            psi16::<true>(view, a, b, out, k, tail_mask(n - k));
-        }
-    }
-}
-
-/// One chunk of segments, lanes `k..k + 16` (or those in `mask`).
-#[inline(always)]
-unsafe fn segment16<const MASKED: bool>(
-    view: &View<'_>,
-    s: &SegmentBatch<'_>,
-    out: &mut LightBatch<'_>,
-    k: usize,
-    mask: __mmask16,
-) {
-    // SAFETY: forwarded contract of `load`/`store`; all slices have one length.
-    unsafe {
-        let len = load::<MASKED>(s.length, k, mask);
-        let (nan, a, b) = sanitize(
-            _mm512_mul_ps(load::<MASKED>(s.tau_back, k, mask), len),
-            _mm512_mul_ps(load::<MASKED>(s.tau_front, k, mask), len),
-        );
-        let psi = lookup(view, a, b);
-        let half = _mm512_set1_ps(0.5);
-        let zeta = exp(_mm512_sub_ps(
-            _mm512_setzero_ps(),
-            _mm512_fmadd_ps(half, a, _mm512_mul_ps(half, b)),
-        ));
-        // Ψ clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0).
-        let one = _mm512_set1_ps(1.0);
-        let psi = _mm512_min_ps(_mm512_max_ps(psi, zeta), one);
-        let wb = _mm512_sub_ps(psi, zeta);
-        let wf = _mm512_sub_ps(one, psi);
-        let qnan = _mm512_set1_ps(f32::NAN);
-        for c in 0..3 {
-            let col = _mm512_fmadd_ps(
-                load::<MASKED>(s.color_back[c], k, mask),
-                wb,
-                _mm512_mul_ps(load::<MASKED>(s.color_front[c], k, mask), wf),
-            );
-            store::<MASKED>(out.color[c], k, mask, _mm512_mask_blend_ps(nan, col, qnan));
-        }
-        store::<MASKED>(
-            out.transmittance,
-            k,
-            mask,
-            _mm512_mask_blend_ps(nan, zeta, qnan),
-        );
     }
 }
 
@@ -277,21 +269,51 @@ unsafe fn segment16<const MASKED: bool>(
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn integrate_batch(
     view: &View<'_>,
-    s: &SegmentBatch<'_>,
+    seg: &SegmentBatch<'_>,
     out: &mut LightBatch<'_>,
 ) {
-    let n = s.len();
-    let full = n - n % LANES;
-    let mut k = 0;
-    // SAFETY: every slice has length n (checked by the caller); k + 16 ≤ n in
-    // the loop; the tail's mask covers lanes < n only.
+    let n = seg.len();
+    let mut s = Scratch::new();
+    // SAFETY: AVX-512F is enabled; every slice has length n (checked by the
+    // caller); offsets and masks as in `psi_batch`.
     unsafe {
-        while k < full {
-            segment16::<false>(view, s, out, k, 0);
-            k += LANES;
-        }
-        if k < n {
-            segment16::<true>(view, s, out, k, tail_mask(n - k));
+        let half = _mm512_set1_ps(0.5);
+        let one = _mm512_set1_ps(1.0);
+        for start in (0..n).step_by(BLOCK) {
+            // Pass 1: optical depths, cells, and ζ (NaN where an input is),
+            // written straight to the output.
+            for (o, mask) in vectors(start, n) {
+                let k = start + o;
+                let len = load(seg.length, k, mask);
+                let (nan, a, b) = sanitize(
+                    _mm512_mul_ps(load(seg.tau_back, k, mask), len),
+                    _mm512_mul_ps(load(seg.tau_front, k, mask), len),
+                );
+                locate(view, a, b, nan, &mut s, o);
+                let zeta = exp(_mm512_sub_ps(
+                    _mm512_setzero_ps(),
+                    _mm512_fmadd_ps(half, a, _mm512_mul_ps(half, b)),
+                ));
+                let zeta = _mm512_mask_blend_ps(nan, zeta, _mm512_set1_ps(f32::NAN));
+                store(out.transmittance, k, mask, zeta);
+            }
+            // Pass 2: Ψ, clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0; the
+            // operand order carries a NaN ζ through), and the colors.
+            for (o, mask) in vectors(start, n) {
+                let k = start + o;
+                let zeta = load(out.transmittance, k, mask);
+                let psi = _mm512_min_ps(one, _mm512_max_ps(interpolate(view, &s, o), zeta));
+                let wb = _mm512_sub_ps(psi, zeta);
+                let wf = _mm512_sub_ps(one, psi);
+                for c in 0..3 {
+                    let col = _mm512_fmadd_ps(
+                        load(seg.color_back[c], k, mask),
+                        wb,
+                        _mm512_mul_ps(load(seg.color_front[c], k, mask), wf),
+                    );
+                    store(out.color[c], k, mask, col);
+                }
+            }
         }
     }
 }
