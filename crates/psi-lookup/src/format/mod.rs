@@ -181,10 +181,23 @@ pub fn save(table: &PsiTable, path: &Path) -> Result<(), TableError> {
 /// new one, never a part: the bytes go to a temporary file beside the target
 /// (`.NAME.<pid>.tmp`), are flushed to disk, and the file is renamed over the
 /// target. On any error the temporary file is removed.
+///
+/// A `path` that exists and is not a regular file (a device such as
+/// `/dev/full` or `/dev/null`, a FIFO, a directory, or a symbolic link to
+/// one) is refused with [`std::io::ErrorKind::InvalidInput`] before anything
+/// is written: renaming over it would replace the device node itself.
 pub fn write_atomically(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "exists and is not a regular file; refusing to replace it",
+            ));
+        }
+    }
     let tmp = temporary_path(path);
     let result = (|| {
         let file = std::fs::OpenOptions::new()

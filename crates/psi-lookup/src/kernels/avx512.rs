@@ -66,15 +66,17 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
     }
 }
 
-/// e^x for x ≤ 0 (and −∞), as [`super::avx2::exp`].
+/// e^x for x ≤ 0 (and −∞): the polynomial of [`super::avx2::exp`], with
+/// the power of two applied by `vscalefps`, which also produces the
+/// subnormal and zero results below e^(−87.3) that the AVX2 version flushes.
 #[inline(always)]
 unsafe fn exp(x: __m512) -> __m512 {
     // SAFETY: only called from the entry points below, whose
     // #[target_feature] the dispatcher checked at run time.
     unsafe {
-        let min = _mm512_set1_ps(-87.336_55);
-        let under = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, min);
-        let x = _mm512_max_ps(x, min);
+        // Below −104, e^x < 2⁻¹⁴⁹ rounds to 0; the clamp keeps −∞ from
+        // making r = −∞ + ∞.
+        let x = _mm512_max_ps(x, _mm512_set1_ps(-104.0));
         let n = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
             _mm512_mul_ps(x, _mm512_set1_ps(core::f32::consts::LOG2_E)),
         );
@@ -92,12 +94,7 @@ unsafe fn exp(x: __m512) -> __m512 {
         }
         let r2 = _mm512_mul_ps(r, r);
         y = _mm512_fmadd_ps(y, r2, _mm512_add_ps(r, _mm512_set1_ps(1.0)));
-        let pow2 = _mm512_slli_epi32::<23>(_mm512_add_epi32(
-            _mm512_cvtps_epi32(n),
-            _mm512_set1_epi32(127),
-        ));
-        let out = _mm512_mul_ps(y, _mm512_castsi512_ps(pow2));
-        _mm512_mask_blend_ps(under, out, _mm512_setzero_ps())
+        _mm512_scalef_ps(y, n)
     }
 }
 
