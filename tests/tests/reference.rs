@@ -30,6 +30,10 @@ fn exact_psi_relative_error_below_1e_12() {
             worst = (rel, r.tau_back_d, r.tau_front_d);
         }
     }
+    eprintln!(
+        "exact::psi: worst relative error {:e} at Ψ({}, {})",
+        worst.0, worst.1, worst.2
+    );
     assert!(
         worst.0 <= 1e-12,
         "worst relative error {:e} at Ψ({}, {})",
@@ -42,9 +46,13 @@ fn exact_psi_relative_error_below_1e_12() {
 #[test]
 fn quadrature_meets_its_target_and_its_estimate_is_honest() {
     let tol = psi_bake::bake::DEFAULT_TOLERANCE;
+    let (mut worst, mut evaluations, mut n) = (0.0f64, 0usize, 0usize);
     for (name, r) in all_references() {
         let q = quadrature::psi(r.tau_back_d, r.tau_front_d, tol);
         let err = (q.value - r.psi).abs();
+        worst = worst.max(err);
+        evaluations += q.evaluations;
+        n += 1;
         assert!(
             q.converged,
             "{name}: Ψ({}, {}) did not converge: {q:?}",
@@ -60,13 +68,18 @@ fn quadrature_meets_its_target_and_its_estimate_is_honest() {
             q.error
         );
         assert!(
-            err <= q.error.max(1e-15) * 10.0,
+            // The estimate bounds the true error (up to f64 rounding of Ψ ≤ 1).
+            err <= q.error.max(4.0 * f64::EPSILON),
             "{name}: estimate {:e} below true error {err:e} at ({}, {})",
             q.error,
             r.tau_back_d,
             r.tau_front_d
         );
     }
+    eprintln!(
+        "quadrature: worst absolute error {worst:e}, {:.1} evaluations a point",
+        evaluations as f64 / n as f64
+    );
 }
 
 #[test]
@@ -81,6 +94,10 @@ fn embedded_table_lookup_within_3e_6() {
             worst = (err, r.tau_back_d, r.tau_front_d);
         }
     }
+    eprintln!(
+        "embedded table: worst lookup error {:e} at Ψ({}, {})",
+        worst.0, worst.1, worst.2
+    );
     assert!(
         worst.0 <= 3e-6,
         "worst lookup error {:e} at Ψ({}, {})",
