@@ -9,6 +9,7 @@ use crate::{generate, image, integrate, reference, Error};
 use clap::{Parser, Subcommand};
 use psi_lookup::PsiTable;
 use std::io::Write as _;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::{Path, PathBuf};
 
 /// Unstructured tetrahedral volume rendering with partial pre-integration.
@@ -94,8 +95,14 @@ struct GenerateArgs {
 
 /// Run the command line; `Ok` carries nothing, errors are one line each.
 pub fn run(cli: Cli) -> Result<(), Error> {
+    run_cancellable(cli, &AtomicBool::new(false))
+}
+
+/// [`run`], with a render that stops with [`Error::Cancelled`] (and writes
+/// nothing) once `cancel` is set, as the binary's Ctrl-C handler does.
+pub fn run_cancellable(cli: Cli, cancel: &AtomicBool) -> Result<(), Error> {
     match cli.command {
-        Command::Render(args) => render(args),
+        Command::Render(args) => render(args, cancel),
         Command::Generate(args) => generate_cmd(args),
         Command::Diff { a, b } => {
             let (ia, ib) = (image::read_png(&a)?, image::read_png(&b)?);
@@ -189,7 +196,7 @@ fn default_tf(range: (f64, f64), diag: f64) -> Result<TransferFunction, Error> {
     ])
 }
 
-fn render(args: RenderArgs) -> Result<(), Error> {
+fn render(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Error> {
     let (w, h) = parse_size(&args.size)?;
     if args.repeat == 0 || args.repeat > 1000 {
         return Err(Error::Usage("--repeat must be between 1 and 1000".into()));
@@ -259,8 +266,8 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     let mut best: Option<(integrate::Image, RenderStats)> = None;
     for _ in 0..args.repeat {
         let r = pool.install(|| match args.reference {
-            Some(s) => reference::render(&scene, &tf, &camera, w, h, s),
-            None => integrate::render(&scene, &tf, &camera, w, h, table),
+            Some(s) => reference::render_cancellable(&scene, &tf, &camera, w, h, s, cancel),
+            None => integrate::render_cancellable(&scene, &tf, &camera, w, h, table, cancel),
         })?;
         if best.as_ref().is_none_or(|b| r.1.wall < b.1.wall) {
             best = Some(r);
@@ -269,6 +276,9 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     let Some((img, stats)) = best else {
         return Err(Error::Usage("nothing rendered".into()));
     };
+    if cancel.load(Ordering::Relaxed) {
+        return Err(Error::Cancelled);
+    }
     image::write_png(&args.output, &img)?;
     print_stats(&stats, &args, load_time, w, h, scene.num_boundary_faces());
     Ok(())

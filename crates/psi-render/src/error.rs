@@ -48,6 +48,9 @@ pub enum Error {
     /// The batch kernel refused its input (a bug in psi-render).
     #[error(transparent)]
     Batch(#[from] psi_lookup::BatchError),
+    /// The render was interrupted (Ctrl-C); nothing was written.
+    #[error("interrupted; nothing was written")]
+    Cancelled,
     /// Encoding the PNG failed.
     #[error("{}: cannot encode PNG: {message}", path.display())]
     Png {

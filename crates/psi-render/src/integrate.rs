@@ -15,6 +15,7 @@ use crate::traverse::{Frame, Hit, RayState, Scene, TILE};
 use crate::Error;
 use psi_lookup::{LightBatch, PsiTable, SegmentBatch};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Cells a ray walks per round before its pieces are integrated.
@@ -220,6 +221,29 @@ pub fn render(
     height: usize,
     table: &PsiTable,
 ) -> Result<(Image, RenderStats), Error> {
+    render_cancellable(
+        scene,
+        tf,
+        camera,
+        width,
+        height,
+        table,
+        &AtomicBool::new(false),
+    )
+}
+
+/// [`render`], stopping with [`Error::Cancelled`] soon after `cancel` is set
+/// (it is polled before every tile and every round of a tile): the Ctrl-C
+/// handler of the `psi-render` command sets it.
+pub fn render_cancellable(
+    scene: &Scene,
+    tf: &TransferFunction,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    table: &PsiTable,
+    cancel: &AtomicBool,
+) -> Result<(Image, RenderStats), Error> {
     let start = Instant::now();
     let frame = Frame::new(scene, camera, width, height)?;
     let setup = start.elapsed();
@@ -228,7 +252,10 @@ pub fn render(
     let tiles: Vec<TileResult> = (0..ntiles)
         .into_par_iter()
         .map_init(Scratch::default, |sc, tile| {
-            render_tile(&frame, tf, table, tile, sc)
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            render_tile(&frame, tf, table, tile, sc, cancel)
         })
         .collect();
     let mut image = Image {
@@ -274,6 +301,7 @@ fn render_tile(
     table: &PsiTable,
     tile: usize,
     sc: &mut Scratch,
+    cancel: &AtomicBool,
 ) -> Result<(Vec<[f32; 3]>, TileStats), Error> {
     let mut stats = TileStats::default();
     let t_start = Instant::now();
@@ -296,6 +324,9 @@ fn render_tile(
     });
     let mut t_mark = t_start;
     loop {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
         seg.clear();
         let mut live = false;
         for r in rays.iter_mut() {

@@ -2,7 +2,8 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 static PANIC_MESSAGE: Mutex<Option<String>> = Mutex::new(None);
 
@@ -15,8 +16,20 @@ fn main() -> ExitCode {
         }
     }));
     let cli = psi_render::cli::Cli::parse();
-    match std::panic::catch_unwind(|| psi_render::cli::run(cli)) {
+    // Ctrl-C (SIGINT) only sets a flag: the render polls it and
+    // stops; the PNG is written atomically after the render, so an
+    // interrupted run leaves nothing at the output path. Exit code 130.
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let cancel = Arc::clone(&cancel);
+        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
+    }
+    match std::panic::catch_unwind(|| psi_render::cli::run_cancellable(cli, &cancel)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e @ psi_render::Error::Cancelled)) => {
+            eprintln!("psi-render: {e}");
+            ExitCode::from(130)
+        }
         Ok(Err(e)) => {
             eprintln!("psi-render: error: {e}");
             ExitCode::FAILURE

@@ -148,10 +148,6 @@ pub fn read(path: &Path, scalar: &str) -> Result<TetMesh, Error> {
         path: path.to_path_buf(),
         message,
     };
-    let parse_err = |message: String| Error::Parse {
-        path: path.to_path_buf(),
-        message,
-    };
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -171,8 +167,27 @@ pub fn read(path: &Path, scalar: &str) -> Result<TetMesh, Error> {
         )));
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_at(path, bytes, ext == "vtk", scalar)
+}
+
+/// Parse a mesh held in memory: a `.vtu` (`legacy` false) or legacy `.vtk`
+/// (`legacy` true) file's bytes, with point array `scalar` as the scalar.
+/// Errors name the file `<memory>`. [`read`] is this after reading the file.
+pub fn from_bytes(bytes: &[u8], legacy: bool, scalar: &str) -> Result<TetMesh, Error> {
+    parse_at(Path::new("<memory>"), bytes.to_vec(), legacy, scalar)
+}
+
+fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<TetMesh, Error> {
+    let mesh_err = |message: String| Error::Mesh {
+        path: path.to_path_buf(),
+        message,
+    };
+    let parse_err = |message: String| Error::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
     let parsed = std::panic::catch_unwind(|| -> Result<Vtk, String> {
-        if ext == "vtu" {
+        if !legacy {
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
             Vtk::parse_xml(data).map_err(|e| e.to_string())

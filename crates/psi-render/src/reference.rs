@@ -15,6 +15,7 @@ use crate::tf::TransferFunction;
 use crate::traverse::{Frame, Scene};
 use crate::Error;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Largest sample rate accepted.
@@ -28,6 +29,28 @@ pub fn render(
     width: usize,
     height: usize,
     samples: f64,
+) -> Result<(Image, RenderStats), Error> {
+    render_cancellable(
+        scene,
+        tf,
+        camera,
+        width,
+        height,
+        samples,
+        &AtomicBool::new(false),
+    )
+}
+
+/// [`render`], stopping with [`Error::Cancelled`] soon after `cancel` is set
+/// (polled before every pixel).
+pub fn render_cancellable(
+    scene: &Scene,
+    tf: &TransferFunction,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    samples: f64,
+    cancel: &AtomicBool,
 ) -> Result<(Image, RenderStats), Error> {
     if !(samples.is_finite() && samples > 0.0 && samples <= MAX_SAMPLES) {
         return Err(Error::Usage(format!(
@@ -44,6 +67,10 @@ pub fn render(
             let mut out = Vec::new();
             let mut cells = 0u64;
             for_tile_pixels(&frame, tile, |i, j| {
+                if cancel.load(Ordering::Relaxed) {
+                    out.push([0.0; 3]);
+                    return;
+                }
                 hits.clear();
                 let dir = frame.dir(i, j);
                 frame.boundary_hits(tile, dir, hits);
@@ -72,6 +99,9 @@ pub fn render(
             (out, cells)
         })
         .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return Err(Error::Cancelled);
+    }
     let mut image = Image {
         width,
         height,

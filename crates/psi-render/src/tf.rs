@@ -141,7 +141,18 @@ impl TransferFunction {
                 }
                 s
             })
-            .collect();
+            .collect::<Vec<[f32; 4]>>();
+        // Two control points closer than a value change allows in f32 (e.g.
+        // scalars 0 and 1e-40): the slope overflows to ∞ and ∞·0 = NaN would
+        // reach the image. Refuse them instead.
+        if let Some(k) = slope.iter().position(|s| s.iter().any(|v| !v.is_finite())) {
+            return Err(tf_error(format!(
+                "points {k} and {}: scalars {} and {} are too close together for the change                  in color or attenuation between them (the slope overflows)",
+                k + 1,
+                points[k].scalar,
+                points[k + 1].scalar
+            )));
+        }
         Ok(TransferFunction {
             x,
             v,
@@ -234,6 +245,10 @@ mod tests {
                            {"scalar": 0, "color": [0,0,0], "attenuation": 1}]}"#,
             r#"{"points": [{"scalar": 1, "color": [0,0,0], "attenuaton": 1}]}"#,
             r#"{"points": [{"scalar": 1e999, "color": [0,0,0], "attenuation": 1}]}"#,
+            // Found by fuzzing: the slope between these overflows f32, and
+            // eval(0) was NaN.
+            r#"{"points": [{"scalar": 0, "color": [0,0,0], "attenuation": 0},
+                           {"scalar": 1e-40, "color": [1,1,1], "attenuation": 1}]}"#,
             "not json",
         ] {
             assert!(TransferFunction::parse(bad).is_err(), "{bad}");
