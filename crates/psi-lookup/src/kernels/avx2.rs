@@ -1,12 +1,14 @@
 //! AVX2 + FMA backend, 8 lanes. Same steps as [`super::scalar`]; see there.
 //!
-//! Lanes that the scalar path would treat specially are handled by masks:
-//! NaN inputs are replaced by 0 for the index arithmetic (so every gather
-//! index is in range) and the NaN is blended back into the outputs; ζ uses
-//! [`exp`], a Cephes-style `expf` (max error about 2 ulp on [−87.3, 0],
-//! flushing to 0 below, where the scalar path returns subnormals < 1.2e-38).
-//! The tail of a slice (fewer than 8 elements) runs through the same code on
-//! a zero-padded stack buffer.
+//! Like `avx512.rs`, each block of 256 segments is done in two passes: the
+//! cells and fractions (and ζ) first, into a small scratch in L1, then the
+//! corner loads — one 16-byte load of the cell's quad a lane, no gathers —
+//! and Eq. 1.5. NaN inputs are replaced by 0 for the index arithmetic (so
+//! every load is in range) and come back as a NaN fraction and a NaN ζ,
+//! which carry into every output. ζ uses [`exp`], a Cephes-style `expf`
+//! (about 2 ulp on [−87.3, 0], flushing to 0 below, where the scalar path
+//! returns subnormals < 1.2e-38). The tail of a slice (fewer than 8
+//! elements) runs through the same code on a zero-padded stack buffer.
 
 use core::arch::x86_64::*;
 
@@ -48,45 +50,6 @@ unsafe fn cell(ax: &Axis, x: __m256) -> (__m256, __m256) {
             _mm256_set1_ps(ax.last - 1.0),
         );
         (node, _mm256_sub_ps(t, node))
-    }
-}
-
-/// Bilinear Ψ for sanitised depths, from the table's cell quads.
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA (checked by the dispatcher).
-#[inline(always)]
-unsafe fn lookup(view: &View<'_>, a: __m256, b: __m256) -> __m256 {
-    // SAFETY: the caller guarantees AVX2 and FMA; memory accesses as noted.
-    unsafe {
-        let (i, fx) = cell(&view.back, a);
-        let (j, fy) = cell(&view.front, b);
-        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
-        let k = _mm256_cvtps_epi32(_mm256_fmadd_ps(j, _mm256_set1_ps(view.back.last), i));
-        let mut idx = [0u32; LANES];
-        _mm256_storeu_si256(idx.as_mut_ptr().cast(), k);
-        let q = view.quads.as_ptr();
-        // 0 ≤ i ≤ width − 2 and 0 ≤ j ≤ height − 2 by construction in `cell`,
-        // so k ≤ (width − 1)(height − 1) − 1, the last cell of `quads`; each
-        // cell is a [f32; 4], 16 readable bytes.
-        let load = |l: usize| _mm_loadu_ps((*q.add(idx[l] as usize)).as_ptr());
-        // Z_m holds lanes m and 4 + m; two rounds of unpacks leave the corners
-        // v00, v10, v01, v11 in lane order (see avx512.rs).
-        let z = |m: usize| _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(m)), load(4 + m));
-        let (z0, z1, z2, z3) = (z(0), z(1), z(2), z(3));
-        let t0 = _mm256_unpacklo_ps(z0, z1);
-        let t1 = _mm256_unpackhi_ps(z0, z1);
-        let t2 = _mm256_unpacklo_ps(z2, z3);
-        let t3 = _mm256_unpackhi_ps(z2, z3);
-        let pd = _mm256_castps_pd;
-        let ps = _mm256_castpd_ps;
-        let v00 = ps(_mm256_unpacklo_pd(pd(t0), pd(t2)));
-        let v10 = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
-        let v01 = ps(_mm256_unpacklo_pd(pd(t1), pd(t3)));
-        let v11 = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
-        let lo = _mm256_fmadd_ps(fx, _mm256_sub_ps(v10, v00), v00);
-        let hi = _mm256_fmadd_ps(fx, _mm256_sub_ps(v11, v01), v01);
-        _mm256_fmadd_ps(fy, _mm256_sub_ps(hi, lo), lo)
     }
 }
 
@@ -138,82 +101,180 @@ unsafe fn sanitize(a: __m256, b: __m256) -> (__m256, __m256, __m256) {
     }
 }
 
+/// Segments a block holds; two passes over a block, as in `avx512.rs`.
+const BLOCK: usize = 256;
+
+/// Per-lane results of the first pass.
+struct Scratch {
+    /// Cell index j·(width − 1) + i.
+    cell: [u32; BLOCK],
+    /// Fraction along the back axis; NaN marks a NaN input.
+    fx: [f32; BLOCK],
+    /// Fraction along the front axis.
+    fy: [f32; BLOCK],
+}
+
+impl Scratch {
+    fn new() -> Scratch {
+        Scratch {
+            cell: [0; BLOCK],
+            fx: [0.0; BLOCK],
+            fy: [0.0; BLOCK],
+        }
+    }
+}
+
+/// First pass for 8 lanes at scratch offset `o`.
+///
+/// # Safety
+/// AVX2 and FMA (checked by the dispatcher); `o + 8 ≤ BLOCK`.
 #[inline(always)]
-unsafe fn psi8(view: &View<'_>, a: *const f32, b: *const f32, out: *mut f32) {
+unsafe fn locate(view: &View<'_>, a: __m256, b: __m256, nan: __m256, s: &mut Scratch, o: usize) {
+    // SAFETY: the caller guarantees the features and o + 8 ≤ BLOCK.
     unsafe {
-        let (nan, a, b) = sanitize(_mm256_loadu_ps(a), _mm256_loadu_ps(b));
-        let psi = lookup(view, a, b);
-        _mm256_storeu_ps(out, _mm256_blendv_ps(psi, _mm256_set1_ps(f32::NAN), nan));
+        let (i, fx) = cell(&view.back, a);
+        let (j, fy) = cell(&view.front, b);
+        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
+        let k = _mm256_cvtps_epi32(_mm256_fmadd_ps(j, _mm256_set1_ps(view.back.last), i));
+        _mm256_storeu_si256(s.cell.as_mut_ptr().add(o).cast(), k);
+        let fx = _mm256_blendv_ps(fx, _mm256_set1_ps(f32::NAN), nan);
+        _mm256_storeu_ps(s.fx.as_mut_ptr().add(o), fx);
+        _mm256_storeu_ps(s.fy.as_mut_ptr().add(o), fy);
+    }
+}
+
+/// Second pass for 8 lanes at scratch offset `o`: corners and bilinear value.
+///
+/// # Safety
+/// AVX2 and FMA; `o + 8 ≤ BLOCK`; the lanes were written by [`locate`].
+#[inline(always)]
+unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m256 {
+    // SAFETY: as the contract says; `cell` makes 0 ≤ i ≤ width − 2 and
+    // 0 ≤ j ≤ height − 2, so every index is at most (width − 1)(height − 1) − 1,
+    // the last cell of `quads`; each cell is a [f32; 4], 16 readable bytes.
+    unsafe {
+        let q = view.quads.as_ptr();
+        let c = s.cell.as_ptr().add(o);
+        let load = |l: usize| _mm_loadu_ps((*q.add(*c.add(l) as usize)).as_ptr());
+        // Z_m holds lanes m and 4 + m; two rounds of unpacks leave the corners
+        // v00, v10, v01, v11 in lane order (see avx512.rs).
+        let z = |m: usize| _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(m)), load(4 + m));
+        let (z0, z1, z2, z3) = (z(0), z(1), z(2), z(3));
+        let t0 = _mm256_unpacklo_ps(z0, z1);
+        let t1 = _mm256_unpackhi_ps(z0, z1);
+        let t2 = _mm256_unpacklo_ps(z2, z3);
+        let t3 = _mm256_unpackhi_ps(z2, z3);
+        let pd = _mm256_castps_pd;
+        let ps = _mm256_castpd_ps;
+        let v00 = ps(_mm256_unpacklo_pd(pd(t0), pd(t2)));
+        let v10 = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
+        let v01 = ps(_mm256_unpacklo_pd(pd(t1), pd(t3)));
+        let v11 = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
+        let fx = _mm256_loadu_ps(s.fx.as_ptr().add(o));
+        let fy = _mm256_loadu_ps(s.fy.as_ptr().add(o));
+        let lo = _mm256_fmadd_ps(fx, _mm256_sub_ps(v10, v00), v00);
+        let hi = _mm256_fmadd_ps(fx, _mm256_sub_ps(v11, v01), v01);
+        _mm256_fmadd_ps(fy, _mm256_sub_ps(hi, lo), lo)
+    }
+}
+
+/// Ψ for lanes `0..n` of the slices, n a multiple of 8.
+///
+/// # Safety
+/// AVX2 and FMA; `n ≤` every slice's length and `n % 8 == 0`.
+#[inline(always)]
+unsafe fn psi_full(view: &View<'_>, a: &[f32], b: &[f32], out: &mut [f32], n: usize) {
+    let mut s = Scratch::new();
+    // SAFETY: per the contract, every k + 8 ≤ n; offsets o + 8 ≤ BLOCK.
+    unsafe {
+        for start in (0..n).step_by(BLOCK) {
+            let m = (n - start).min(BLOCK);
+            for o in (0..m).step_by(LANES) {
+                let k = start + o;
+                let (nan, x, y) = sanitize(
+                    _mm256_loadu_ps(a.as_ptr().add(k)),
+                    _mm256_loadu_ps(b.as_ptr().add(k)),
+                );
+                locate(view, x, y, nan, &mut s, o);
+            }
+            for o in (0..m).step_by(LANES) {
+                _mm256_storeu_ps(out.as_mut_ptr().add(start + o), interpolate(view, &s, o));
+            }
+        }
     }
 }
 
 /// Ψ for each pair; lengths checked by the caller.
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn psi_batch(view: &View<'_>, a: &[f32], b: &[f32], out: &mut [f32]) {
-    unsafe {
-        let n = out.len();
-        let full = n - n % LANES;
-        let mut k = 0;
-        while k < full {
-            // SAFETY: k + 8 ≤ n for all three slices (equal lengths).
-            psi8(
-                view,
-                a.as_ptr().add(k),
-                b.as_ptr().add(k),
-                out.as_mut_ptr().add(k),
-            );
-            k += LANES;
-        }
-        if k < n {
-            let mut ta = [0f32; LANES];
-            let mut tb = [0f32; LANES];
-            let mut to = [0f32; LANES];
-            ta[..n - k].copy_from_slice(&a[k..]);
-            tb[..n - k].copy_from_slice(&b[k..]);
-            psi8(view, ta.as_ptr(), tb.as_ptr(), to.as_mut_ptr());
-            out[k..].copy_from_slice(&to[..n - k]);
-        }
+    let n = out.len();
+    let full = n - n % LANES;
+    // SAFETY: AVX2 and FMA are enabled; the slices have length n ≥ full.
+    unsafe { psi_full(view, a, b, out, full) };
+    if full < n {
+        let m = n - full;
+        let (mut ta, mut tb, mut to) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+        ta[..m].copy_from_slice(&a[full..]);
+        tb[..m].copy_from_slice(&b[full..]);
+        // SAFETY: as above; the padded buffers hold 8 lanes.
+        unsafe { psi_full(view, &ta, &tb, &mut to, LANES) };
+        out[full..].copy_from_slice(&to[..m]);
     }
 }
 
-/// Pointers to lane `k` of every input and output of a batch.
-struct Lanes {
-    length: *const f32,
-    tau_back: *const f32,
-    tau_front: *const f32,
-    color_back: [*const f32; 3],
-    color_front: [*const f32; 3],
-    color: [*mut f32; 3],
-    transmittance: *mut f32,
-}
-
+/// Every segment `0..n` of a batch, n a multiple of 8.
+///
+/// # Safety
+/// AVX2 and FMA; `n ≤` every slice's length and `n % 8 == 0`.
 #[inline(always)]
-unsafe fn segment8(view: &View<'_>, p: &Lanes) {
+unsafe fn integrate_full(
+    view: &View<'_>,
+    seg: &SegmentBatch<'_>,
+    out: &mut LightBatch<'_>,
+    n: usize,
+) {
+    let mut s = Scratch::new();
+    // SAFETY: per the contract, every k + 8 ≤ n; offsets o + 8 ≤ BLOCK.
     unsafe {
-        let len = _mm256_loadu_ps(p.length);
-        let (nan, a, b) = sanitize(
-            _mm256_mul_ps(_mm256_loadu_ps(p.tau_back), len),
-            _mm256_mul_ps(_mm256_loadu_ps(p.tau_front), len),
-        );
-        let psi = lookup(view, a, b);
         let half = _mm256_set1_ps(0.5);
-        let zeta = exp(_mm256_sub_ps(
-            _mm256_setzero_ps(),
-            _mm256_fmadd_ps(half, a, _mm256_mul_ps(half, b)),
-        ));
-        // Ψ clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0).
         let one = _mm256_set1_ps(1.0);
-        let psi = _mm256_min_ps(_mm256_max_ps(psi, zeta), one);
-        let wb = _mm256_sub_ps(psi, zeta);
-        let wf = _mm256_sub_ps(one, psi);
-        let qnan = _mm256_set1_ps(f32::NAN);
-        for c in 0..3 {
-            let cb = _mm256_loadu_ps(p.color_back[c]);
-            let cf = _mm256_loadu_ps(p.color_front[c]);
-            let col = _mm256_fmadd_ps(cb, wb, _mm256_mul_ps(cf, wf));
-            _mm256_storeu_ps(p.color[c], _mm256_blendv_ps(col, qnan, nan));
+        let ld = |p: &[f32], k: usize| _mm256_loadu_ps(p.as_ptr().add(k));
+        for start in (0..n).step_by(BLOCK) {
+            let m = (n - start).min(BLOCK);
+            // Pass 1: optical depths, cells, and ζ (NaN where an input is).
+            for o in (0..m).step_by(LANES) {
+                let k = start + o;
+                let len = ld(seg.length, k);
+                let (nan, a, b) = sanitize(
+                    _mm256_mul_ps(ld(seg.tau_back, k), len),
+                    _mm256_mul_ps(ld(seg.tau_front, k), len),
+                );
+                locate(view, a, b, nan, &mut s, o);
+                let zeta = exp(_mm256_sub_ps(
+                    _mm256_setzero_ps(),
+                    _mm256_fmadd_ps(half, a, _mm256_mul_ps(half, b)),
+                ));
+                let zeta = _mm256_blendv_ps(zeta, _mm256_set1_ps(f32::NAN), nan);
+                _mm256_storeu_ps(out.transmittance.as_mut_ptr().add(k), zeta);
+            }
+            // Pass 2: Ψ clamped into [ζ, 1] (the operand order carries a NaN ζ
+            // through) and the colors of Eq. 1.5.
+            for o in (0..m).step_by(LANES) {
+                let k = start + o;
+                let zeta = ld(out.transmittance, k);
+                let psi = _mm256_min_ps(one, _mm256_max_ps(interpolate(view, &s, o), zeta));
+                let wb = _mm256_sub_ps(psi, zeta);
+                let wf = _mm256_sub_ps(one, psi);
+                for c in 0..3 {
+                    let col = _mm256_fmadd_ps(
+                        ld(seg.color_back[c], k),
+                        wb,
+                        _mm256_mul_ps(ld(seg.color_front[c], k), wf),
+                    );
+                    _mm256_storeu_ps(out.color[c].as_mut_ptr().add(k), col);
+                }
+            }
         }
-        _mm256_storeu_ps(p.transmittance, _mm256_blendv_ps(zeta, qnan, nan));
     }
 }
 
@@ -224,61 +285,47 @@ pub(super) unsafe fn integrate_batch(
     s: &SegmentBatch<'_>,
     out: &mut LightBatch<'_>,
 ) {
-    unsafe {
-        let n = s.len();
-        let full = n - n % LANES;
-        let mut k = 0;
-        while k < full {
-            // SAFETY: every slice has length n (checked by the caller) and k + 8 ≤ n.
-            let p = Lanes {
-                length: s.length.as_ptr().add(k),
-                tau_back: s.tau_back.as_ptr().add(k),
-                tau_front: s.tau_front.as_ptr().add(k),
-                color_back: [0, 1, 2].map(|c| s.color_back[c].as_ptr().add(k)),
-                color_front: [0, 1, 2].map(|c| s.color_front[c].as_ptr().add(k)),
-                color: [
-                    out.color[0].as_mut_ptr().add(k),
-                    out.color[1].as_mut_ptr().add(k),
-                    out.color[2].as_mut_ptr().add(k),
-                ],
-                transmittance: out.transmittance.as_mut_ptr().add(k),
-            };
-            segment8(view, &p);
-            k += LANES;
+    let n = s.len();
+    let full = n - n % LANES;
+    // SAFETY: AVX2 and FMA are enabled; every slice has length n ≥ full.
+    unsafe { integrate_full(view, s, out, full) };
+    if full < n {
+        let m = n - full;
+        let mut inp = [[0f32; LANES]; 9];
+        let srcs: [&[f32]; 9] = [
+            s.length,
+            s.tau_back,
+            s.tau_front,
+            s.color_back[0],
+            s.color_back[1],
+            s.color_back[2],
+            s.color_front[0],
+            s.color_front[1],
+            s.color_front[2],
+        ];
+        for (dst, src) in inp.iter_mut().zip(srcs) {
+            dst[..m].copy_from_slice(&src[full..]);
         }
-        if k < n {
-            let m = n - k;
-            let mut inp = [[0f32; LANES]; 9];
-            let mut outp = [[0f32; LANES]; 4];
-            let srcs: [&[f32]; 9] = [
-                s.length,
-                s.tau_back,
-                s.tau_front,
-                s.color_back[0],
-                s.color_back[1],
-                s.color_back[2],
-                s.color_front[0],
-                s.color_front[1],
-                s.color_front[2],
-            ];
-            for (dst, src) in inp.iter_mut().zip(srcs) {
-                dst[..m].copy_from_slice(&src[k..]);
-            }
+        let tail = SegmentBatch {
+            length: &inp[0],
+            tau_back: &inp[1],
+            tau_front: &inp[2],
+            color_back: [&inp[3], &inp[4], &inp[5]],
+            color_front: [&inp[6], &inp[7], &inp[8]],
+        };
+        let mut outp = [[0f32; LANES]; 4];
+        {
             let [o0, o1, o2, o3] = &mut outp;
-            let p = Lanes {
-                length: inp[0].as_ptr(),
-                tau_back: inp[1].as_ptr(),
-                tau_front: inp[2].as_ptr(),
-                color_back: [inp[3].as_ptr(), inp[4].as_ptr(), inp[5].as_ptr()],
-                color_front: [inp[6].as_ptr(), inp[7].as_ptr(), inp[8].as_ptr()],
-                color: [o0.as_mut_ptr(), o1.as_mut_ptr(), o2.as_mut_ptr()],
-                transmittance: o3.as_mut_ptr(),
+            let mut tail_out = LightBatch {
+                color: [o0, o1, o2],
+                transmittance: o3,
             };
-            segment8(view, &p);
-            for (dst, src) in out.color.iter_mut().zip(&outp) {
-                dst[k..].copy_from_slice(&src[..m]);
-            }
-            out.transmittance[k..].copy_from_slice(&outp[3][..m]);
+            // SAFETY: as above; the padded buffers hold 8 lanes.
+            unsafe { integrate_full(view, &tail, &mut tail_out, LANES) };
         }
+        for (dst, src) in out.color.iter_mut().zip(&outp) {
+            dst[full..].copy_from_slice(&src[..m]);
+        }
+        out.transmittance[full..].copy_from_slice(&outp[3][..m]);
     }
 }
