@@ -190,6 +190,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         if !legacy {
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
+            check_compressed_sizes(data)?;
             Vtk::parse_xml(data).map_err(|e| e.to_string())
         } else {
             Vtk::parse_legacy_be(&bytes[..]).map_err(|e| e.to_string())
@@ -562,6 +563,124 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     out.extend_from_slice(out_blob.as_bytes());
     out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
     Ok(Some(out))
+}
+
+/// Largest ratio of decompressed to compressed size that zlib (1032:1) and
+/// LZ4 (255:1) can reach; a header that promises more is lying.
+const MAX_COMPRESSION_RATIO: u64 = 1032;
+
+/// Refuse, before vtkio allocates for it, a compressed data array whose
+/// header promises more bytes than the file can hold: vtkio allocates the
+/// `nu·(nb − 1) + np` bytes a block header claims up front (found by fuzzing:
+/// a 4 KiB file asked for 2⁶⁴ − 1 bytes, and the failed allocation aborts
+/// the process, which no `catch_unwind` can contain). The bound is the file's
+/// length times [`MAX_COMPRESSION_RATIO`]. Reads each header the way vtkio
+/// does (base64, `header_type`, `byte_order`); arrays it cannot read are left
+/// to vtkio, which refuses them itself.
+pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
+    use base64::Engine as _;
+    let Some(start) = find(xml, b"<VTKFile") else {
+        return Ok(());
+    };
+    let Some(end) = find(&xml[start..], b">") else {
+        return Ok(());
+    };
+    let tag = String::from_utf8_lossy(&xml[start..start + end]);
+    if !tag.contains("compressor=") {
+        return Ok(());
+    }
+    let hb: usize = if tag.contains("header_type=\"UInt64\"") {
+        8
+    } else {
+        4
+    };
+    let big_endian = tag.contains("BigEndian");
+    let limit = (xml.len() as u64)
+        .saturating_mul(MAX_COMPRESSION_RATIO)
+        .saturating_add(1 << 16);
+    let engine = base64::engine::general_purpose::STANDARD;
+    let num = |b: &[u8], k: usize| -> u64 {
+        let mut v = 0u64;
+        for i in 0..hb {
+            let byte = if big_endian {
+                b[k * hb + i]
+            } else {
+                b[k * hb + hb - 1 - i]
+            };
+            v = (v << 8) | u64::from(byte);
+        }
+        v
+    };
+    // Where each compressed array's base64 header starts: inline binary
+    // arrays' text, and appended arrays' offsets into the appended block.
+    let mut heads: Vec<&[u8]> = Vec::new();
+    let appended = find(xml, b"<AppendedData").and_then(|a| {
+        let u = find(&xml[a..], b"_")?;
+        Some(&xml[a + u + 1..])
+    });
+    let mut from = 0;
+    while let Some(i) = find(&xml[from..], b"<DataArray") {
+        let s = from + i;
+        let Some(e) = find(&xml[s..], b">") else {
+            break;
+        };
+        let tag = String::from_utf8_lossy(&xml[s..s + e]);
+        from = s + e + 1;
+        if tag.contains("format=\"binary\"") && !tag.ends_with('/') {
+            let text = &xml[from..];
+            let text_end = find(text, b"<").unwrap_or(text.len());
+            let text = &text[..text_end];
+            let skip = text
+                .iter()
+                .position(|c| !c.is_ascii_whitespace())
+                .unwrap_or(text.len());
+            heads.push(&text[skip..]);
+        } else if tag.contains("format=\"appended\"") {
+            let offset = tag
+                .split_once(" offset=\"")
+                .and_then(|(_, r)| r.split_once('"'))
+                .and_then(|(v, _)| v.trim().parse::<usize>().ok());
+            if let (Some(off), Some(blob)) = (offset, appended) {
+                if let Some(h) = blob.get(off..) {
+                    heads.push(h);
+                }
+            }
+        }
+    }
+    let b64_len = |bytes: usize| bytes.div_ceil(3).saturating_mul(4);
+    for head in heads {
+        let Some(first) = head.get(..b64_len(3 * hb)) else {
+            continue;
+        };
+        let Ok(decoded) = engine.decode(first) else {
+            continue;
+        };
+        if decoded.len() < 3 * hb {
+            continue;
+        }
+        let (nb, nu, np) = (num(&decoded, 0), num(&decoded, 1), num(&decoded, 2));
+        // vtkio's own arithmetic, in u64 without wrapping.
+        let claimed = if nb == 0 {
+            (nu == 0).then_some(np)
+        } else {
+            nu.checked_mul(nb - 1).and_then(|v| v.checked_add(np))
+        };
+        // The block-size list that follows must be in the file too.
+        let header_fits = usize::try_from(nb)
+            .ok()
+            .and_then(|nb| nb.checked_add(3)?.checked_mul(hb))
+            .is_some_and(|bytes| b64_len(bytes) <= head.len());
+        match claimed {
+            Some(c) if c <= limit && header_fits => {}
+            _ => {
+                return Err(format!(
+                    "a compressed data array claims {nb} blocks of {nu} bytes (last {np}):                      more than a {}-byte file can hold",
+                    xml.len()
+                ))
+            }
+        }
+    }
+    Ok(())
 }
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {

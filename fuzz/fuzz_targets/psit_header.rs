@@ -1,0 +1,5 @@
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    psi_fuzz::checks::init();
+    psi_fuzz::checks::psit_header(data);
+});

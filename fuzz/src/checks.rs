@@ -1,0 +1,520 @@
+//! What every fuzz target asserts, as plain functions of the input bytes.
+//!
+//! Each function returns normally for every input that the code under test
+//! handles correctly (accepting it or refusing it with an error), and panics
+//! when it finds a contract broken: a panic, a wrong answer, a disagreement
+//! between a SIMD kernel and the scalar path. libFuzzer turns a panic into a
+//! crash report; the stable replay test (`tests/tests/fuzz_corpus.rs`) into a
+//! test failure naming the file.
+//!
+//! This file is shared, verbatim, by the fuzz crate (`fuzz/src/lib.rs`) and
+//! the replay test (by `#[path]`), so the two can never drift apart.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, dead_code)]
+
+use psi_lookup::format::psit;
+use psi_lookup::{Kernel, LightBatch, PsiTable, SegmentBatch};
+use psi_render::camera::Camera;
+use psi_render::mesh::{self, TetMesh};
+use psi_render::tf::TransferFunction;
+use psi_render::traverse::Scene;
+
+/// Once per process: a silent panic hook. psi-render's mesh reader contains
+/// the panics of the third-party VTK parser with `catch_unwind`, as a release
+/// build does; libFuzzer's own hook would abort on those contained panics.
+/// An uncontained panic still reaches libFuzzer (which aborts on it) or the
+/// test harness. Set `PSI_FUZZ_STRICT=1` to keep the aborting hook and see
+/// the contained panics too.
+pub fn init() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("PSI_FUZZ_STRICT").is_none() {
+            std::panic::set_hook(Box::new(|_| {}));
+        }
+    });
+}
+
+/// Special f32 values every loaded table is probed with.
+const PROBES: [f32; 16] = [
+    0.0,
+    -0.0,
+    1e-45,
+    1.17e-38,
+    1e-7,
+    0.25,
+    1.0,
+    2.5,
+    17.0,
+    1e4,
+    1e30,
+    f32::MAX,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    -1.0,
+    f32::NAN,
+];
+
+/// `PsiTable::from_bytes` on arbitrary bytes (either format, told by content).
+pub fn table_bytes(data: &[u8]) {
+    if let Ok(table) = PsiTable::from_bytes(data) {
+        check_table(&table);
+    }
+}
+
+/// `format::psit::parse_header` on arbitrary bytes; an accepted header must
+/// describe a table within the limits.
+pub fn psit_header(data: &[u8]) {
+    if let Ok(meta) = psit::parse_header(data) {
+        assert!((2..=psi_lookup::MAX_SIDE).contains(&meta.width));
+        assert!((2..=psi_lookup::MAX_SIDE).contains(&meta.height));
+        assert!(meta.width * meta.height <= psi_lookup::MAX_ENTRIES);
+        assert!(meta.tolerance.is_finite() && meta.tolerance >= 0.0);
+        assert!(meta.max_error_estimate.is_finite() && meta.max_error_estimate >= 0.0);
+        assert!(meta.generator.len() <= psit::GENERATOR_BYTES);
+    }
+}
+
+/// `.psit` decoding past the checksums: the first byte picks what to repair
+/// (bit 0: dimensions and payload length made consistent and small, bit 1:
+/// header fields magic/version/size, bit 2: both CRCs), the rest is the file.
+/// Without repair the fuzzer could hardly ever pass the CRC checks and reach
+/// the mapping, number and entry checks, or the lookups of a loaded table.
+pub fn psit_fixed(data: &[u8]) {
+    let Some((&mode, rest)) = data.split_first() else {
+        return;
+    };
+    let mut b = rest.to_vec();
+    if b.len() < psit::HEADER_BYTES {
+        b.resize(psit::HEADER_BYTES, 0);
+    }
+    if mode & 1 != 0 {
+        let w = 2 + u32::from(b[16]) % 15;
+        let h = 2 + u32::from(b[20]) % 15;
+        let bits: u32 = if b[24] & 1 == 0 { 32 } else { 16 };
+        b[16..20].copy_from_slice(&w.to_le_bytes());
+        b[20..24].copy_from_slice(&h.to_le_bytes());
+        b[24..28].copy_from_slice(&bits.to_le_bytes());
+        let payload = (w * h * bits / 8) as usize;
+        b[88..96].copy_from_slice(&(payload as u64).to_le_bytes());
+        b.resize(psit::HEADER_BYTES + payload, 0);
+    }
+    if mode & 2 != 0 {
+        b[..8].copy_from_slice(&psit::MAGIC);
+        b[8..12].copy_from_slice(&psit::VERSION.to_le_bytes());
+        b[12..16].copy_from_slice(&(psit::HEADER_BYTES as u32).to_le_bytes());
+    }
+    if mode & 4 != 0 {
+        let crc = crc32(&b[psit::HEADER_BYTES..]);
+        b[28..32].copy_from_slice(&crc.to_le_bytes());
+        let crc = crc32(&b[..124]);
+        b[124..128].copy_from_slice(&crc.to_le_bytes());
+    }
+    psit_header(&b);
+    table_bytes(&b);
+}
+
+/// CRC-32 (ISO-HDLC), bitwise: the fuzz crate needs no extra dependency.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &byte in bytes {
+        crc ^= u32::from(byte);
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// `format::exr::decode` on arbitrary bytes.
+pub fn exr(data: &[u8]) {
+    if let Ok(table) = psi_lookup::format::exr::decode(data) {
+        check_table(&table);
+    }
+}
+
+/// A loaded table keeps its promises: lookups are NaN exactly when an input
+/// is NaN and otherwise stay within the stored entries' range; every kernel
+/// agrees with the scalar path; the segment formula gives ζ ∈ [0, 1].
+pub fn check_table(table: &PsiTable) {
+    let values = table.values();
+    assert_eq!(values.len(), table.width() * table.height());
+    let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    assert!((0.0..=1.0).contains(&lo) && (0.0..=1.0).contains(&hi));
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for &x in &PROBES {
+        for &y in &PROBES {
+            a.push(x);
+            b.push(y);
+        }
+    }
+    let mut scalar = vec![0.0; a.len()];
+    for k in 0..a.len() {
+        let v = table.psi(a[k], b[k]);
+        scalar[k] = v;
+        if a[k].is_nan() || b[k].is_nan() {
+            assert!(v.is_nan(), "Ψ({}, {}) = {v}, expected NaN", a[k], b[k]);
+        } else {
+            assert!(
+                v >= lo - 1e-6 && v <= hi + 1e-6,
+                "Ψ({}, {}) = {v} outside the entries' range [{lo}, {hi}] ({:?})",
+                a[k],
+                b[k],
+                table.meta()
+            );
+        }
+    }
+    let mut out = vec![0.0; a.len()];
+    for kernel in Kernel::available() {
+        table.psi_batch_with(kernel, &a, &b, &mut out);
+        for k in 0..a.len() {
+            assert!(
+                same(out[k], scalar[k], 1e-6),
+                "{kernel}: Ψ({}, {}) = {} but scalar {}",
+                a[k],
+                b[k],
+                out[k],
+                scalar[k]
+            );
+        }
+    }
+    // Segments over the probes, with the table's own kernels.
+    let n = PROBES.len();
+    let length: Vec<f32> = (0..n * n).map(|k| PROBES[k % n]).collect();
+    let tau: Vec<f32> = (0..n * n).map(|k| PROBES[k / n].abs()).collect();
+    let ones = vec![1.0f32; n * n];
+    let segments = Batch {
+        length: length.clone(),
+        tau_back: tau.clone(),
+        tau_front: tau.iter().rev().copied().collect(),
+        color_back: [ones.clone(), vec![0.5; n * n], vec![0.0; n * n]],
+        color_front: [vec![0.0; n * n], vec![0.25; n * n], ones.clone()],
+    };
+    compare_kernels(table, &segments);
+}
+
+/// Equal, both NaN, or within `tol` (absolute).
+fn same(x: f32, y: f32, tol: f32) -> bool {
+    (x.is_nan() && y.is_nan()) || x == y || (x - y).abs() <= tol
+}
+
+/// An owned structure-of-arrays batch.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    pub length: Vec<f32>,
+    pub tau_back: Vec<f32>,
+    pub tau_front: Vec<f32>,
+    pub color_back: [Vec<f32>; 3],
+    pub color_front: [Vec<f32>; 3],
+}
+
+impl Batch {
+    fn view(&self) -> SegmentBatch<'_> {
+        SegmentBatch {
+            length: &self.length,
+            tau_back: &self.tau_back,
+            tau_front: &self.tau_front,
+            color_back: [
+                &self.color_back[0],
+                &self.color_back[1],
+                &self.color_back[2],
+            ],
+            color_front: [
+                &self.color_front[0],
+                &self.color_front[1],
+                &self.color_front[2],
+            ],
+        }
+    }
+}
+
+/// Every available kernel's `integrate_batch` against scalar `integrate`,
+/// lane by lane: ζ within 1e-6, colors within 1e-5 relative to the sizes of
+/// the input colors; NaN exactly where the scalar path gives NaN, whenever
+/// the colors are moderate (|C| ≤ 1e30, so no product can overflow and
+/// reassociation or FMA cannot turn ∞ − ∞ into a number).
+pub fn compare_kernels(table: &PsiTable, s: &Batch) {
+    let n = s.length.len();
+    let reference: Vec<_> = (0..n)
+        .map(|k| {
+            table.integrate(&psi_lookup::Segment {
+                length: s.length[k],
+                tau_back: s.tau_back[k],
+                tau_front: s.tau_front[k],
+                color_back: [0, 1, 2].map(|c| s.color_back[c][k]),
+                color_front: [0, 1, 2].map(|c| s.color_front[c][k]),
+            })
+        })
+        .collect();
+    let mut c = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+    let mut z = vec![0.0f32; n];
+    for kernel in Kernel::available() {
+        {
+            let [c0, c1, c2] = &mut c;
+            let mut out = LightBatch {
+                color: [c0, c1, c2],
+                transmittance: &mut z,
+            };
+            table
+                .integrate_batch_with(kernel, &s.view(), &mut out)
+                .unwrap();
+        }
+        for k in 0..n {
+            let r = &reference[k];
+            let lane = || {
+                format!(
+                    "{kernel} lane {k} of {n}: D={:e} τb={:e} τf={:e} Cb={:?} Cf={:?}: \
+                     batch ({:?}, {:e}) scalar ({:?}, {:e})",
+                    s.length[k],
+                    s.tau_back[k],
+                    s.tau_front[k],
+                    [0, 1, 2].map(|c| s.color_back[c][k]),
+                    [0, 1, 2].map(|c| s.color_front[c][k]),
+                    [c[0][k], c[1][k], c[2][k]],
+                    z[k],
+                    r.color,
+                    r.transmittance
+                )
+            };
+            assert!(same(z[k], r.transmittance, 1e-6), "{}", lane());
+            assert!(
+                r.transmittance.is_nan() || (0.0..=1.0).contains(&r.transmittance),
+                "ζ out of [0, 1]: {}",
+                lane()
+            );
+            let colors: Vec<f32> = (0..3)
+                .flat_map(|ch| [s.color_back[ch][k], s.color_front[ch][k]])
+                .collect();
+            let moderate = colors.iter().all(|v| v.abs() <= 1e30);
+            if moderate {
+                let scale = 1.0 + colors.iter().map(|v| v.abs()).sum::<f32>();
+                for ch in 0..3 {
+                    assert!(same(c[ch][k], r.color[ch], 1e-5 * scale), "{}", lane());
+                }
+            } else {
+                // Huge or non-finite colors: NaN in any input still means
+                // NaN out of both paths.
+                let any_nan = colors.iter().any(|v| v.is_nan())
+                    || s.length[k].is_nan()
+                    || s.tau_back[k].is_nan()
+                    || s.tau_front[k].is_nan();
+                if any_nan {
+                    for ch in 0..3 {
+                        if r.color[ch].is_nan() {
+                            assert!(c[ch][k].is_nan(), "{}", lane());
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The batch kernels on arbitrary f32 bit patterns at arbitrary lengths.
+/// Byte 0 picks the table (embedded, or one of three tiny tables with other
+/// mappings, one of them with a P the SIMD kernels do not specialise); the
+/// rest is cut into 9 lanes' worth of f32s: D, τ_b, τ_f, C_b, C_f.
+pub fn kernels(data: &[u8]) {
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let table = small_table(pick);
+    let floats: Vec<f32> = rest
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let n = floats.len() / 9;
+    let col = |k: usize| -> Vec<f32> { floats[k * n..(k + 1) * n].to_vec() };
+    let batch = Batch {
+        length: col(0),
+        tau_back: col(1),
+        tau_front: col(2),
+        color_back: [col(3), col(4), col(5)],
+        color_front: [col(6), col(7), col(8)],
+    };
+    compare_kernels(table, &batch);
+    // Ψ on the same bit patterns, pairwise.
+    let a = &floats[..floats.len() / 2];
+    let b = &floats[floats.len() / 2..floats.len() / 2 * 2];
+    let scalar: Vec<f32> = a.iter().zip(b).map(|(&x, &y)| table.psi(x, y)).collect();
+    let mut out = vec![0.0; a.len()];
+    for kernel in Kernel::available() {
+        table.psi_batch_with(kernel, a, b, &mut out);
+        for k in 0..a.len() {
+            assert!(
+                same(out[k], scalar[k], 1e-6),
+                "{kernel}: Ψ({:e}, {:e}) = {} but scalar {}",
+                a[k],
+                b[k],
+                out[k],
+                scalar[k]
+            );
+            if a[k].is_nan() || b[k].is_nan() {
+                assert!(scalar[k].is_nan());
+            } else {
+                assert!((0.0..=1.0).contains(&scalar[k]), "Ψ = {}", scalar[k]);
+            }
+        }
+    }
+}
+
+/// The embedded table or a small exact one with another mapping.
+fn small_table(pick: u8) -> &'static PsiTable {
+    use std::sync::OnceLock;
+    static TABLES: OnceLock<Vec<PsiTable>> = OnceLock::new();
+    let tables = TABLES.get_or_init(|| {
+        ["power:1", "power:0.5,scale=3", "power:0.3,scale=0.5"]
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                let mapping: psi_lookup::AxisMapping = m.parse().unwrap();
+                let (w, h) = (5 + 4 * k, 7 + 3 * k);
+                let mut values = Vec::with_capacity(w * h);
+                for j in 0..h {
+                    for i in 0..w {
+                        let a = mapping.node_depth(i, w);
+                        let b = mapping.node_depth(j, h);
+                        values.push(psi_lookup::exact::psi(a, b) as f32);
+                    }
+                }
+                let meta = psi_lookup::TableMeta {
+                    width: w,
+                    height: h,
+                    mapping_back: mapping,
+                    mapping_front: mapping,
+                    precision: psi_lookup::Precision::F32,
+                    tolerance: 0.0,
+                    max_error_estimate: 0.0,
+                    generator: "psi-fuzz".into(),
+                };
+                PsiTable::new(meta, values).unwrap()
+            })
+            .collect()
+    });
+    match pick % 4 {
+        0 => PsiTable::embedded(),
+        k => &tables[k as usize - 1],
+    }
+}
+
+/// psi-render's `.vtu` reader; an accepted mesh is rendered at 6×5.
+pub fn vtu(data: &[u8]) {
+    if let Ok(m) = mesh::from_bytes(data, false, "density") {
+        check_mesh(&m);
+    }
+}
+
+/// psi-render's legacy `.vtk` reader; an accepted mesh is rendered at 6×5.
+pub fn vtk(data: &[u8]) {
+    if let Ok(m) = mesh::from_bytes(data, true, "density") {
+        check_mesh(&m);
+    }
+}
+
+/// An accepted mesh satisfies what `TetMesh::new` promises, builds a scene
+/// (or is refused as non-manifold) and renders to finite, non-negative pixels.
+pub fn check_mesh(m: &TetMesh) {
+    assert_eq!(m.points.len(), m.scalars.len());
+    assert!(!m.tets.is_empty());
+    assert!(m
+        .tets
+        .iter()
+        .flatten()
+        .all(|&v| (v as usize) < m.points.len()));
+    if m.tets.len() > 5000 {
+        return;
+    }
+    let Ok(scene) = Scene::new(m) else {
+        return;
+    };
+    let (lo, hi) = m.bounds();
+    let center = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
+    let diag = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
+    let eye = [
+        center[0] + 0.3 * diag,
+        center[1] + 0.2 * diag,
+        center[2] + 2.0 * diag,
+    ];
+    let Ok(camera) = Camera::new(eye, center, [0.0, 1.0, 0.0], 30.0) else {
+        return;
+    };
+    let (slo, shi) = m.scalar_range();
+    let tf = TransferFunction::new(vec![
+        psi_render::tf::ControlPoint {
+            scalar: slo,
+            color: [0.0, 0.2, 1.0],
+            attenuation: 0.0,
+        },
+        psi_render::tf::ControlPoint {
+            scalar: if shi > slo { shi } else { slo + 1.0 },
+            color: [1.0, 0.5, 0.0],
+            attenuation: 4.0 / diag.max(1e-30),
+        },
+    ]);
+    let Ok(tf) = tf else {
+        return;
+    };
+    if let Ok((image, _)) =
+        psi_render::integrate::render(&scene, &tf, &camera, 6, 5, PsiTable::embedded())
+    {
+        for p in &image.pixels {
+            assert!(
+                p.iter().all(|c| c.is_finite() && *c >= 0.0),
+                "pixel {p:?} of a valid mesh"
+            );
+        }
+    }
+}
+
+/// psi-render's transfer-function parser; an accepted function evaluates to
+/// finite, non-negative (τ, r, g, b) everywhere, within its control points'
+/// range.
+pub fn tf(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(tf) = TransferFunction::parse(text) else {
+        return;
+    };
+    let pts = tf.points();
+    let max: [f64; 4] = [0, 1, 2, 3].map(|c| {
+        pts.iter()
+            .map(|p| {
+                if c == 0 {
+                    p.attenuation
+                } else {
+                    p.color[c - 1]
+                }
+            })
+            .fold(0.0, f64::max)
+    });
+    let xs = tf.scalars().to_vec();
+    let mut probes = vec![f32::NEG_INFINITY, f32::INFINITY, f32::MIN, f32::MAX, 0.0];
+    for w in xs.windows(2) {
+        probes.extend([
+            w[0],
+            w[1],
+            0.5 * w[0] + 0.5 * w[1],
+            w[0] + 0.25 * (w[1] - w[0]),
+        ]);
+    }
+    probes.extend(xs.iter().copied());
+    for s in probes {
+        let v = tf.eval(s);
+        for c in 0..4 {
+            assert!(
+                v[c].is_finite() && v[c] >= -1e-6 * max[c] as f32 - 1e-30,
+                "eval({s}) = {v:?}"
+            );
+            assert!(
+                v[c] <= (max[c] * (1.0 + 1e-5)) as f32 + 1e-30,
+                "eval({s}) = {v:?} exceeds the largest control value {max:?}"
+            );
+        }
+    }
+}
