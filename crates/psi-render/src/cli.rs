@@ -9,8 +9,8 @@ use crate::{generate, image, integrate, reference, Error};
 use clap::{Parser, Subcommand};
 use psi_lookup::PsiTable;
 use std::io::Write as _;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Unstructured tetrahedral volume rendering with partial pre-integration.
 #[derive(Debug, Parser)]
