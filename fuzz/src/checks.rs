@@ -19,18 +19,25 @@ use psi_render::mesh::{self, TetMesh};
 use psi_render::tf::TransferFunction;
 use psi_render::traverse::Scene;
 
-/// Once per process: a silent panic hook. psi-render's mesh reader contains
-/// the panics of the third-party VTK parser with `catch_unwind`, as a release
-/// build does; libFuzzer's own hook would abort on those contained panics.
-/// An uncontained panic still reaches libFuzzer (which aborts on it) or the
-/// test harness. Set `PSI_FUZZ_STRICT=1` to keep the aborting hook and see
-/// the contained panics too.
+/// Once per process: panics raised inside the third-party VTK parser
+/// (vtkio), which psi-render's mesh reader contains with `catch_unwind` as a
+/// release build does, are silenced; every other panic goes to the hook that
+/// was installed before (libFuzzer's, which aborts, even if the panic would
+/// be caught; or the test harness's). Set `PSI_FUZZ_STRICT=1` to treat the
+/// contained vtkio panics as crashes too.
 pub fn init() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
-        if std::env::var_os("PSI_FUZZ_STRICT").is_none() {
-            std::panic::set_hook(Box::new(|_| {}));
+        if std::env::var_os("PSI_FUZZ_STRICT").is_some() {
+            return;
         }
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let in_vtkio = info.location().is_some_and(|l| l.file().contains("vtkio"));
+            if !in_vtkio {
+                previous(info);
+            }
+        }));
     });
 }
 

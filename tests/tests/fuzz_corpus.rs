@@ -45,7 +45,12 @@ fn files(dir: &Path) -> Vec<PathBuf> {
 fn replay(target: &str, check: Check, dir: &Path, limit: Duration) -> usize {
     let all = files(dir);
     for path in &all {
-        let data = std::fs::read(path).unwrap();
+        // A running fuzzer may replace files of its corpus while this runs.
+        let data = match std::fs::read(path) {
+            Ok(d) => d,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => panic!("{}: {e}", path.display()),
+        };
         let start = Instant::now();
         let result = std::panic::catch_unwind(|| check(&data));
         assert!(
