@@ -1,10 +1,10 @@
-//! aarch64 NEON backend, 4 lanes. Same steps as [`super::scalar`]; NEON has
-//! no gather, so the four corners are loaded lane by lane. NaN handling and
+//! aarch64 NEON backend, 4 lanes. Same steps as [`super::scalar`]; each
+//! lane's cell corners come from the table's quads (one 16-byte read a lane). NaN handling and
 //! ζ as in [`super::avx2`]. The tail runs through the same code on a
 //! zero-padded stack buffer.
 //!
-//! Note: this file is compiled and tested only on aarch64 hosts; the
-//! development machine of record is x86-64 (see docs/performance.md).
+//! Tested against the scalar kernel under qemu-aarch64 (`.ci/run` does it
+//! when the cross tools are installed); not benchmarked on real hardware.
 
 use core::arch::aarch64::*;
 
@@ -37,26 +37,21 @@ fn lookup(view: &View<'_>, a: float32x4_t, b: float32x4_t) -> float32x4_t {
     unsafe {
         let (i, fx) = cell(&view.back, a);
         let (j, fy) = cell(&view.front, b);
-        let w = view.width as u32;
-        let k0 = vmlaq_u32(i, j, vdupq_n_u32(w));
+        // Cell index j·(width − 1) + i; 0 ≤ i ≤ width − 2 and 0 ≤ j ≤ height − 2 by
+        // construction in `cell`, so it indexes `quads` in bounds (checked anyway).
+        let k = vmlaq_u32(i, j, vdupq_n_u32(view.width as u32 - 1));
         let mut idx = [0u32; LANES];
-        vst1q_u32(idx.as_mut_ptr(), k0);
-        let v = view.values;
-        let (mut c00, mut c10, mut c01, mut c11) = ([0f32; 4], [0f32; 4], [0f32; 4], [0f32; 4]);
+        vst1q_u32(idx.as_mut_ptr(), k);
+        let mut corners = [[0f32; 4]; LANES];
         for l in 0..LANES {
-            // i ≤ width − 2 and j ≤ height − 2 by construction: all in range.
-            let k = idx[l] as usize;
-            c00[l] = v[k];
-            c10[l] = v[k + 1];
-            c01[l] = v[k + w as usize];
-            c11[l] = v[k + w as usize + 1];
+            corners[l] = view.quads[idx[l] as usize];
         }
-        let (v00, v10, v01, v11) = (
-            vld1q_f32(c00.as_ptr()),
-            vld1q_f32(c10.as_ptr()),
-            vld1q_f32(c01.as_ptr()),
-            vld1q_f32(c11.as_ptr()),
-        );
+        // Transpose the four quads [v00 v10 v01 v11] into one vector per corner.
+        let column = |c: usize| {
+            let t = [corners[0][c], corners[1][c], corners[2][c], corners[3][c]];
+            vld1q_f32(t.as_ptr())
+        };
+        let (v00, v10, v01, v11) = (column(0), column(1), column(2), column(3));
         let lo = vfmaq_f32(v00, fx, vsubq_f32(v10, v00));
         let hi = vfmaq_f32(v01, fx, vsubq_f32(v11, v01));
         vfmaq_f32(lo, fy, vsubq_f32(hi, lo))
@@ -161,7 +156,7 @@ pub(super) unsafe fn integrate_batch(
             let psi = vminq_f32(vmaxq_f32(psi, zeta), one);
             let wb = vsubq_f32(psi, zeta);
             let wf = vsubq_f32(one, psi);
-            let mut store = |dst: &mut [f32], v: float32x4_t| {
+            let store = |dst: &mut [f32], v: float32x4_t| {
                 let mut t = [0f32; LANES];
                 vst1q_f32(t.as_mut_ptr(), vbslq_f32(nan, qnan, v));
                 dst[k..k + m].copy_from_slice(&t[..m]);
