@@ -8,7 +8,7 @@
 //!
 //! Method: integrate every initial interval (split at the break points)
 //! with K₁₅ and G₇; while the sum of the panel estimates (QUADPACK's, see
-//! [`error_estimate`]) exceeds the target, bisect the panel with the largest
+//! `error_estimate`) exceeds the target, bisect the panel with the largest
 //! estimate. Panels live in a fixed array, so a call allocates
 //! nothing; when the array or the evaluation budget is exhausted the best
 //! value is returned with `converged = false`.

@@ -50,7 +50,7 @@
 //!   [`PsiTable::from_bytes`]), bilinear lookup, segments, batches.
 //! - [`exact`]: the closed form in f64, relative error ≤ 1e-12.
 //! - [`mapping`]: the axis mapping, the one definition the baker uses too.
-//! - [`format`]: the `.psit` and OpenEXR formats.
+//! - [`format`](mod@format): the `.psit` and OpenEXR formats.
 //! - [`Kernel`]: which SIMD backend runs batch calls.
 
 #![warn(missing_docs)]

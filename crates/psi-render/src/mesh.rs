@@ -691,7 +691,7 @@ fn rfind(hay: &[u8], needle: &[u8]) -> Option<usize> {
     hay.windows(needle.len()).rposition(|w| w == needle)
 }
 
-/// How [`write`] encodes a mesh.
+/// How [`write`](fn@write) encodes a mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {
     /// XML `.vtu`, inline base64 binary.
