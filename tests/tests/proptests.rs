@@ -1,10 +1,10 @@
 //! Property tests (proptest) of the math: the shape of Ψ, lookups at and
 //! between nodes, batch kernels against the scalar path, and splitting a
 //! segment. Case counts are fixed per test (`CASES`); set `PROPTEST_CASES` to
-//! run more. Failures are persisted as seeds under
-//! `tests/proptest-regressions/` and replayed first on every later run; a
-//! failing seed printed by proptest reproduces with
-//! `PROPTEST_RNG_SEED=<seed>` as well.
+//! run more. The generator seed is fixed ([`SEED`]), so every run, on every
+//! machine, tries the same cases; set `PROPTEST_RNG_SEED=<u64>` to explore
+//! others. Failures are also persisted under `tests/proptest-regressions/`
+//! and replayed first on every later run.
 
 use proptest::prelude::*;
 use proptest::test_runner::Config;
@@ -15,14 +15,20 @@ use psi_lookup::{
 
 /// Cases per property.
 const CASES: u32 = 2048;
+/// The generator seed, unless `PROPTEST_RNG_SEED` says otherwise.
+const SEED: u64 = 0x5eed_2026_1214;
 
 fn config(cases: u32) -> Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
+    let env = |name: &str| std::env::var(name).ok();
+    let cases = env("PROPTEST_CASES")
         .and_then(|s| s.parse().ok())
         .unwrap_or(cases);
+    let seed = env("PROPTEST_RNG_SEED")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(SEED);
     Config {
         cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(seed),
         // Fixed failure persistence beside the tests, so a failure found on
         // one machine replays everywhere once committed.
         failure_persistence: Some(Box::new(

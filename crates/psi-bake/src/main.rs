@@ -1,5 +1,7 @@
 //! `psi-bake`: see `psi-bake --help` and the README.
 
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
 use std::process::ExitCode;
 
 use clap::Parser;

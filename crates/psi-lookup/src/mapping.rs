@@ -46,8 +46,9 @@ pub enum MappingError {
     /// The exponent must satisfy 0 < P ≤ 1.
     #[error("mapping power {0} is outside (0, 1]")]
     BadPower(f64),
-    /// The scale must be finite and positive.
-    #[error("mapping scale {0} is not a finite positive number")]
+    /// The scale must be finite and positive, within
+    /// [`MIN_SCALE`](AxisMapping::MIN_SCALE)..=[`MAX_SCALE`](AxisMapping::MAX_SCALE).
+    #[error("mapping scale {0} is not a finite positive number in [1e-30, 1e30]")]
     BadScale(f64),
     /// A binary file named a family code we do not know.
     #[error("unknown mapping family code {0}")]
@@ -85,12 +86,21 @@ impl AxisMapping {
         scale: 1.0,
     };
 
-    /// A `power` mapping, validated.
+    /// Smallest scale S accepted. The lookup works with 1/S in f32; a scale
+    /// outside [`MIN_SCALE`](Self::MIN_SCALE)..=[`MAX_SCALE`](Self::MAX_SCALE)
+    /// made 1/S infinite or zero there, and Ψ(0, ·) or Ψ(∞, ·) NaN (caught
+    /// by the checks of the table fuzz targets).
+    pub const MIN_SCALE: f64 = 1e-30;
+    /// Largest scale S accepted (see [`MIN_SCALE`](Self::MIN_SCALE)).
+    pub const MAX_SCALE: f64 = 1e30;
+
+    /// A `power` mapping, validated: 0 < P ≤ 1 and
+    /// [`MIN_SCALE`](Self::MIN_SCALE) ≤ S ≤ [`MAX_SCALE`](Self::MAX_SCALE).
     pub fn power(power: f64, scale: f64) -> Result<Self, MappingError> {
         if !(power > 0.0 && power <= 1.0) {
             return Err(MappingError::BadPower(power));
         }
-        if !(scale.is_finite() && scale > 0.0) {
+        if !(Self::MIN_SCALE..=Self::MAX_SCALE).contains(&scale) {
             return Err(MappingError::BadScale(scale));
         }
         Ok(AxisMapping { power, scale })
@@ -260,6 +270,10 @@ mod tests {
             "power:0.5,scale=-1",
             "power:0.5,s=1",
             "power:0.5,scale=inf",
+            // Caught by the fuzz checks: 1/S is ∞ or 0 in f32, and Ψ was NaN.
+            "power:0.5,scale=1e-300",
+            "power:0.5,scale=1e300",
+            "power:0.3,scale=1e-40",
         ] {
             assert!(text.parse::<AxisMapping>().is_err(), "{text:?} parsed");
         }

@@ -1,5 +1,7 @@
 //! `psi-render`: see `psi-render --help` and docs/psi-render.md.
 
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
 use clap::Parser;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
