@@ -35,6 +35,19 @@ pub struct BakeConfig {
     pub tolerance: f64,
 }
 
+impl BakeConfig {
+    /// The depths of the nodes of the back axis and of the front axis
+    /// (`psi_lookup::mapping`; the last node is +∞).
+    #[must_use]
+    pub fn node_depths(&self) -> (Vec<f64>, Vec<f64>) {
+        let axis = |m: &AxisMapping, n: usize| (0..n).map(|i| m.node_depth(i, n)).collect();
+        (
+            axis(&self.mapping_back, self.width),
+            axis(&self.mapping_front, self.height),
+        )
+    }
+}
+
 /// The default error target of each entry.
 pub const DEFAULT_TOLERANCE: f64 = 1e-13;
 /// The default back-axis mapping (see docs/accuracy.md for the study).
@@ -57,12 +70,7 @@ pub fn bake(
     cancel: &AtomicBool,
 ) -> Result<(PsiTable, BakeStats), BakeError> {
     let (w, h) = (config.width, config.height);
-    let back: Vec<f64> = (0..w)
-        .map(|i| config.mapping_back.node_depth(i, w))
-        .collect();
-    let front: Vec<f64> = (0..h)
-        .map(|j| config.mapping_front.node_depth(j, h))
-        .collect();
+    let (back, front) = config.node_depths();
     let mut values = vec![0f32; w * h];
     let rows: Vec<Result<RowStats, BakeError>> = values
         .par_chunks_mut(w)
@@ -130,12 +138,7 @@ pub struct BakeStats {
 #[must_use]
 pub fn fill_exact(config: &BakeConfig) -> Vec<f32> {
     let (w, h) = (config.width, config.height);
-    let back: Vec<f64> = (0..w)
-        .map(|i| config.mapping_back.node_depth(i, w))
-        .collect();
-    let front: Vec<f64> = (0..h)
-        .map(|j| config.mapping_front.node_depth(j, h))
-        .collect();
+    let (back, front) = config.node_depths();
     let mut values = vec![0f32; w * h];
     values.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
         for (i, out) in row.iter_mut().enumerate() {

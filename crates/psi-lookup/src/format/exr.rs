@@ -114,14 +114,7 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
     for (y, row) in table.values().chunks_exact(w).enumerate() {
         out.extend_from_slice(&(y as i32).to_le_bytes());
         out.extend_from_slice(&(row_bytes as i32).to_le_bytes());
-        match meta.precision {
-            Precision::F32 => row
-                .iter()
-                .for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-            Precision::F16 => row
-                .iter()
-                .for_each(|v| out.extend_from_slice(&half::f16::from_f32(*v).to_le_bytes())),
-        }
+        meta.precision.encode_into(row, &mut out);
     }
     out
 }

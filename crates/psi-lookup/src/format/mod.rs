@@ -49,6 +49,18 @@ impl Precision {
         self.bits() as usize / 8
     }
 
+    /// Append `values` to `out` as this precision's little-endian samples.
+    pub fn encode_into(self, values: &[f32], out: &mut Vec<u8>) {
+        match self {
+            Precision::F32 => values
+                .iter()
+                .for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            Precision::F16 => values
+                .iter()
+                .for_each(|v| out.extend_from_slice(&half::f16::from_f32(*v).to_le_bytes())),
+        }
+    }
+
     /// Round an f32 value to what this precision stores.
     #[must_use]
     pub fn round(self, v: f32) -> f32 {

@@ -82,14 +82,7 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
 /// The payload bytes: samples row-major, little-endian.
 fn payload_bytes(values: &[f32], precision: Precision) -> Vec<u8> {
     let mut out = Vec::with_capacity(values.len() * precision.bytes());
-    match precision {
-        Precision::F32 => values
-            .iter()
-            .for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-        Precision::F16 => values
-            .iter()
-            .for_each(|v| out.extend_from_slice(&half::f16::from_f32(*v).to_le_bytes())),
-    }
+    precision.encode_into(values, &mut out);
     out
 }
 

@@ -12,7 +12,7 @@
 
 use core::arch::x86_64::*;
 
-use super::{Axis, View};
+use super::{Axis, Scratch, View, BLOCK};
 use crate::batch::{LightBatch, SegmentBatch};
 use crate::mapping::PowerKind;
 
@@ -98,29 +98,6 @@ unsafe fn sanitize(a: __m256, b: __m256) -> (__m256, __m256, __m256) {
         let zero = _mm256_setzero_ps();
         // maxps returns its second operand when the first is NaN: NaN → 0, −0 → +0.
         (nan, _mm256_max_ps(a, zero), _mm256_max_ps(b, zero))
-    }
-}
-
-/// Segments a block holds; two passes over a block, as in `avx512.rs`.
-const BLOCK: usize = 256;
-
-/// Per-lane results of the first pass.
-struct Scratch {
-    /// Cell index j·(width − 1) + i.
-    cell: [u32; BLOCK],
-    /// Fraction along the back axis; NaN marks a NaN input.
-    fx: [f32; BLOCK],
-    /// Fraction along the front axis.
-    fy: [f32; BLOCK],
-}
-
-impl Scratch {
-    fn new() -> Scratch {
-        Scratch {
-            cell: [0; BLOCK],
-            fx: [0.0; BLOCK],
-            fy: [0.0; BLOCK],
-        }
     }
 }
 

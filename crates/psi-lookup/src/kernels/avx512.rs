@@ -4,7 +4,7 @@
 
 use core::arch::x86_64::*;
 
-use super::{Axis, View};
+use super::{Axis, Scratch, View, BLOCK};
 use crate::batch::{LightBatch, SegmentBatch};
 use crate::mapping::PowerKind;
 
@@ -108,32 +108,6 @@ unsafe fn sanitize(a: __m512, b: __m512) -> (__mmask16, __m512, __m512) {
 
 fn tail_mask(m: usize) -> __mmask16 {
     ((1u32 << m) - 1) as __mmask16
-}
-
-/// Segments a block holds: the two passes over a block keep the loop bodies
-/// short, so that the out-of-order core overlaps several iterations (one
-/// fused loop was latency-bound at ~250 µops an iteration, see
-/// docs/performance.md). The scratch arrays (3 KiB) stay in L1.
-const BLOCK: usize = 256;
-
-/// Per-lane results of the first pass.
-struct Scratch {
-    /// Cell index j·(width − 1) + i.
-    cell: [u32; BLOCK],
-    /// Fraction along the back axis; NaN marks a NaN input.
-    fx: [f32; BLOCK],
-    /// Fraction along the front axis.
-    fy: [f32; BLOCK],
-}
-
-impl Scratch {
-    fn new() -> Scratch {
-        Scratch {
-            cell: [0; BLOCK],
-            fx: [0.0; BLOCK],
-            fy: [0.0; BLOCK],
-        }
-    }
 }
 
 /// First pass for 16 lanes at scratch offset `o`: the cell and fractions of

@@ -101,6 +101,36 @@ impl std::fmt::Display for Kernel {
     }
 }
 
+/// Segments a block of the x86 SIMD kernels holds. Each block is done in two
+/// passes — cells, fractions and ζ first, into a [`Scratch`] in L1; then the
+/// corner loads and Eq. 1.5 — so that each loop body is short and the
+/// out-of-order core overlaps several iterations (one fused loop was
+/// latency-bound at ~250 µops an iteration; docs/performance.md).
+#[cfg(target_arch = "x86_64")]
+pub(crate) const BLOCK: usize = 256;
+
+/// Per-lane results of the first pass of a block (3 KiB).
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct Scratch {
+    /// Cell index j·(width − 1) + i.
+    pub(crate) cell: [u32; BLOCK],
+    /// Fraction along the back axis; NaN marks a NaN input.
+    pub(crate) fx: [f32; BLOCK],
+    /// Fraction along the front axis.
+    pub(crate) fy: [f32; BLOCK],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Scratch {
+    pub(crate) fn new() -> Scratch {
+        Scratch {
+            cell: [0; BLOCK],
+            fx: [0.0; BLOCK],
+            fy: [0.0; BLOCK],
+        }
+    }
+}
+
 /// One axis of a table as the kernels use it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Axis {
