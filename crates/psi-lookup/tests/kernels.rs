@@ -47,7 +47,16 @@ const SPECIAL: [f32; 12] = [
 ];
 
 fn tables() -> Vec<PsiTable> {
-    let mut out = vec![PsiTable::embedded().clone()];
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tables/moreland-512.psit"
+    );
+    // Moreland's table: its last cells span 0.06 in Ψ, where one ulp of the
+    // cell coordinate shows (a difference the fuzz checks once caught).
+    let mut out = vec![
+        PsiTable::embedded().clone(),
+        PsiTable::load(shipped).unwrap(),
+    ];
     // A small table on every mapping kind the kernels specialise.
     for (mb, mf) in [
         ("power:1", "power:1"),

@@ -49,10 +49,15 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
             r,
             one,
         );
-        // t = (1 − r)(n − 1) ∈ [0, n − 1]: r ≥ 0 bounds it above; the max
-        // catches an r rounded a hair above 1.
+        // t = (1 − r)(n − 1) ∈ [0, n − 1], rounded in the scalar path's order
+        // (1 − r first): near γ = 1 a cell of Moreland's table spans 0.06 in Ψ
+        // and one ulp of t there (3e-5 at n = 512) would show. r ≥ 0 bounds t
+        // above; the max catches an r rounded a hair above 1.
         let last = _mm512_set1_ps(ax.last);
-        let t = _mm512_max_ps(_mm512_fnmadd_ps(r, last, last), _mm512_setzero_ps());
+        let t = _mm512_max_ps(
+            _mm512_mul_ps(_mm512_sub_ps(one, r), last),
+            _mm512_setzero_ps(),
+        );
         // floor(t), at most n − 2 so that the cell's far corner exists.
         let node = _mm512_min_ps(
             _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t),
