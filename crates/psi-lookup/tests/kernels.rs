@@ -31,7 +31,7 @@ impl Rng {
     }
 }
 
-const SPECIAL: [f32; 12] = [
+const SPECIAL: [f32; 14] = [
     0.0,
     -0.0,
     -1.0,
@@ -44,6 +44,8 @@ const SPECIAL: [f32; 12] = [
     f32::MIN_POSITIVE,
     3e7,
     1e12,
+    1e4,
+    511.0,
 ];
 
 fn tables() -> Vec<PsiTable> {
@@ -202,4 +204,28 @@ fn mismatched_lengths_are_an_error() {
 fn active_kernel_is_available() {
     assert!(Kernel::active().is_available());
     assert!(Kernel::available().contains(&Kernel::Scalar));
+}
+
+#[test]
+fn every_pair_of_special_values_matches_scalar() {
+    let a: Vec<f32> = SPECIAL.iter().flat_map(|&x| SPECIAL.map(|_| x)).collect();
+    let b: Vec<f32> = SPECIAL.iter().flat_map(|_| SPECIAL).collect();
+    for table in tables() {
+        let mut want = vec![0f32; a.len()];
+        table.psi_batch_with(Kernel::Scalar, &a, &b, &mut want);
+        for kernel in Kernel::available() {
+            let mut got = vec![0f32; a.len()];
+            table.psi_batch_with(kernel, &a, &b, &mut got);
+            for k in 0..a.len() {
+                assert!(
+                    same(got[k], want[k]),
+                    "{kernel}: Ψ({:e}, {:e}) = {} vs scalar {}",
+                    a[k],
+                    b[k],
+                    got[k],
+                    want[k]
+                );
+            }
+        }
+    }
 }
