@@ -314,17 +314,14 @@ pub fn compare_kernels(table: &PsiTable, s: &Batch) {
                     assert!(same(c[ch][k], r.color[ch], 1e-5 * scale), "{}", lane());
                 }
             } else {
-                // Huge or non-finite colors: NaN in any input still means
-                // NaN out of both paths.
-                let any_nan = colors.iter().any(|v| v.is_nan())
-                    || s.length[k].is_nan()
-                    || s.tau_back[k].is_nan()
-                    || s.tau_front[k].is_nan();
-                if any_nan {
-                    for ch in 0..3 {
-                        if r.color[ch].is_nan() {
-                            assert!(c[ch][k].is_nan(), "{}", lane());
-                        }
+                // Huge or non-finite colors: whether ∞·w is ∞ or NaN (w = 0)
+                // depends on rounding, so only NaN in → NaN out is held:
+                // a NaN in the lane's D, τ or this channel's colors.
+                let lane_nan =
+                    s.length[k].is_nan() || s.tau_back[k].is_nan() || s.tau_front[k].is_nan();
+                for ch in 0..3 {
+                    if lane_nan || s.color_back[ch][k].is_nan() || s.color_front[ch][k].is_nan() {
+                        assert!(c[ch][k].is_nan() && r.color[ch].is_nan(), "{}", lane());
                     }
                 }
             }

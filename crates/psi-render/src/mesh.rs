@@ -478,7 +478,11 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     let compressed = vtkfile_tag.contains("compressor=");
     let read_num = |at: usize| -> Result<usize, String> {
         let b = blob
-            .get(at..at + header_bytes)
+            .get(
+                at..at
+                    .checked_add(header_bytes)
+                    .ok_or("bad offset in appended data")?,
+            )
             .ok_or("the appended data is truncated")?;
         let mut v: u64 = 0;
         for k in 0..header_bytes {
@@ -522,8 +526,12 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
                 return Err("bad block count in appended data".into());
             }
             let hlen = (3 + nb) * header_bytes;
+            // Offsets and sizes come from the file: every sum is checked
+            // (found by fuzzing: `off + header_bytes + n` overflowed).
+            let too_big = || "bad size in appended data".to_string();
+            let header_end = off.checked_add(hlen).ok_or_else(too_big)?;
             let header = blob
-                .get(off..off + hlen)
+                .get(off..header_end)
                 .ok_or("the appended data is truncated")?;
             let mut total = 0usize;
             for b in 0..nb {
@@ -531,16 +539,19 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
                     .checked_add(read_num(off + (3 + b) * header_bytes)?)
                     .ok_or("bad size in appended data")?;
             }
+            let data_end = header_end.checked_add(total).ok_or_else(too_big)?;
             let data = blob
-                .get(off + hlen..off + hlen + total)
+                .get(header_end..data_end)
                 .ok_or("the appended data is truncated")?;
             out_blob.push_str(&engine.encode(header));
             out_blob.push_str(&engine.encode(data));
         } else {
             let n = read_num(off)?;
-            let block = blob
-                .get(off..off + header_bytes + n)
-                .ok_or("the appended data is truncated")?;
+            let end = off
+                .checked_add(header_bytes)
+                .and_then(|e| e.checked_add(n))
+                .ok_or("bad size in appended data")?;
+            let block = blob.get(off..end).ok_or("the appended data is truncated")?;
             out_blob.push_str(&engine.encode(block));
         }
     }
@@ -785,4 +796,29 @@ pub fn write(mesh: &TetMesh, path: &Path, encoding: Encoding) -> Result<(), Erro
     };
     psi_lookup::format::write_atomically(path, |w| std::io::Write::write_all(w, &bytes))
         .map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by fuzzing (target `vtu`): a raw appended block whose size is
+    /// near 2⁶⁴ made `off + header_bytes + n` overflow (a panic in debug
+    /// builds, a wrapped range in release ones).
+    #[test]
+    fn raw_appended_sizes_that_overflow_are_refused() {
+        let bytes = include_bytes!("../../../fuzz/regressions/vtu/overflow-appended-size-ff64afa1");
+        let err = super::raw_appended_to_base64(bytes).unwrap_err();
+        assert!(err.contains("bad size"), "{err}");
+        assert!(super::from_bytes(bytes, false, "density").is_err());
+    }
+
+    /// Found by fuzzing (target `vtu`): a zlib block header claiming
+    /// 2⁶⁴ − 1 bytes, which vtkio would allocate up front.
+    #[test]
+    fn compressed_headers_claiming_too_much_are_refused() {
+        let bytes = include_bytes!("../../../fuzz/regressions/vtu/oom-compressed-header-c13a7e2d");
+        let converted = super::raw_appended_to_base64(bytes).unwrap();
+        let data = converted.as_deref().unwrap_or(bytes);
+        let err = super::check_compressed_sizes(data).unwrap_err();
+        assert!(err.contains("claims"), "{err}");
+    }
 }
