@@ -1,14 +1,17 @@
 //! Filling a grid with Ψ: every node by quadrature, rows in parallel.
 //!
-//! Reproducibility: each entry depends only on its own node depths, which
-//! come from `psi_lookup::mapping` in f64 with `ln_1p`/`exp_m1`, and on the
+//! Reproducibility: each entry depends only on its own node depths and the
 //! quadrature, which evaluates the same operations in the same order on any
 //! thread; the largest error estimate is a maximum, which does not depend on
 //! the order rows finish in. So the bytes are the same at any thread count.
-//! Across machines they are the same wherever `f64::ln_1p`, `exp_m1`, `exp`,
-//! `ln` and `sqrt` round the same (Rust's std calls the platform libm; on
-//! x86-64 Linux with glibc these are correctly rounded or identical across
-//! CPUs); `cargo xtask verify-tables` checks it.
+//! Across machines: the integrands use our own `ln`/`exp`
+//! ([`crate::simd`]), whose AVX-512 and scalar forms give the same bits, so
+//! the quadrature does not depend on the CPU or the platform's libm. What
+//! still does is the node depths (`f64::ln_1p`/`exp_m1` in
+//! `psi_lookup::mapping`) and the integration limits (`ln`, `exp_m1`); on
+//! x86-64 Linux with glibc these agree across CPUs. `PSI_BAKE_SCALAR=1`
+//! forces the scalar integrands (bit-identical, slower); `cargo xtask
+//! verify-tables` checks the shipped tables byte for byte.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -77,7 +77,9 @@ struct Panel {
 fn error_estimate(delta: f64, asc: f64, abs: f64) -> f64 {
     let mut e = delta;
     if asc != 0.0 && e != 0.0 {
-        e = asc * (200.0 * e / asc).powf(1.5).min(1.0);
+        // (200δ/asc)^1.5, as x·√x (powf costs as much as a panel's arithmetic).
+        let x = 200.0 * e / asc;
+        e = asc * (x * x.sqrt()).min(1.0);
     }
     if abs > f64::MIN_POSITIVE / (50.0 * f64::EPSILON) {
         e = e.max(50.0 * f64::EPSILON * abs);
@@ -85,19 +87,45 @@ fn error_estimate(delta: f64, asc: f64, abs: f64) -> f64 {
     e
 }
 
+/// Something to integrate: one point at a time, or the 15 points of a
+/// panel at once (padded to 16), which an implementation may vectorise.
+pub trait Integrand {
+    /// f(x).
+    fn at(&self, x: f64) -> f64;
+    /// f at 16 points; the default calls [`Integrand::at`] on each.
+    fn at16(&self, x: &[f64; 16], out: &mut [f64; 16]) {
+        for (o, &x) in out.iter_mut().zip(x) {
+            *o = self.at(x);
+        }
+    }
+}
+
+impl<F: Fn(f64) -> f64> Integrand for F {
+    fn at(&self, x: f64) -> f64 {
+        self(x)
+    }
+}
+
 /// K₁₅ and its error estimate on one panel.
-fn panel(a: f64, b: f64, f: &impl Fn(f64) -> f64) -> Panel {
+fn panel(a: f64, b: f64, f: &impl Integrand) -> Panel {
     let half = 0.5 * (b - a);
     let mid = a + half;
-    let fc = f(mid);
-    let mut fv = [(0.0, 0.0); 7];
+    // Points: the centre, then −x and +x for each Kronrod abscissa, then a
+    // spare (the centre again) to fill 16 lanes.
+    let mut xs = [mid; 16];
+    for i in 0..7 {
+        let dx = half * XGK[i];
+        xs[1 + 2 * i] = mid - dx;
+        xs[2 + 2 * i] = mid + dx;
+    }
+    let mut fx = [0.0; 16];
+    f.at16(&xs, &mut fx);
+    let fc = fx[0];
     let mut k = WGK[7] * fc;
     let mut g = WG[3] * fc;
     let mut abs = WGK[7] * fc.abs();
     for i in 0..7 {
-        let dx = half * XGK[i];
-        let (f1, f2) = (f(mid - dx), f(mid + dx));
-        fv[i] = (f1, f2);
+        let (f1, f2) = (fx[1 + 2 * i], fx[2 + 2 * i]);
         k += WGK[i] * (f1 + f2);
         abs += WGK[i] * (f1.abs() + f2.abs());
         if i % 2 == 1 {
@@ -108,7 +136,7 @@ fn panel(a: f64, b: f64, f: &impl Fn(f64) -> f64) -> Panel {
     let mean = 0.5 * k;
     let mut asc = WGK[7] * (fc - mean).abs();
     for i in 0..7 {
-        asc += WGK[i] * ((fv[i].0 - mean).abs() + (fv[i].1 - mean).abs());
+        asc += WGK[i] * ((fx[1 + 2 * i] - mean).abs() + (fx[2 + 2 * i] - mean).abs());
     }
     let (k, g, abs, asc) = (k * half, g * half, abs * half.abs(), asc * half.abs());
     Panel {
@@ -127,7 +155,7 @@ pub fn integrate(
     breaks: &[f64],
     tolerance: f64,
     max_evaluations: usize,
-    f: impl Fn(f64) -> f64,
+    f: impl Integrand,
 ) -> Outcome {
     let mut panels = [Panel::default(); MAX_PANELS];
     let mut n = 0;

@@ -8,6 +8,7 @@ pub mod cli;
 pub mod gk15;
 pub mod plot;
 pub mod quadrature;
+pub mod simd;
 pub mod verify;
 
 /// Why a bake failed.

@@ -52,7 +52,7 @@
 //! themselves (docs/performance.md). The tests hold the estimate to the true
 //! error on 7,000 reference points.
 
-use crate::gk15::{self, Outcome};
+use crate::gk15::{self, Integrand, Outcome};
 
 /// The result of one quadrature: the value, its error estimate, the work.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,7 +79,6 @@ pub const MAX_EVALUATIONS: usize = 20_000;
 /// Rate C of the exponential map v = −C·ln(1 − s); the integrand carries
 /// (1 − s)^(C − 1).
 const MAP_C: f64 = 8.0;
-const MAP_POWER: i32 = MAP_C as i32 - 1;
 
 /// Ψ(a, b) to an absolute error target `tolerance` (> 0). Arguments as in
 /// `psi_lookup::exact::psi`: ∞ in either gives 0 exactly (the limit); the
@@ -119,17 +118,8 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
     let result = if distance >= SINGULAR_DISTANCE {
         // v-space, exponential map v = −C ln(1 − s): e^(−v) dv = C (1 − s)^(C−1) ds.
         let s_end = -(-t / MAP_C).exp_m1();
-        let b2 = b * b;
-        gk15::integrate(0.0, s_end, &[], tolerance, MAX_EVALUATIONS, |s: f64| {
-            let r = 1.0 - s;
-            let v = -MAP_C * (-s).ln_1p();
-            let w2 = (b2 + 2.0 * delta * v).max(0.0);
-            if w2 == 0.0 {
-                0.0
-            } else {
-                MAP_C * r.powi(MAP_POWER) / w2.sqrt()
-            }
-        })
+        let form = VForm::new(b * b, delta);
+        gk15::integrate(0.0, s_end, &[], tolerance, MAX_EVALUATIONS, form)
     } else {
         // u-space: the integrand exp(−φ(u)) is entire; break where φ = 2, 8, 20
         // and stop where φ reaches the cut depth.
@@ -163,7 +153,7 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
             &breaks[..nb],
             tolerance,
             MAX_EVALUATIONS,
-            |u: f64| (-(b * u + d * u * u)).exp(),
+            UForm::new(b, d),
         );
         if t > cut {
             r.error += (-cut).exp();
@@ -181,6 +171,157 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
         error,
         evaluations,
         converged,
+    }
+}
+
+/// The v-form integrand C(1 − s)^(C−1)/w(v(s)), v = −C·ln(1 − s),
+/// w = √(b² + 2(a − b)v).
+#[derive(Debug, Clone, Copy)]
+struct VForm {
+    b2: f64,
+    delta: f64,
+    simd: bool,
+}
+
+impl VForm {
+    fn new(b2: f64, delta: f64) -> VForm {
+        VForm {
+            b2,
+            delta,
+            simd: simd_available(),
+        }
+    }
+}
+
+impl Integrand for VForm {
+    /// The same operations as [`vform16`], lane for lane.
+    fn at(&self, s: f64) -> f64 {
+        let r = 1.0 - s;
+        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does.
+        let ln1p = crate::simd::ln_scalar(r) - ((r - 1.0) + s) / r;
+        let v = -MAP_C * ln1p;
+        let w2 = (2.0 * self.delta).mul_add(v, self.b2).max(0.0);
+        if w2 == 0.0 {
+            0.0
+        } else {
+            let r2 = r * r;
+            let r4 = r2 * r2;
+            MAP_C * (r4 * r2 * r) / w2.sqrt()
+        }
+    }
+
+    fn at16(&self, x: &[f64; 16], out: &mut [f64; 16]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is set only when AVX-512F was detected.
+            unsafe { vform16(self, x, out) };
+            return;
+        }
+        for (o, &x) in out.iter_mut().zip(x) {
+            *o = self.at(x);
+        }
+    }
+}
+
+/// The u-form integrand exp(−(b·u + d·u²)).
+#[derive(Debug, Clone, Copy)]
+struct UForm {
+    b: f64,
+    d: f64,
+    simd: bool,
+}
+
+impl UForm {
+    fn new(b: f64, d: f64) -> UForm {
+        UForm {
+            b,
+            d,
+            simd: simd_available(),
+        }
+    }
+}
+
+impl Integrand for UForm {
+    /// The same operations as [`uform16`], lane for lane.
+    fn at(&self, u: f64) -> f64 {
+        crate::simd::exp_scalar(0.0 - (self.d * u).mul_add(u, self.b * u))
+    }
+
+    fn at16(&self, x: &[f64; 16], out: &mut [f64; 16]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is set only when AVX-512F was detected.
+            unsafe { uform16(self, x, out) };
+            return;
+        }
+        for (o, &x) in out.iter_mut().zip(x) {
+            *o = self.at(x);
+        }
+    }
+}
+
+/// Whether the integrands run eight lanes at a time (AVX-512F), unless
+/// `PSI_BAKE_SCALAR` is set.
+fn simd_available() -> bool {
+    static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVAILABLE.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::env::var_os("PSI_BAKE_SCALAR").is_none() && crate::simd::available()
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    })
+}
+
+/// [`VForm::at`] on 16 points, two AVX-512 vectors.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn vform16(f: &VForm, x: &[f64; 16], out: &mut [f64; 16]) {
+    use crate::simd::{ln, load, store};
+    use core::arch::x86_64::*;
+    for h in 0..2 {
+        let mut lane = [0.0; 8];
+        lane.copy_from_slice(&x[8 * h..8 * h + 8]);
+        let s = load(&lane);
+        let one = _mm512_set1_pd(1.0);
+        let r = _mm512_sub_pd(one, s);
+        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does:
+        // ln(r) − ((r − 1) + s)/r.
+        let corr = _mm512_div_pd(_mm512_add_pd(_mm512_sub_pd(r, one), s), r);
+        let ln1p = _mm512_sub_pd(ln(r), corr);
+        let v = _mm512_mul_pd(_mm512_set1_pd(-MAP_C), ln1p);
+        let w2 = _mm512_max_pd(
+            _mm512_fmadd_pd(_mm512_set1_pd(2.0 * f.delta), v, _mm512_set1_pd(f.b2)),
+            _mm512_setzero_pd(),
+        );
+        let r2 = _mm512_mul_pd(r, r);
+        let r4 = _mm512_mul_pd(r2, r2);
+        let r7 = _mm512_mul_pd(_mm512_mul_pd(r4, r2), r);
+        let val = _mm512_div_pd(_mm512_mul_pd(_mm512_set1_pd(MAP_C), r7), _mm512_sqrt_pd(w2));
+        let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(w2, _mm512_setzero_pd());
+        let val = _mm512_mask_blend_pd(zero, val, _mm512_setzero_pd());
+        store(val, &mut lane);
+        out[8 * h..8 * h + 8].copy_from_slice(&lane);
+    }
+}
+
+/// [`UForm::at`] on 16 points, two AVX-512 vectors.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn uform16(f: &UForm, x: &[f64; 16], out: &mut [f64; 16]) {
+    use crate::simd::{exp, load, store};
+    use core::arch::x86_64::*;
+    for h in 0..2 {
+        let mut lane = [0.0; 8];
+        lane.copy_from_slice(&x[8 * h..8 * h + 8]);
+        let u = load(&lane);
+        let bu = _mm512_mul_pd(_mm512_set1_pd(f.b), u);
+        let phi = _mm512_fmadd_pd(_mm512_mul_pd(_mm512_set1_pd(f.d), u), u, bu);
+        store(exp(_mm512_sub_pd(_mm512_setzero_pd(), phi)), &mut lane);
+        out[8 * h..8 * h + 8].copy_from_slice(&lane);
     }
 }
 
