@@ -9,37 +9,25 @@
 //!
 //! A Gauss–Kronrod panel over u ∈ [0, 1] misses the integrand when it lives
 //! in a sliver near u = 0 (b or a of 1e12), yet reports a tiny error. So the
-//! integral is taken over the optical depth v = φ(u) instead:
+//! integral is taken over the optical depth v = φ(u) instead,
 //!
 //! ```text
-//! Ψ = ∫₀^T e^(−v) / w(v) dv,      w(v) = τ(u(v))·D = √(b² + 2(a − b)·v)
+//! Ψ = ∫₀^T e^(−v) / w(v) dv,      w(v) = τ(u(v))·D = √(b² + 2(a − b)·v),
 //! ```
 //!
-//! which no longer depends on where in u the mass lies. The tail v > V is
-//! dropped where e^(−V) is far below the target (V = 40 + ln(1/tol)/… see
-//! [`cut_depth`]): the dropped part is at most e^(−V), since the u-integrand
-//! is at most e^(−v) there and u spans at most 1.
+//! which no longer depends on where in u the mass lies, through the
+//! exponential map v = −8·ln(1 − s): e^(−v) dv = 8(1 − s)⁷ ds on
+//! s ∈ [0, 1 − e^(−T/8)]. The range is finite for every T (∞ included), the
+//! integrand 8(1 − s)⁷/w(v(s)) vanishes smoothly at s = 1, and nothing is cut.
 //!
-//! w vanishes where the attenuation does (b = 0 at v = 0, or a = 0 at
-//! v = T), giving 1/√v singularities. A second substitution removes them:
-//! where a ≥ b (w smallest at v = 0) v = σ², and where a < b (w smallest at
-//! the far end V' = min(T, V)) v = V' − σ². In σ the integrand is
-//!
-//! ```text
-//! a ≥ b:  2σ·e^(−σ²)        / √(b² + 2(a − b)σ²)
-//! a < b:  2σ·e^(σ² − V')    / √(w(V')² + 2(b − a)σ²)
-//! ```
-//!
-//! For entries where 1/w is nearly singular on the range (the distance of
-//! its branch point from [0, T] below 1: a thin front face under a thick back
-//! face, or the reverse), the v-form is replaced by the u-form itself,
-//! exp(−φ(u)) on [0, u(V)], an entire function, with break points where
-//! φ = 2, 8, 20.
-//!
-//! Elsewhere the v-integral runs over the exponential map
-//! v = −8·ln(1 − s), e^(−v) dv = 8(1 − s)⁷ ds, s ∈ [0, 1 − e^(−T/8)], which
-//! turns the unbounded, exponentially weighted range into a finite one whose
-//! integrand 8(1 − s)⁷/w vanishes smoothly at s = 1: no cut is needed.
+//! 1/w has a branch point at v = −b²/(2(a − b)) (a > b) or, when T is within
+//! reach, at a²/(2(b − a)) beyond T (a < b). Where it lies within
+//! [`SINGULAR_DISTANCE`] of the range (a thin face next to a thick one, where
+//! w passes near 0) the v-form is not smooth, and the u-form exp(−φ(u)), an
+//! entire function, is integrated directly: on [0, u(V)] with V =
+//! [`cut_depth`] (the dropped tail is at most e^(−V), since the integrand is
+//! at most e^(−v) there and u spans at most 1; it is added to the error
+//! estimate), split where φ = 2, 8 and 20.
 //!
 //! # Rule and error estimate
 //!
@@ -48,9 +36,10 @@
 //! until the sum of estimates is within the target. bilby's
 //! `AdaptiveIntegrator` computes the same thing and was used first; it falls
 //! short only in speed, because it builds its rule and a heap on every call,
-//! which at ~50 evaluations an entry cost as much again as the evaluations
-//! themselves (docs/performance.md). The tests hold the estimate to the true
-//! error on 7,000 reference points.
+//! about a quarter of the bake's time (docs/performance.md). A panel's 15
+//! points are evaluated together ([`gk15::Integrand::at16`]), eight lanes at a
+//! time on AVX-512. The tests hold the estimate to the true error on 7,000
+//! reference points.
 
 use crate::gk15::{self, Integrand, Outcome};
 
