@@ -317,7 +317,7 @@ fn uform16(f: &UForm, x: &[f64; 16], out: &mut [f64; 16]) {
 /// Below this distance of 1/w's branch point from the range, the u-form is used
 /// (3 measured best, 52 evaluations an entry on a 256² default grid, against
 /// 67 at 0.1 and 58 at 100).
-const SINGULAR_DISTANCE: f64 = 3.0;
+pub const SINGULAR_DISTANCE: f64 = 3.0;
 
 #[cfg(test)]
 mod tests {

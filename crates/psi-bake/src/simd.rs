@@ -53,7 +53,7 @@ fn inverse_factorials() -> [f64; 14] {
     inv_fact
 }
 
-/// [`ln`] on one value, bit for bit (u > 0, normal, finite).
+/// The vector `ln` on one value, bit for bit (u > 0, normal, finite).
 #[must_use]
 pub fn ln_scalar(u: f64) -> f64 {
     let bits = u.to_bits();
@@ -74,7 +74,7 @@ pub fn ln_scalar(u: f64) -> f64 {
     e.mul_add(LN2_HI, e.mul_add(LN2_LO, ln_m))
 }
 
-/// [`exp`] on one value, bit for bit (x ≤ 0).
+/// The vector `exp` on one value, bit for bit (x ≤ 0).
 #[must_use]
 pub fn exp_scalar(x: f64) -> f64 {
     let x = x.max(-746.0);
