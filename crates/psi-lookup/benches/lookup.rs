@@ -93,14 +93,41 @@ fn vtk_style(table: &[f32], n: usize, s: &SegmentBatch<'_>, out: &mut LightBatch
     }
 }
 
-/// A trivial pass that reads the 9 inputs and writes 4 outputs.
+/// A trivial pass that reads the 9 inputs and writes 4 outputs: slices
+/// re-borrowed at one length so that the compiler drops the bounds checks
+/// and vectorises it (AVX-512 with the bench's target features), making it
+/// a bandwidth yardstick rather than a loop-overhead one.
 fn stream(s: &SegmentBatch<'_>, out: &mut LightBatch<'_>) {
-    for k in 0..s.len() {
-        let x = s.length[k] + s.tau_back[k] + s.tau_front[k];
-        for c in 0..3 {
-            out.color[c][k] = s.color_back[c][k] + s.color_front[c][k] + x;
-        }
-        out.transmittance[k] = x;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: AVX-512F was just detected.
+        return unsafe { stream_avx512(s, out) };
+    }
+    stream_body(s, out)
+}
+
+/// [`stream_body`] compiled for AVX-512, the widest stores this machine has.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn stream_avx512(s: &SegmentBatch<'_>, out: &mut LightBatch<'_>) {
+    stream_body(s, out)
+}
+
+#[inline(always)]
+fn stream_body(s: &SegmentBatch<'_>, out: &mut LightBatch<'_>) {
+    let n = s.len();
+    let (l, tb, tf) = (&s.length[..n], &s.tau_back[..n], &s.tau_front[..n]);
+    let cb = s.color_back.map(|c| &c[..n]);
+    let cf = s.color_front.map(|c| &c[..n]);
+    let [o0, o1, o2] = &mut out.color;
+    let (o0, o1, o2) = (&mut o0[..n], &mut o1[..n], &mut o2[..n]);
+    let t = &mut out.transmittance[..n];
+    for k in 0..n {
+        let x = l[k] + tb[k] + tf[k];
+        o0[k] = cb[0][k] + cf[0][k] + x;
+        o1[k] = cb[1][k] + cf[1][k] + x;
+        o2[k] = cb[2][k] + cf[2][k] + x;
+        t[k] = x;
     }
 }
 
