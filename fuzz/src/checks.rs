@@ -42,14 +42,10 @@ pub fn init() {
 }
 
 /// How far a SIMD kernel's Ψ may be from the scalar path's. The documented
-/// contract is 1e-6 (`crates/psi-lookup/tests/kernels.rs`); since commit
-/// 5c01c9f ("AVX-512 cell: one fused op for t") AVX-512 computes the cell
-/// coordinate as `last − r·last` fused while the scalar path rounds
-/// `(1 − r)·last`, and differs by 1.7e-6 at Ψ(1e4, 0) of the default table
-/// (found by these checks, reported in docs/reliability.md). The fuzzers
-/// hunt for wrong cells, NaN handling and out-of-bounds reads, which differ
-/// by far more, so the checks allow 4e-6.
-pub const KERNEL_TOLERANCE: f32 = 4e-6;
+/// contract is 1e-6 (`crates/psi-lookup/tests/kernels.rs`). (Commit 5c01c9f
+/// once computed the cell coordinate in a different rounding order and
+/// broke it by 1.7e-6 at Ψ(1e4, 0); these checks found it, 12195bd fixed it.)
+pub const KERNEL_TOLERANCE: f32 = 1e-6;
 
 /// Special f32 values every loaded table is probed with.
 const PROBES: [f32; 16] = [
