@@ -104,10 +104,7 @@ fn entry(file: &str, role: &str, format: Format, bytes: &[u8], table: &PsiTable)
         role: role.to_owned(),
         sha256: sha256_hex(bytes),
         bytes: bytes.len() as u64,
-        format: match format {
-            Format::Psit => "psit".into(),
-            Format::Exr => "exr".into(),
-        },
+        format: format.extension().to_owned(),
         format_version: format::FORMAT_VERSION,
         width: m.width,
         height: m.height,
@@ -128,12 +125,7 @@ fn tables() -> Result<(), String> {
     for spec in SPECS {
         let table = bake_spec(spec)?;
         for format in [Format::Psit, Format::Exr] {
-            let ext = if format == Format::Psit {
-                "psit"
-            } else {
-                "exr"
-            };
-            let file = format!("{}.{ext}", spec.stem);
+            let file = format!("{}.{}", spec.stem, format.extension());
             let bytes = format::encode(&table, format).map_err(|e| e.to_string())?;
             let path = dir.join(&file);
             format::write_atomically(&path, |w| std::io::Write::write_all(w, &bytes))
@@ -169,12 +161,7 @@ fn verify_tables() -> Result<(), String> {
     for spec in SPECS {
         let fresh = bake_spec(spec)?;
         for format in [Format::Psit, Format::Exr] {
-            let ext = if format == Format::Psit {
-                "psit"
-            } else {
-                "exr"
-            };
-            let file = format!("{}.{ext}", spec.stem);
+            let file = format!("{}.{}", spec.stem, format.extension());
             let Some(recorded) = manifest.table.iter().find(|e| e.file == file) else {
                 failures.push(format!("{file}: not in the manifest"));
                 continue;

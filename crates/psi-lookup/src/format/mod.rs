@@ -134,6 +134,15 @@ impl Format {
         }
     }
 
+    /// The file extension this format is written with (`psit` or `exr`).
+    #[must_use]
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Psit => "psit",
+            Format::Exr => "exr",
+        }
+    }
+
     /// Detect the format from the first bytes.
     #[must_use]
     pub fn sniff(bytes: &[u8]) -> Option<Format> {
