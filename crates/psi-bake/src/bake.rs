@@ -83,8 +83,10 @@ pub fn bake(
                 return Err(BakeError::Interrupted);
             }
             let mut stats = RowStats::default();
+            let points: Vec<(f64, f64)> = back.iter().map(|&a| (a, front[j])).collect();
+            let estimates = quadrature::psi_batch(&points, config.tolerance);
             for (i, out) in row.iter_mut().enumerate() {
-                let q = quadrature::psi(back[i], front[j], config.tolerance);
+                let q = estimates[i];
                 if !q.converged {
                     return Err(BakeError::NotConverged {
                         tau_back_d: back[i],

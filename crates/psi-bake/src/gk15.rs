@@ -17,7 +17,7 @@
 
 /// Positive Kronrod abscissae on [−1, 1], outermost first; odd indices
 /// (1, 3, 5) and the centre (7) are the Gauss nodes.
-const XGK: [f64; 8] = [
+pub(crate) const XGK: [f64; 8] = [
     0.991_455_371_120_812_639_206_854_697_526_329,
     0.949_107_912_342_758_524_526_189_684_047_851,
     0.864_864_423_359_769_072_789_712_788_640_926,
@@ -28,7 +28,7 @@ const XGK: [f64; 8] = [
     0.0,
 ];
 /// Kronrod weights for `XGK`.
-const WGK: [f64; 8] = [
+pub(crate) const WGK: [f64; 8] = [
     0.022_935_322_010_529_224_963_732_008_058_970,
     0.063_092_092_629_978_553_290_700_663_189_204,
     0.104_790_010_322_250_183_839_876_322_541_518,
@@ -39,7 +39,7 @@ const WGK: [f64; 8] = [
     0.209_482_141_084_727_828_012_999_174_891_714,
 ];
 /// Gauss weights for `XGK[1]`, `XGK[3]`, `XGK[5]` and the centre.
-const WG: [f64; 4] = [
+pub(crate) const WG: [f64; 4] = [
     0.129_484_966_168_869_693_270_611_432_679_082,
     0.279_705_391_489_276_667_901_467_771_423_780,
     0.381_830_050_505_118_944_950_369_775_488_975,
@@ -65,7 +65,7 @@ pub struct Outcome {
 }
 
 #[derive(Debug, Clone, Copy, Default)]
-struct Panel {
+pub(crate) struct Panel {
     a: f64,
     b: f64,
     value: f64,
@@ -106,20 +106,37 @@ impl<F: Fn(f64) -> f64> Integrand for F {
     }
 }
 
-/// K₁₅ and its error estimate on one panel.
-fn panel(a: f64, b: f64, f: &impl Integrand) -> Panel {
+/// One integral to compute: ∫ over [lo, hi] split at `breaks[..nb]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Job<F> {
+    pub(crate) form: F,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
+    pub(crate) breaks: [f64; 3],
+    pub(crate) nb: usize,
+}
+
+/// The 16 points of a panel on [a, b]: the centre, then −x and +x for each
+/// Kronrod abscissa, then a spare (the centre again). Shared with the lane
+/// engine ([`crate::lanes`]), which must place the nodes identically.
+#[inline]
+pub(crate) fn nodes(a: f64, b: f64) -> [f64; 16] {
     let half = 0.5 * (b - a);
     let mid = a + half;
-    // Points: the centre, then −x and +x for each Kronrod abscissa, then a
-    // spare (the centre again) to fill 16 lanes.
     let mut xs = [mid; 16];
     for i in 0..7 {
         let dx = half * XGK[i];
         xs[1 + 2 * i] = mid - dx;
         xs[2 + 2 * i] = mid + dx;
     }
-    let mut fx = [0.0; 16];
-    f.at16(&xs, &mut fx);
+    xs
+}
+
+/// K₁₅ and its error estimate from the integrand at [`nodes`]`(a, b)`.
+/// The lane engine performs the same operations in the same order.
+#[inline]
+pub(crate) fn reduce(a: f64, b: f64, fx: &[f64; 16]) -> Panel {
+    let half = 0.5 * (b - a);
     let fc = fx[0];
     let mut k = WGK[7] * fc;
     let mut g = WG[3] * fc;
@@ -139,11 +156,169 @@ fn panel(a: f64, b: f64, f: &impl Integrand) -> Panel {
         asc += WGK[i] * ((fx[1 + 2 * i] - mean).abs() + (fx[2 + 2 * i] - mean).abs());
     }
     let (k, g, abs, asc) = (k * half, g * half, abs * half.abs(), asc * half.abs());
-    Panel {
-        a,
-        b,
-        value: k,
-        error: error_estimate((k - g).abs(), asc, abs),
+    Panel::from_sums(a, b, k, g, abs, asc)
+}
+
+impl Panel {
+    /// The panel on [a, b] from its Kronrod value `k`, Gauss value `g`,
+    /// ∫|f| and ∫|f − mean|.
+    #[inline]
+    pub(crate) fn from_sums(a: f64, b: f64, k: f64, g: f64, abs: f64, asc: f64) -> Panel {
+        Panel {
+            a,
+            b,
+            value: k,
+            error: error_estimate((k - g).abs(), asc, abs),
+        }
+    }
+}
+
+/// K₁₅ and its error estimate on one panel.
+fn panel(a: f64, b: f64, f: &impl Integrand) -> Panel {
+    let xs = nodes(a, b);
+    let mut fx = [0.0; 16];
+    f.at16(&xs, &mut fx);
+    reduce(a, b, &fx)
+}
+
+/// The globally adaptive loop as a state machine, so that one driver can
+/// advance several integrals at once (the lane engine evaluates one panel
+/// of each of eight integrals per step) while every integral takes exactly
+/// the steps it would take alone.
+///
+/// Drive it as [`integrate`] does: while [`Adaptive::pending`] gives an
+/// interval, evaluate that panel and [`Adaptive::accept`] it; then
+/// [`Adaptive::advance`] either queues the two halves of the worst panel or
+/// returns the outcome.
+#[derive(Debug, Clone)]
+pub(crate) struct Adaptive {
+    panels: [Panel; MAX_PANELS],
+    n: usize,
+    /// Slots whose panel is still to be evaluated, in order.
+    queue: [u8; MAX_PANELS],
+    head: usize,
+    len: usize,
+    evaluations: usize,
+    tolerance: f64,
+    max_evaluations: usize,
+}
+
+impl Adaptive {
+    /// Start ∫ₐᵇ, split first at `breaks`.
+    pub(crate) fn new(
+        a: f64,
+        b: f64,
+        breaks: &[f64],
+        tolerance: f64,
+        max_evaluations: usize,
+    ) -> Adaptive {
+        let mut s = Adaptive {
+            panels: [Panel::default(); MAX_PANELS],
+            n: 0,
+            queue: [0; MAX_PANELS],
+            head: 0,
+            len: 0,
+            evaluations: 0,
+            tolerance,
+            max_evaluations,
+        };
+        s.reset(a, b, breaks, tolerance, max_evaluations);
+        s
+    }
+
+    /// Start a new integral in this state (as [`Adaptive::new`], without
+    /// clearing the panel array: slots at and above `n` are never read).
+    pub(crate) fn reset(
+        &mut self,
+        a: f64,
+        b: f64,
+        breaks: &[f64],
+        tolerance: f64,
+        max_evaluations: usize,
+    ) {
+        self.n = 0;
+        self.head = 0;
+        self.len = 0;
+        self.tolerance = tolerance;
+        self.max_evaluations = max_evaluations;
+        let mut lo = a;
+        for &hi in breaks.iter().chain(std::iter::once(&b)) {
+            if hi > lo && self.n < MAX_PANELS {
+                self.panels[self.n] = Panel {
+                    a: lo,
+                    b: hi,
+                    ..Panel::default()
+                };
+                self.push(self.n);
+                self.n += 1;
+                lo = hi;
+            }
+        }
+        self.evaluations = self.n * PANEL_EVALUATIONS;
+    }
+
+    fn push(&mut self, slot: usize) {
+        // At most MAX_PANELS slots are ever queued at once, and slot < MAX_PANELS.
+        self.queue[(self.head + self.len) % MAX_PANELS] = slot as u8;
+        self.len += 1;
+    }
+
+    /// The next interval to evaluate, if any.
+    pub(crate) fn pending(&self) -> Option<(f64, f64)> {
+        (self.len > 0).then(|| {
+            let p = &self.panels[usize::from(self.queue[self.head])];
+            (p.a, p.b)
+        })
+    }
+
+    /// The panel of the interval [`Adaptive::pending`] gave.
+    pub(crate) fn accept(&mut self, p: Panel) {
+        if self.len > 0 {
+            self.panels[usize::from(self.queue[self.head])] = p;
+            self.head = (self.head + 1) % MAX_PANELS;
+            self.len -= 1;
+        }
+    }
+
+    /// With nothing pending: the outcome if the target or a limit is
+    /// reached, else `None` with the halves of the worst panel queued.
+    pub(crate) fn advance(&mut self) -> Option<Outcome> {
+        let n = self.n;
+        let (value, error) = self.panels[..n]
+            .iter()
+            .fold((0.0, 0.0), |(v, e), p| (v + p.value, e + p.error));
+        let done = Outcome {
+            value,
+            error,
+            evaluations: self.evaluations,
+            converged: error <= self.tolerance,
+        };
+        if error <= self.tolerance
+            || n + 1 > MAX_PANELS
+            || self.evaluations + 2 * PANEL_EVALUATIONS > self.max_evaluations
+        {
+            return Some(done);
+        }
+        // Bisect the worst panel.
+        let mut worst = 0;
+        for i in 1..n {
+            if self.panels[i].error > self.panels[worst].error {
+                worst = i;
+            }
+        }
+        let p = self.panels[worst];
+        let mid = p.a + 0.5 * (p.b - p.a);
+        if !(mid > p.a && mid < p.b) {
+            // The panel cannot be split further in f64: accept what we have.
+            return Some(done);
+        }
+        self.panels[worst] = Panel { b: mid, ..p };
+        self.panels[n] = Panel { a: mid, ..p };
+        self.n += 1;
+        self.push(worst);
+        self.push(n);
+        self.evaluations += 2 * PANEL_EVALUATIONS;
+        None
     }
 }
 
@@ -157,54 +332,14 @@ pub fn integrate(
     max_evaluations: usize,
     f: impl Integrand,
 ) -> Outcome {
-    let mut panels = [Panel::default(); MAX_PANELS];
-    let mut n = 0;
-    let mut lo = a;
-    for &hi in breaks.iter().chain(std::iter::once(&b)) {
-        if hi > lo && n < MAX_PANELS {
-            panels[n] = panel(lo, hi, &f);
-            n += 1;
-            lo = hi;
-        }
-    }
-    let mut evaluations = n * PANEL_EVALUATIONS;
+    let mut s = Adaptive::new(a, b, breaks, tolerance, max_evaluations);
     loop {
-        let (value, error) = panels[..n]
-            .iter()
-            .fold((0.0, 0.0), |(v, e), p| (v + p.value, e + p.error));
-        if error <= tolerance
-            || n + 1 > MAX_PANELS
-            || evaluations + 2 * PANEL_EVALUATIONS > max_evaluations
-        {
-            return Outcome {
-                value,
-                error,
-                evaluations,
-                converged: error <= tolerance,
-            };
+        while let Some((lo, hi)) = s.pending() {
+            s.accept(panel(lo, hi, &f));
         }
-        // Bisect the worst panel.
-        let mut worst = 0;
-        for i in 1..n {
-            if panels[i].error > panels[worst].error {
-                worst = i;
-            }
+        if let Some(out) = s.advance() {
+            return out;
         }
-        let p = panels[worst];
-        let mid = p.a + 0.5 * (p.b - p.a);
-        if !(mid > p.a && mid < p.b) {
-            // The panel cannot be split further in f64: accept what we have.
-            return Outcome {
-                value,
-                error,
-                evaluations,
-                converged: error <= tolerance,
-            };
-        }
-        panels[worst] = panel(p.a, mid, &f);
-        panels[n] = panel(mid, p.b, &f);
-        n += 1;
-        evaluations += 2 * PANEL_EVALUATIONS;
     }
 }
 

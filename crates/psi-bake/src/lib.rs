@@ -6,6 +6,8 @@
 pub mod bake;
 pub mod cli;
 pub mod gk15;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 pub mod plot;
 pub mod quadrature;
 pub mod simd;

@@ -41,7 +41,12 @@
 //! time on AVX-512. The tests hold the estimate to the true error on 7,000
 //! reference points.
 
-use crate::gk15::{self, Integrand, Outcome};
+#[cfg(target_arch = "x86_64")]
+use core::arch::x86_64::*;
+
+use crate::gk15::{self, Integrand, Job, Outcome};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::LaneForm;
 
 /// The result of one quadrature: the value, its error estimate, the work.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,29 +79,121 @@ const MAP_C: f64 = 8.0;
 /// caller passes non-negative, non-NaN depths.
 #[must_use]
 pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
+    match plan(a, b, tolerance) {
+        Plan::Done(e) => e,
+        Plan::V(job) => finish(integrate_job(&job, tolerance), 0.0),
+        Plan::U(job, tail) => finish(integrate_job(&job, tolerance), tail),
+    }
+}
+
+/// Ψ at many points, to the error target `tolerance`: the same results, bit
+/// for bit, as [`psi`] at each point, faster. With AVX-512 the quadratures
+/// run eight at a time, one per vector lane ([`crate::lanes`]).
+#[must_use]
+pub fn psi_batch(points: &[(f64, f64)], tolerance: f64) -> Vec<Estimate> {
+    let mut out = vec![
+        Estimate {
+            value: 0.0,
+            error: 0.0,
+            evaluations: 0,
+            converged: false,
+        };
+        points.len()
+    ];
+    #[cfg(target_arch = "x86_64")]
+    if simd_available() {
+        let mut v_jobs = Vec::new();
+        let mut v_index = Vec::new();
+        let mut u_jobs = Vec::new();
+        let mut u_index = Vec::new();
+        for (i, &(a, b)) in points.iter().enumerate() {
+            match plan(a, b, tolerance) {
+                Plan::Done(e) => out[i] = e,
+                Plan::V(job) => {
+                    v_jobs.push(job);
+                    v_index.push((i, 0.0));
+                }
+                Plan::U(job, tail) => {
+                    u_jobs.push(job);
+                    u_index.push((i, tail));
+                }
+            }
+        }
+        // SAFETY: `simd_available` checked AVX-512F.
+        unsafe {
+            crate::lanes::run(&v_jobs, tolerance, MAX_EVALUATIONS, |j, o| {
+                let (i, tail) = v_index[j];
+                out[i] = finish(o, tail);
+            });
+            crate::lanes::run(&u_jobs, tolerance, MAX_EVALUATIONS, |j, o| {
+                let (i, tail) = u_index[j];
+                out[i] = finish(o, tail);
+            });
+        }
+        return out;
+    }
+    for (o, &(a, b)) in out.iter_mut().zip(points) {
+        *o = psi(a, b, tolerance);
+    }
+    out
+}
+
+/// How one entry is computed.
+enum Plan {
+    /// A limit, no quadrature.
+    Done(Estimate),
+    /// The v-form.
+    V(Job<VForm>),
+    /// The u-form, and the dropped tail to add to its error estimate.
+    U(Job<UForm>, f64),
+}
+
+fn integrate_job<F: Integrand + Copy>(job: &Job<F>, tolerance: f64) -> Outcome {
+    let breaks = &job.breaks[..job.nb.min(job.breaks.len())];
+    gk15::integrate(job.lo, job.hi, breaks, tolerance, MAX_EVALUATIONS, job.form)
+}
+
+fn finish(o: Outcome, tail: f64) -> Estimate {
+    let Outcome {
+        value,
+        error,
+        evaluations,
+        converged,
+    } = o;
+    Estimate {
+        value,
+        error: if tail > 0.0 { error + tail } else { error },
+        evaluations,
+        converged,
+    }
+}
+
+/// The form, range and break points of Ψ(a, b)'s quadrature.
+fn plan(a: f64, b: f64, tolerance: f64) -> Plan {
     if a == f64::INFINITY || b == f64::INFINITY {
-        return Estimate {
+        return Plan::Done(Estimate {
             value: 0.0,
             error: 0.0,
             evaluations: 0,
             converged: true,
-        };
+        });
     }
     if a == 0.0 && b == 0.0 {
-        return Estimate {
+        return Plan::Done(Estimate {
             value: 1.0,
             error: 0.0,
             evaluations: 0,
             converged: true,
-        };
+        });
     }
     let t = 0.5 * a + 0.5 * b;
     let delta = a - b;
+    let cut = cut_depth(tolerance);
     // Distance in v from the range [0, T] to the singularity of 1/w.
     let distance = if delta > 0.0 {
         b * b / (2.0 * delta)
     } else if delta < 0.0 {
-        if t > cut_depth(tolerance) {
+        if t > cut {
             f64::INFINITY
         } else {
             a * a / (-2.0 * delta)
@@ -104,63 +201,53 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
     } else {
         f64::INFINITY
     };
-    let result = if distance >= SINGULAR_DISTANCE {
+    if distance >= SINGULAR_DISTANCE {
         // v-space, exponential map v = −C ln(1 − s): e^(−v) dv = C (1 − s)^(C−1) ds.
         let s_end = -(-t / MAP_C).exp_m1();
-        let form = VForm::new(b * b, delta);
-        gk15::integrate(0.0, s_end, &[], tolerance, MAX_EVALUATIONS, form)
-    } else {
-        // u-space: the integrand exp(−φ(u)) is entire; break where φ = 2, 8, 20
-        // and stop where φ reaches the cut depth.
-        let cut = cut_depth(tolerance);
-        let d = 0.5 * delta;
-        let u_at = |phi: f64| -> f64 {
-            // smallest u ≥ 0 with b u + d u² = φ
-            if d.abs() < 1e-300 {
-                phi / b
-            } else {
-                let disc = b * b + 4.0 * d * phi;
-                if disc <= 0.0 {
-                    f64::INFINITY
-                } else {
-                    2.0 * phi / (b + disc.sqrt())
-                }
-            }
-        };
-        let u_end = if t > cut { u_at(cut).min(1.0) } else { 1.0 };
-        let mut breaks = [0.0f64; 3];
-        let mut nb = 0;
-        for u in [2.0, 8.0, 20.0].map(u_at) {
-            if u < u_end * 0.999 {
-                breaks[nb] = u;
-                nb += 1;
-            }
-        }
-        let mut r = gk15::integrate(
-            0.0,
-            u_end,
-            &breaks[..nb],
-            tolerance,
-            MAX_EVALUATIONS,
-            UForm::new(b, d),
-        );
-        if t > cut {
-            r.error += (-cut).exp();
-        }
-        r
-    };
-    let Outcome {
-        value,
-        error,
-        evaluations,
-        converged,
-    } = result;
-    Estimate {
-        value,
-        error,
-        evaluations,
-        converged,
+        return Plan::V(Job {
+            form: VForm::new(b * b, delta),
+            lo: 0.0,
+            hi: s_end,
+            breaks: [0.0; 3],
+            nb: 0,
+        });
     }
+    // u-space: the integrand exp(−φ(u)) is entire; break where φ = 2, 8, 20
+    // and stop where φ reaches the cut depth.
+    let d = 0.5 * delta;
+    let u_at = |phi: f64| -> f64 {
+        // smallest u ≥ 0 with b u + d u² = φ
+        if d.abs() < 1e-300 {
+            phi / b
+        } else {
+            let disc = b * b + 4.0 * d * phi;
+            if disc <= 0.0 {
+                f64::INFINITY
+            } else {
+                2.0 * phi / (b + disc.sqrt())
+            }
+        }
+    };
+    let u_end = if t > cut { u_at(cut).min(1.0) } else { 1.0 };
+    let mut breaks = [0.0f64; 3];
+    let mut nb = 0;
+    for u in [2.0, 8.0, 20.0].map(u_at) {
+        if u < u_end * 0.999 {
+            breaks[nb] = u;
+            nb += 1;
+        }
+    }
+    let tail = if t > cut { (-cut).exp() } else { 0.0 };
+    Plan::U(
+        Job {
+            form: UForm::new(b, d),
+            lo: 0.0,
+            hi: u_end,
+            breaks,
+            nb,
+        },
+        tail,
+    )
 }
 
 /// The v-form integrand C(1 − s)^(C−1)/w(v(s)), v = −C·ln(1 − s),
@@ -168,7 +255,7 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
 #[derive(Debug, Clone, Copy)]
 struct VForm {
     b2: f64,
-    delta: f64,
+    two_delta: f64,
     simd: bool,
 }
 
@@ -176,20 +263,20 @@ impl VForm {
     fn new(b2: f64, delta: f64) -> VForm {
         VForm {
             b2,
-            delta,
+            two_delta: 2.0 * delta,
             simd: simd_available(),
         }
     }
 }
 
 impl Integrand for VForm {
-    /// The same operations as [`vform16`], lane for lane.
+    /// The same operations as [`VForm::at8`], lane for lane.
     fn at(&self, s: f64) -> f64 {
         let r = 1.0 - s;
         // ln(1 − s) with the rounding of 1 − s corrected, as log1p does.
         let ln1p = crate::simd::ln_scalar(r) - ((r - 1.0) + s) / r;
         let v = -MAP_C * ln1p;
-        let w2 = (2.0 * self.delta).mul_add(v, self.b2).max(0.0);
+        let w2 = self.two_delta.mul_add(v, self.b2).max(0.0);
         if w2 == 0.0 {
             0.0
         } else {
@@ -203,12 +290,40 @@ impl Integrand for VForm {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: `simd` is set only when AVX-512F was detected.
-            unsafe { vform16(self, x, out) };
+            unsafe { at16_simd(self, x, out) };
             return;
         }
         for (o, &x) in out.iter_mut().zip(x) {
             *o = self.at(x);
         }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneForm for VForm {
+    fn params(&self) -> [f64; 2] {
+        [self.b2, self.two_delta]
+    }
+
+    /// [`VForm::at`] on eight lanes, (p0, p1) = (b², 2(a − b)).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn at8(b2: __m512d, two_delta: __m512d, s: __m512d) -> __m512d {
+        use crate::simd::ln;
+        let one = _mm512_set1_pd(1.0);
+        let r = _mm512_sub_pd(one, s);
+        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does:
+        // ln(r) − ((r − 1) + s)/r.
+        let corr = _mm512_div_pd(_mm512_add_pd(_mm512_sub_pd(r, one), s), r);
+        let ln1p = _mm512_sub_pd(ln(r), corr);
+        let v = _mm512_mul_pd(_mm512_set1_pd(-MAP_C), ln1p);
+        let w2 = _mm512_max_pd(_mm512_fmadd_pd(two_delta, v, b2), _mm512_setzero_pd());
+        let r2 = _mm512_mul_pd(r, r);
+        let r4 = _mm512_mul_pd(r2, r2);
+        let r7 = _mm512_mul_pd(_mm512_mul_pd(r4, r2), r);
+        let val = _mm512_div_pd(_mm512_mul_pd(_mm512_set1_pd(MAP_C), r7), _mm512_sqrt_pd(w2));
+        let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(w2, _mm512_setzero_pd());
+        _mm512_mask_blend_pd(zero, val, _mm512_setzero_pd())
     }
 }
 
@@ -231,7 +346,7 @@ impl UForm {
 }
 
 impl Integrand for UForm {
-    /// The same operations as [`uform16`], lane for lane.
+    /// The same operations as [`UForm::at8`], lane for lane.
     fn at(&self, u: f64) -> f64 {
         crate::simd::exp_scalar(0.0 - (self.d * u).mul_add(u, self.b * u))
     }
@@ -240,11 +355,42 @@ impl Integrand for UForm {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: `simd` is set only when AVX-512F was detected.
-            unsafe { uform16(self, x, out) };
+            unsafe { at16_simd(self, x, out) };
             return;
         }
         for (o, &x) in out.iter_mut().zip(x) {
             *o = self.at(x);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneForm for UForm {
+    fn params(&self) -> [f64; 2] {
+        [self.b, self.d]
+    }
+
+    /// [`UForm::at`] on eight lanes, (p0, p1) = (b, d).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn at8(b: __m512d, d: __m512d, u: __m512d) -> __m512d {
+        let bu = _mm512_mul_pd(b, u);
+        let phi = _mm512_fmadd_pd(_mm512_mul_pd(d, u), u, bu);
+        crate::simd::exp(_mm512_sub_pd(_mm512_setzero_pd(), phi))
+    }
+}
+
+/// One integrand on a panel's 16 points: two AVX-512 vectors.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn at16_simd<F: LaneForm>(f: &F, x: &[f64; 16], out: &mut [f64; 16]) {
+    let [p0, p1] = f.params();
+    let (p0, p1) = (_mm512_set1_pd(p0), _mm512_set1_pd(p1));
+    for (xs, os) in x.chunks_exact(8).zip(out.chunks_exact_mut(8)) {
+        // SAFETY: each chunk holds 8 f64; AVX-512F is enabled here.
+        unsafe {
+            let v = F::at8(p0, p1, _mm512_loadu_pd(xs.as_ptr()));
+            _mm512_storeu_pd(os.as_mut_ptr(), v);
         }
     }
 }
@@ -263,55 +409,6 @@ fn simd_available() -> bool {
             false
         }
     })
-}
-
-/// [`VForm::at`] on 16 points, two AVX-512 vectors.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn vform16(f: &VForm, x: &[f64; 16], out: &mut [f64; 16]) {
-    use crate::simd::{ln, load, store};
-    use core::arch::x86_64::*;
-    for h in 0..2 {
-        let mut lane = [0.0; 8];
-        lane.copy_from_slice(&x[8 * h..8 * h + 8]);
-        let s = load(&lane);
-        let one = _mm512_set1_pd(1.0);
-        let r = _mm512_sub_pd(one, s);
-        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does:
-        // ln(r) − ((r − 1) + s)/r.
-        let corr = _mm512_div_pd(_mm512_add_pd(_mm512_sub_pd(r, one), s), r);
-        let ln1p = _mm512_sub_pd(ln(r), corr);
-        let v = _mm512_mul_pd(_mm512_set1_pd(-MAP_C), ln1p);
-        let w2 = _mm512_max_pd(
-            _mm512_fmadd_pd(_mm512_set1_pd(2.0 * f.delta), v, _mm512_set1_pd(f.b2)),
-            _mm512_setzero_pd(),
-        );
-        let r2 = _mm512_mul_pd(r, r);
-        let r4 = _mm512_mul_pd(r2, r2);
-        let r7 = _mm512_mul_pd(_mm512_mul_pd(r4, r2), r);
-        let val = _mm512_div_pd(_mm512_mul_pd(_mm512_set1_pd(MAP_C), r7), _mm512_sqrt_pd(w2));
-        let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(w2, _mm512_setzero_pd());
-        let val = _mm512_mask_blend_pd(zero, val, _mm512_setzero_pd());
-        store(val, &mut lane);
-        out[8 * h..8 * h + 8].copy_from_slice(&lane);
-    }
-}
-
-/// [`UForm::at`] on 16 points, two AVX-512 vectors.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn uform16(f: &UForm, x: &[f64; 16], out: &mut [f64; 16]) {
-    use crate::simd::{exp, load, store};
-    use core::arch::x86_64::*;
-    for h in 0..2 {
-        let mut lane = [0.0; 8];
-        lane.copy_from_slice(&x[8 * h..8 * h + 8]);
-        let u = load(&lane);
-        let bu = _mm512_mul_pd(_mm512_set1_pd(f.b), u);
-        let phi = _mm512_fmadd_pd(_mm512_mul_pd(_mm512_set1_pd(f.d), u), u, bu);
-        store(exp(_mm512_sub_pd(_mm512_setzero_pd(), phi)), &mut lane);
-        out[8 * h..8 * h + 8].copy_from_slice(&lane);
-    }
 }
 
 /// Below this distance of 1/w's branch point from the range, the u-form is used
@@ -345,6 +442,50 @@ mod tests {
             let want = exact::psi(a, b);
             assert!((q.value - want).abs() < 2e-13, "({a},{b}): {q:?} vs {want}");
             assert!(q.error <= 1e-13, "({a},{b}): {q:?}");
+        }
+    }
+
+    #[test]
+    fn batch_is_bit_identical_to_one_at_a_time() {
+        // The lane engine must take exactly the steps of the scalar driver,
+        // in every regime: a grid of depths from 0 to ∞ on both axes, and
+        // pseudo-random points (fixed seed) near the form boundary.
+        let depths: Vec<f64> = (0..40)
+            .map(|i| {
+                if i == 39 {
+                    f64::INFINITY
+                } else {
+                    1e-9 * 3.1f64.powi(i) - 1e-9
+                }
+            })
+            .collect();
+        let mut points: Vec<(f64, f64)> = depths
+            .iter()
+            .flat_map(|&a| depths.iter().map(move |&b| (a, b)))
+            .collect();
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let b = 10f64.powf(8.0 * next() - 4.0);
+            // a around the branch-point distance b²/(2(a − b)) ≈ SINGULAR_DISTANCE.
+            let a = b + b * b / (2.0 * SINGULAR_DISTANCE) * 10f64.powf(2.0 * next() - 1.0);
+            points.push((a, b));
+            points.push((b, a));
+        }
+        for tol in [1e-13, 1e-9] {
+            let batch = psi_batch(&points, tol);
+            for (&(a, b), got) in points.iter().zip(&batch) {
+                let want = psi(a, b, tol);
+                assert_eq!(got.value.to_bits(), want.value.to_bits(), "({a}, {b})");
+                assert_eq!(got.error.to_bits(), want.error.to_bits(), "({a}, {b})");
+                assert_eq!(got.evaluations, want.evaluations, "({a}, {b})");
+                assert_eq!(got.converged, want.converged, "({a}, {b})");
+            }
         }
     }
 

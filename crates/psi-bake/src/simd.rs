@@ -150,7 +150,7 @@ pub(crate) fn exp(x: __m512d) -> __m512d {
     _mm512_scalef_pd(p, n)
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(test, target_arch = "x86_64"))]
 /// Load 8 lanes.
 #[inline]
 #[target_feature(enable = "avx512f")]
@@ -159,7 +159,7 @@ pub(crate) fn load(x: &[f64; 8]) -> __m512d {
     unsafe { _mm512_loadu_pd(x.as_ptr()) }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(test, target_arch = "x86_64"))]
 /// Store 8 lanes.
 #[inline]
 #[target_feature(enable = "avx512f")]
