@@ -11,42 +11,39 @@
 //! busy until the list runs out.
 //!
 //! Every lane performs the same IEEE operations in the same order as
-//! [`crate::gk15::integrate`] does for that integral alone — the nodes of
-//! [`crate::gk15::nodes`], the sums of [`crate::gk15::reduce`], the
+//! [`crate::gk::integrate`] does for that integral alone — the nodes of
+//! [`crate::gk::nodes`], the sums of [`crate::gk::reduce`], the
 //! integrand's scalar form, the same [`Adaptive`] state machine — so the
 //! results are bit-identical to the scalar path's, whatever else shares the
 //! vector (tested in [`crate::quadrature`]).
 
 use core::arch::x86_64::*;
 
-use crate::gk15::{Adaptive, Integrand, Job, Outcome, Panel, WG, WGK, XGK};
+use crate::gk::{Adaptive, Integrand, Job, Outcome, Panel, Rule};
 
 /// A family of integrands with two parameters, evaluated with one integral
 /// (one pair of parameters) per lane.
 pub(crate) trait LaneForm: Integrand + Copy {
     /// The two parameters of this integrand.
     fn params(&self) -> [f64; 2];
-    /// f(x) on eight lanes, lane ℓ with parameters (p0[ℓ], p1[ℓ]): the same
-    /// operations as [`Integrand::at`].
+    /// f(x) on N vectors of eight lanes, in place, lane ℓ with parameters
+    /// (p0[ℓ], p1[ℓ]): the same operations as [`Integrand::at`] on each lane.
     ///
     /// # Safety
     /// Needs AVX-512F.
-    unsafe fn at8(p0: __m512d, p1: __m512d, x: __m512d) -> __m512d;
+    unsafe fn at8n<const N: usize>(p0: __m512d, p1: __m512d, x: &mut [__m512d; N]);
 }
 
-/// The 16 panel points of a lane as in [`crate::gk15::nodes`], vectorised:
-/// returns (mid, half) and the pairs mid ∓ half·x_i are formed by the caller.
-#[inline]
+/// One panel of each lane's integral by `rule` (N = 2H − 1 nodes):
+/// [`crate::gk::nodes`] and [`crate::gk::reduce`] down the lanes.
 #[target_feature(enable = "avx512f")]
-fn mid_half(lo: __m512d, hi: __m512d) -> (__m512d, __m512d) {
-    let half = _mm512_mul_pd(_mm512_set1_pd(0.5), _mm512_sub_pd(hi, lo));
-    (_mm512_add_pd(lo, half), half)
-}
-
-/// One panel of each lane's integral: [`crate::gk15::reduce`] down the
-/// lanes.
-#[target_feature(enable = "avx512f")]
-fn panel8<F: LaneForm>(lo: &[f64; 8], hi: &[f64; 8], p: &[[f64; 8]; 2]) -> [Panel; 8] {
+fn panel8<F: LaneForm, const H: usize, const G: usize, const P: usize, const N: usize>(
+    rule: &Rule<H, G, P>,
+    lo: &[f64; 8],
+    hi: &[f64; 8],
+    p: &[[f64; 8]; 2],
+) -> [Panel; 8] {
+    const { assert!(N == 2 * H - 1) };
     // SAFETY: the arrays hold 8 f64 each; AVX-512F is enabled on this function.
     let (vlo, vhi, p0, p1) = unsafe {
         (
@@ -56,43 +53,55 @@ fn panel8<F: LaneForm>(lo: &[f64; 8], hi: &[f64; 8], p: &[[f64; 8]; 2]) -> [Pane
             _mm512_loadu_pd(p[1].as_ptr()),
         )
     };
-    // SAFETY (calls of at8): AVX-512F is enabled on this function.
-    let f = |x| unsafe { F::at8(p0, p1, x) };
-    let (mid, half) = mid_half(vlo, vhi);
-    let fc = f(mid);
-    let mut f1 = [_mm512_setzero_pd(); 7];
-    let mut f2 = [_mm512_setzero_pd(); 7];
-    for i in 0..7 {
-        let dx = _mm512_mul_pd(half, _mm512_set1_pd(XGK[i]));
-        f1[i] = f(_mm512_sub_pd(mid, dx));
-        f2[i] = f(_mm512_add_pd(mid, dx));
+    let half = _mm512_mul_pd(_mm512_set1_pd(0.5), _mm512_sub_pd(vhi, vlo));
+    let mid = _mm512_add_pd(vlo, half);
+    let mut xs = [mid; N];
+    for i in 0..H - 1 {
+        let dx = _mm512_mul_pd(half, _mm512_set1_pd(rule.xgk[i]));
+        xs[1 + 2 * i] = _mm512_sub_pd(mid, dx);
+        xs[2 + 2 * i] = _mm512_add_pd(mid, dx);
     }
-    let mut k = _mm512_mul_pd(_mm512_set1_pd(WGK[7]), fc);
-    let mut g = _mm512_mul_pd(_mm512_set1_pd(WG[3]), fc);
-    let mut abs = _mm512_mul_pd(_mm512_set1_pd(WGK[7]), _mm512_abs_pd(fc));
-    for i in 0..7 {
-        let w = _mm512_set1_pd(WGK[i]);
-        let sum = _mm512_add_pd(f1[i], f2[i]);
+    // SAFETY (calls of at8n): AVX-512F is enabled on this function.
+    let mut fx = xs;
+    // Four vectors at a time: four independent chains keep the FMA pipes
+    // busy, and four fit in registers (whole-array steps spilled and copied
+    // the arrays, about a tenth of the time at 31 nodes).
+    let (blocks, rest) = fx.as_chunks_mut::<4>();
+    for block in blocks {
+        unsafe { F::at8n(p0, p1, block) };
+    }
+    if let Some(&first) = rest.first() {
+        let mut pad = [first; 4];
+        pad[..rest.len()].copy_from_slice(rest);
+        unsafe { F::at8n(p0, p1, &mut pad) };
+        rest.copy_from_slice(&pad[..rest.len()]);
+    }
+    let fc = fx[0];
+    let wc = _mm512_set1_pd(rule.wgk[H - 1]);
+    let mut k = _mm512_mul_pd(wc, fc);
+    let mut g = _mm512_mul_pd(_mm512_set1_pd(rule.wg[G - 1]), fc);
+    let mut abs = _mm512_mul_pd(wc, _mm512_abs_pd(fc));
+    for i in 0..H - 1 {
+        let (f1, f2) = (fx[1 + 2 * i], fx[2 + 2 * i]);
+        let w = _mm512_set1_pd(rule.wgk[i]);
+        let sum = _mm512_add_pd(f1, f2);
         k = _mm512_add_pd(k, _mm512_mul_pd(w, sum));
         abs = _mm512_add_pd(
             abs,
-            _mm512_mul_pd(w, _mm512_add_pd(_mm512_abs_pd(f1[i]), _mm512_abs_pd(f2[i]))),
+            _mm512_mul_pd(w, _mm512_add_pd(_mm512_abs_pd(f1), _mm512_abs_pd(f2))),
         );
         if i % 2 == 1 {
-            g = _mm512_add_pd(g, _mm512_mul_pd(_mm512_set1_pd(WG[i / 2]), sum));
+            g = _mm512_add_pd(g, _mm512_mul_pd(_mm512_set1_pd(rule.wg[i / 2]), sum));
         }
     }
     let mean = _mm512_mul_pd(_mm512_set1_pd(0.5), k);
-    let mut asc = _mm512_mul_pd(
-        _mm512_set1_pd(WGK[7]),
-        _mm512_abs_pd(_mm512_sub_pd(fc, mean)),
-    );
-    for i in 0..7 {
-        let d1 = _mm512_abs_pd(_mm512_sub_pd(f1[i], mean));
-        let d2 = _mm512_abs_pd(_mm512_sub_pd(f2[i], mean));
+    let mut asc = _mm512_mul_pd(wc, _mm512_abs_pd(_mm512_sub_pd(fc, mean)));
+    for i in 0..H - 1 {
+        let d1 = _mm512_abs_pd(_mm512_sub_pd(fx[1 + 2 * i], mean));
+        let d2 = _mm512_abs_pd(_mm512_sub_pd(fx[2 + 2 * i], mean));
         asc = _mm512_add_pd(
             asc,
-            _mm512_mul_pd(_mm512_set1_pd(WGK[i]), _mm512_add_pd(d1, d2)),
+            _mm512_mul_pd(_mm512_set1_pd(rule.wgk[i]), _mm512_add_pd(d1, d2)),
         );
     }
     let ahalf = _mm512_abs_pd(half);
@@ -118,16 +127,48 @@ fn panel8<F: LaneForm>(lo: &[f64; 8], hi: &[f64; 8], p: &[[f64; 8]; 2]) -> [Pane
 /// # Safety
 /// Needs AVX-512F.
 #[target_feature(enable = "avx512f")]
-pub(crate) unsafe fn run<F: LaneForm>(
+pub(crate) unsafe fn run<
+    F: LaneForm,
+    const H: usize,
+    const G: usize,
+    const P: usize,
+    const N: usize,
+>(
+    rule: &Rule<H, G, P>,
     jobs: &[Job<F>],
     tolerance: f64,
     max_evaluations: usize,
+    done: impl FnMut(usize, Outcome),
+) {
+    // The eight lane states (4 KiB each) are made once per thread: building
+    // them per call was a tenth of the bake (copies of the panel arrays).
+    thread_local! {
+        static STATES: core::cell::RefCell<Vec<Adaptive>> = const { core::cell::RefCell::new(Vec::new()) };
+    }
+    STATES.with(|cell| {
+        let mut states = cell.borrow_mut();
+        if states.len() != 8 {
+            *states = (0..8)
+                .map(|_| Adaptive::new(0.0, 0.0, &[], tolerance, max_evaluations, N))
+                .collect();
+        }
+        // The closure inherits `run`'s AVX-512F, which the caller guarantees.
+        run_with::<F, H, G, P, N>(rule, jobs, tolerance, max_evaluations, &mut states, done);
+    });
+}
+
+/// [`run`] with the lane states given.
+#[target_feature(enable = "avx512f")]
+fn run_with<F: LaneForm, const H: usize, const G: usize, const P: usize, const N: usize>(
+    rule: &Rule<H, G, P>,
+    jobs: &[Job<F>],
+    tolerance: f64,
+    max_evaluations: usize,
+    states: &mut [Adaptive],
     mut done: impl FnMut(usize, Outcome),
 ) {
-    let mut states: Vec<Adaptive> = (0..8)
-        .map(|_| Adaptive::new(0.0, 0.0, &[], tolerance, max_evaluations))
-        .collect();
     let mut lanes = Lanes {
+        panel_evaluations: N,
         job_of: [IDLE; 8],
         params: [[0.0f64; 8]; 2],
         next: 0,
@@ -153,7 +194,7 @@ pub(crate) unsafe fn run<F: LaneForm>(
         if !busy {
             return;
         }
-        let panels = panel8::<F>(&lo, &hi, &lanes.params);
+        let panels = panel8::<F, H, G, P, N>(rule, &lo, &hi, &lanes.params);
         for (l, state) in states.iter_mut().enumerate() {
             if lanes.job_of[l] != IDLE {
                 state.accept(panels[l]);
@@ -167,6 +208,7 @@ const IDLE: usize = usize::MAX;
 
 /// Which job each lane runs, and the lanes' integrand parameters.
 struct Lanes {
+    panel_evaluations: usize,
     job_of: [usize; 8],
     params: [[f64; 8]; 2],
     next: usize,
@@ -183,8 +225,14 @@ impl Lanes {
         max_evaluations: usize,
     ) {
         if let Some(job) = jobs.get(self.next) {
-            let breaks = &job.breaks[..job.nb.min(job.breaks.len())];
-            state.reset(job.lo, job.hi, breaks, tolerance, max_evaluations);
+            state.reset(
+                job.lo,
+                job.hi,
+                &[],
+                tolerance,
+                max_evaluations,
+                self.panel_evaluations,
+            );
             let [p0, p1] = job.form.params();
             self.params[0][l] = p0;
             self.params[1][l] = p1;

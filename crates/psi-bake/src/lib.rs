@@ -5,7 +5,7 @@
 
 pub mod bake;
 pub mod cli;
-pub mod gk15;
+pub mod gk;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 pub mod plot;

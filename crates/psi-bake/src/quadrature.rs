@@ -44,7 +44,7 @@
 #[cfg(target_arch = "x86_64")]
 use core::arch::x86_64::*;
 
-use crate::gk15::{self, Integrand, Job, Outcome};
+use crate::gk::{self, Integrand, Job, Outcome, GK15, GK31};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::LaneForm;
 
@@ -81,8 +81,8 @@ const MAP_C: f64 = 8.0;
 pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
     match plan(a, b, tolerance) {
         Plan::Done(e) => e,
-        Plan::V(job) => finish(integrate_job(&job, tolerance), 0.0),
-        Plan::U(job, tail) => finish(integrate_job(&job, tolerance), tail),
+        Plan::V(job) => finish(integrate_v(&job, tolerance), 0.0),
+        Plan::U(job, tail) => finish(integrate_u(&job, tolerance), tail),
     }
 }
 
@@ -102,10 +102,11 @@ pub fn psi_batch(points: &[(f64, f64)], tolerance: f64) -> Vec<Estimate> {
     ];
     #[cfg(target_arch = "x86_64")]
     if simd_available() {
-        let mut v_jobs = Vec::new();
-        let mut v_index = Vec::new();
-        let mut u_jobs = Vec::new();
-        let mut u_index = Vec::new();
+        let n = points.len();
+        let mut v_jobs = Vec::with_capacity(n);
+        let mut v_index = Vec::with_capacity(n);
+        let mut u_jobs = Vec::with_capacity(n);
+        let mut u_index = Vec::with_capacity(n);
         for (i, &(a, b)) in points.iter().enumerate() {
             match plan(a, b, tolerance) {
                 Plan::Done(e) => out[i] = e,
@@ -121,14 +122,26 @@ pub fn psi_batch(points: &[(f64, f64)], tolerance: f64) -> Vec<Estimate> {
         }
         // SAFETY: `simd_available` checked AVX-512F.
         unsafe {
-            crate::lanes::run(&v_jobs, tolerance, MAX_EVALUATIONS, |j, o| {
-                let (i, tail) = v_index[j];
-                out[i] = finish(o, tail);
-            });
-            crate::lanes::run(&u_jobs, tolerance, MAX_EVALUATIONS, |j, o| {
-                let (i, tail) = u_index[j];
-                out[i] = finish(o, tail);
-            });
+            crate::lanes::run::<_, 8, 4, 16, 15>(
+                &GK15,
+                &v_jobs,
+                tolerance,
+                MAX_EVALUATIONS,
+                |j, o| {
+                    let (i, tail) = v_index[j];
+                    out[i] = finish(o, tail);
+                },
+            );
+            crate::lanes::run::<_, 16, 8, 32, 31>(
+                &GK31,
+                &u_jobs,
+                tolerance,
+                MAX_EVALUATIONS,
+                |j, o| {
+                    let (i, tail) = u_index[j];
+                    out[i] = finish(o, tail);
+                },
+            );
         }
         return out;
     }
@@ -148,9 +161,32 @@ enum Plan {
     U(Job<UForm>, f64),
 }
 
-fn integrate_job<F: Integrand + Copy>(job: &Job<F>, tolerance: f64) -> Outcome {
-    let breaks = &job.breaks[..job.nb.min(job.breaks.len())];
-    gk15::integrate(job.lo, job.hi, breaks, tolerance, MAX_EVALUATIONS, job.form)
+/// The v-form by G7K15: its integrand is smooth, one panel usually does.
+fn integrate_v(job: &Job<VForm>, tolerance: f64) -> Outcome {
+    gk::integrate(
+        &GK15,
+        job.lo,
+        job.hi,
+        &[],
+        tolerance,
+        MAX_EVALUATIONS,
+        job.form,
+    )
+}
+
+/// The u-form by G15K31: its integrand falls by e^(−V) across the range
+/// (V = [`cut_depth`], ~37), which one 31-point panel usually resolves and
+/// a 15-point one does not (docs/performance.md).
+fn integrate_u(job: &Job<UForm>, tolerance: f64) -> Outcome {
+    gk::integrate(
+        &GK31,
+        job.lo,
+        job.hi,
+        &[],
+        tolerance,
+        MAX_EVALUATIONS,
+        job.form,
+    )
 }
 
 fn finish(o: Outcome, tail: f64) -> Estimate {
@@ -170,6 +206,10 @@ fn finish(o: Outcome, tail: f64) -> Estimate {
 
 /// The form, range and break points of Ψ(a, b)'s quadrature.
 fn plan(a: f64, b: f64, tolerance: f64) -> Plan {
+    plan_with(a, b, tolerance, SINGULAR_DISTANCE)
+}
+
+fn plan_with(a: f64, b: f64, tolerance: f64, singular_distance: f64) -> Plan {
     if a == f64::INFINITY || b == f64::INFINITY {
         return Plan::Done(Estimate {
             value: 0.0,
@@ -201,50 +241,40 @@ fn plan(a: f64, b: f64, tolerance: f64) -> Plan {
     } else {
         f64::INFINITY
     };
-    if distance >= SINGULAR_DISTANCE {
+    if distance >= singular_distance {
         // v-space, exponential map v = −C ln(1 − s): e^(−v) dv = C (1 − s)^(C−1) ds.
         let s_end = -(-t / MAP_C).exp_m1();
         return Plan::V(Job {
             form: VForm::new(b * b, delta),
             lo: 0.0,
             hi: s_end,
-            breaks: [0.0; 3],
-            nb: 0,
         });
     }
-    // u-space: the integrand exp(−φ(u)) is entire; break where φ = 2, 8, 20
-    // and stop where φ reaches the cut depth.
+    // u-space: the integrand exp(−φ(u)) is entire; stop where φ reaches
+    // the cut depth.
     let d = 0.5 * delta;
-    let u_at = |phi: f64| -> f64 {
-        // smallest u ≥ 0 with b u + d u² = φ
-        if d.abs() < 1e-300 {
-            phi / b
+    let u_end = if t > cut {
+        // The smallest u ≥ 0 with b u + d u² = cut.
+        let u = if d.abs() < 1e-300 {
+            cut / b
         } else {
-            let disc = b * b + 4.0 * d * phi;
+            let disc = b * b + 4.0 * d * cut;
             if disc <= 0.0 {
                 f64::INFINITY
             } else {
-                2.0 * phi / (b + disc.sqrt())
+                2.0 * cut / (b + disc.sqrt())
             }
-        }
+        };
+        u.min(1.0)
+    } else {
+        1.0
     };
-    let u_end = if t > cut { u_at(cut).min(1.0) } else { 1.0 };
-    let mut breaks = [0.0f64; 3];
-    let mut nb = 0;
-    for u in [2.0, 8.0, 20.0].map(u_at) {
-        if u < u_end * 0.999 {
-            breaks[nb] = u;
-            nb += 1;
-        }
-    }
     let tail = if t > cut { (-cut).exp() } else { 0.0 };
     Plan::U(
         Job {
             form: UForm::new(b, d),
             lo: 0.0,
             hi: u_end,
-            breaks,
-            nb,
         },
         tail,
     )
@@ -273,8 +303,11 @@ impl Integrand for VForm {
     /// The same operations as [`VForm::at8`], lane for lane.
     fn at(&self, s: f64) -> f64 {
         let r = 1.0 - s;
-        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does.
-        let ln1p = crate::simd::ln_scalar(r) - ((r - 1.0) + s) / r;
+        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does:
+        // ln(r) − ((r − 1) + s)/r, with 1/r ≈ 2 − r. The numerator is 0
+        // unless s < ½, and there the relative error (1 − r)²/r of 2 − r
+        // costs less than an ulp of ln(1 − s).
+        let ln1p = crate::simd::ln_scalar(r) - ((r - 1.0) + s) * (2.0 - r);
         let v = -MAP_C * ln1p;
         let w2 = self.two_delta.mul_add(v, self.b2).max(0.0);
         if w2 == 0.0 {
@@ -282,15 +315,15 @@ impl Integrand for VForm {
         } else {
             let r2 = r * r;
             let r4 = r2 * r2;
-            MAP_C * (r4 * r2 * r) / w2.sqrt()
+            MAP_C * (r4 * r2 * r) * crate::simd::rsqrt_scalar(w2)
         }
     }
 
-    fn at16(&self, x: &[f64; 16], out: &mut [f64; 16]) {
+    fn at_all(&self, x: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: `simd` is set only when AVX-512F was detected.
-            unsafe { at16_simd(self, x, out) };
+            unsafe { at_all_simd(self, x, out) };
             return;
         }
         for (o, &x) in out.iter_mut().zip(x) {
@@ -305,25 +338,41 @@ impl LaneForm for VForm {
         [self.b2, self.two_delta]
     }
 
-    /// [`VForm::at`] on eight lanes, (p0, p1) = (b², 2(a − b)).
+    /// [`VForm::at`] on N × 8 lanes, (p0, p1) = (b², 2(a − b)).
     #[inline]
     #[target_feature(enable = "avx512f")]
-    unsafe fn at8(b2: __m512d, two_delta: __m512d, s: __m512d) -> __m512d {
-        use crate::simd::ln;
+    unsafe fn at8n<const N: usize>(b2: __m512d, two_delta: __m512d, x: &mut [__m512d; N]) {
+        use crate::simd::{ln_n, rsqrt_n};
         let one = _mm512_set1_pd(1.0);
-        let r = _mm512_sub_pd(one, s);
-        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does:
-        // ln(r) − ((r − 1) + s)/r.
-        let corr = _mm512_div_pd(_mm512_add_pd(_mm512_sub_pd(r, one), s), r);
-        let ln1p = _mm512_sub_pd(ln(r), corr);
-        let v = _mm512_mul_pd(_mm512_set1_pd(-MAP_C), ln1p);
-        let w2 = _mm512_max_pd(_mm512_fmadd_pd(two_delta, v, b2), _mm512_setzero_pd());
-        let r2 = _mm512_mul_pd(r, r);
-        let r4 = _mm512_mul_pd(r2, r2);
-        let r7 = _mm512_mul_pd(_mm512_mul_pd(r4, r2), r);
-        let val = _mm512_div_pd(_mm512_mul_pd(_mm512_set1_pd(MAP_C), r7), _mm512_sqrt_pd(w2));
-        let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(w2, _mm512_setzero_pd());
-        _mm512_mask_blend_pd(zero, val, _mm512_setzero_pd())
+        let mut r = *x;
+        let mut corr = *x;
+        for j in 0..N {
+            r[j] = _mm512_sub_pd(one, x[j]);
+            // ln(1 − s) with the rounding of 1 − s corrected (see `at`).
+            corr[j] = _mm512_mul_pd(
+                _mm512_add_pd(_mm512_sub_pd(r[j], one), x[j]),
+                _mm512_sub_pd(_mm512_set1_pd(2.0), r[j]),
+            );
+        }
+        let mut ln_r = r;
+        ln_n(&mut ln_r);
+        let mut w2 = r;
+        let mut r7 = r;
+        for j in 0..N {
+            let ln1p = _mm512_sub_pd(ln_r[j], corr[j]);
+            let v = _mm512_mul_pd(_mm512_set1_pd(-MAP_C), ln1p);
+            w2[j] = _mm512_max_pd(_mm512_fmadd_pd(two_delta, v, b2), _mm512_setzero_pd());
+            let r2 = _mm512_mul_pd(r[j], r[j]);
+            let r4 = _mm512_mul_pd(r2, r2);
+            r7[j] = _mm512_mul_pd(_mm512_mul_pd(r4, r2), r[j]);
+        }
+        let mut y = w2;
+        rsqrt_n(&mut y);
+        for j in 0..N {
+            let val = _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(MAP_C), r7[j]), y[j]);
+            let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(w2[j], _mm512_setzero_pd());
+            x[j] = _mm512_mask_blend_pd(zero, val, _mm512_setzero_pd());
+        }
     }
 }
 
@@ -351,11 +400,11 @@ impl Integrand for UForm {
         crate::simd::exp_scalar(0.0 - (self.d * u).mul_add(u, self.b * u))
     }
 
-    fn at16(&self, x: &[f64; 16], out: &mut [f64; 16]) {
+    fn at_all(&self, x: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: `simd` is set only when AVX-512F was detected.
-            unsafe { at16_simd(self, x, out) };
+            unsafe { at_all_simd(self, x, out) };
             return;
         }
         for (o, &x) in out.iter_mut().zip(x) {
@@ -370,28 +419,38 @@ impl LaneForm for UForm {
         [self.b, self.d]
     }
 
-    /// [`UForm::at`] on eight lanes, (p0, p1) = (b, d).
+    /// [`UForm::at`] on N × 8 lanes, (p0, p1) = (b, d).
     #[inline]
     #[target_feature(enable = "avx512f")]
-    unsafe fn at8(b: __m512d, d: __m512d, u: __m512d) -> __m512d {
-        let bu = _mm512_mul_pd(b, u);
-        let phi = _mm512_fmadd_pd(_mm512_mul_pd(d, u), u, bu);
-        crate::simd::exp(_mm512_sub_pd(_mm512_setzero_pd(), phi))
+    unsafe fn at8n<const N: usize>(b: __m512d, d: __m512d, u: &mut [__m512d; N]) {
+        for j in 0..N {
+            let bu = _mm512_mul_pd(b, u[j]);
+            let phi = _mm512_fmadd_pd(_mm512_mul_pd(d, u[j]), u[j], bu);
+            u[j] = _mm512_sub_pd(_mm512_setzero_pd(), phi);
+        }
+        crate::simd::exp_n(u);
     }
 }
 
-/// One integrand on a panel's 16 points: two AVX-512 vectors.
+/// One integrand at many points, eight lanes at a time (the tail, if
+/// any, by the scalar form, which gives the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn at16_simd<F: LaneForm>(f: &F, x: &[f64; 16], out: &mut [f64; 16]) {
+fn at_all_simd<F: LaneForm>(f: &F, x: &[f64], out: &mut [f64]) {
     let [p0, p1] = f.params();
     let (p0, p1) = (_mm512_set1_pd(p0), _mm512_set1_pd(p1));
-    for (xs, os) in x.chunks_exact(8).zip(out.chunks_exact_mut(8)) {
+    let mut xs = x.chunks_exact(8);
+    let mut os = out.chunks_exact_mut(8);
+    for (xc, oc) in (&mut xs).zip(&mut os) {
         // SAFETY: each chunk holds 8 f64; AVX-512F is enabled here.
         unsafe {
-            let v = F::at8(p0, p1, _mm512_loadu_pd(xs.as_ptr()));
-            _mm512_storeu_pd(os.as_mut_ptr(), v);
+            let mut v = [_mm512_loadu_pd(xc.as_ptr())];
+            F::at8n(p0, p1, &mut v);
+            _mm512_storeu_pd(oc.as_mut_ptr(), v[0]);
         }
+    }
+    for (o, &x) in os.into_remainder().iter_mut().zip(xs.remainder()) {
+        *o = f.at(x);
     }
 }
 
@@ -489,10 +548,121 @@ mod tests {
         }
     }
 
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_integrands_match_the_scalar_ones_bit_for_bit() {
+        if !crate::simd::available() {
+            eprintln!("skipped: no AVX-512F");
+            return;
+        }
+        let mut checked = 0;
+        for &b in &[0.0, 1e-30, 3e-7, 0.02, 0.4, 1.0, 7.0, 300.0, 1e6, 1e12] {
+            for &a in &[0.0, 1e-30, 1e-5, 0.3, 1.0, 9.0, 500.0, 2e6, 1e13] {
+                let v = VForm::new(b * b, a - b);
+                let u = UForm::new(b, 0.5 * (a - b));
+                for k in 0..64 {
+                    // Points across [0, 1) with full mantissas (so that
+                    // 1 − x rounds), dense near 0 and near 1.
+                    let xs: [f64; 16] = core::array::from_fn(|l| {
+                        let x = (f64::from(k) * 0.618_033_988_749_894_9
+                            + f64::from(l as u8) * 0.414_213_562_373_095_1)
+                            .fract();
+                        if l % 2 == 0 {
+                            x * x * x
+                        } else {
+                            1.0 - (1.0 - x).powi(5)
+                        }
+                    });
+                    for (name, f) in [("v", &v as &dyn Integrand), ("u", &u as &dyn Integrand)] {
+                        let mut out = [0.0; 16];
+                        match name {
+                            "v" => unsafe { at_all_simd(&v, &xs, &mut out) },
+                            _ => unsafe { at_all_simd(&u, &xs, &mut out) },
+                        }
+                        for l in 0..16 {
+                            let want = f.at(xs[l]);
+                            assert_eq!(
+                                out[l].to_bits(),
+                                want.to_bits(),
+                                "{name}-form a={a} b={b} x={}: {} vs {want}",
+                                xs[l],
+                                out[l]
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 10 * 9 * 64 * 2 * 16);
+    }
+
     #[test]
     fn limits() {
         assert_eq!(psi(0.0, 0.0, 1e-13).value, 1.0);
         assert_eq!(psi(f64::INFINITY, 1.0, 1e-13).value, 0.0);
         assert_eq!(psi(1.0, f64::INFINITY, 1e-13).value, 0.0);
+    }
+}
+
+/// The study behind the choice of rules and of [`SINGULAR_DISTANCE`]
+/// (docs/performance.md): `cargo test --release -p psi-bake --lib
+/// rule_study -- --ignored --nocapture`.
+#[cfg(test)]
+mod rule_study {
+    use super::*;
+
+    #[test]
+    #[ignore]
+    fn mixed_rules() {
+        let m_b: psi_lookup::AxisMapping = "power:0.25,scale=2".parse().unwrap();
+        let m_f: psi_lookup::AxisMapping = "power:0.5,scale=3".parse().unwrap();
+        let n = 128;
+        for sd in [0.3, 1.0, 3.0, 10.0, 30.0] {
+            for (vp, up) in [
+                (bilby::GKPair::G7K15, bilby::GKPair::G15K31),
+                (bilby::GKPair::G7K15, bilby::GKPair::G10K21),
+                (bilby::GKPair::G10K21, bilby::GKPair::G15K31),
+            ] {
+                let (mut ev_v, mut nv, mut ev_u, mut nu, mut worst) =
+                    (0usize, 0usize, 0usize, 0usize, 0.0f64);
+                let (mut pv, mut pu) = (0usize, 0usize);
+                for j in 0..n - 1 {
+                    for i in 0..n - 1 {
+                        let (a, b) = (m_b.node_depth(i, n), m_f.node_depth(j, n));
+                        let (lo, hi, is_v, f): (f64, f64, bool, Box<dyn Fn(f64) -> f64>) =
+                            match plan_with(a, b, 1e-13, sd) {
+                                Plan::Done(_) => continue,
+                                Plan::V(job) => {
+                                    (job.lo, job.hi, true, Box::new(move |x| job.form.at(x)))
+                                }
+                                Plan::U(job, _) => {
+                                    (job.lo, job.hi, false, Box::new(move |x| job.form.at(x)))
+                                }
+                            };
+                        let pair = if is_v { vp } else { up };
+                        let r = bilby::AdaptiveIntegrator::default()
+                            .with_pair(pair)
+                            .with_abs_tol(1e-13)
+                            .with_rel_tol(0.0)
+                            .with_max_evals(100_000)
+                            .integrate(lo, hi, &f)
+                            .unwrap();
+                        worst = worst.max((r.value - psi_lookup::exact::psi(a, b)).abs());
+                        if is_v {
+                            ev_v += r.num_evals;
+                            nv += 1;
+                            pv += r.num_evals / pair.kronrod_order()
+                        } else {
+                            ev_u += r.num_evals;
+                            nu += 1;
+                            pu += r.num_evals / pair.kronrod_order()
+                        }
+                    }
+                }
+                println!("sd {sd} {vp:?}/{up:?}: v {nv} {:.1} evals {:.2} panels, u {nu} {:.1} evals {:.2} panels, all {:.1}; worst {worst:.1e}",
+                ev_v as f64 / nv as f64, pv as f64 / nv as f64, ev_u as f64 / nu as f64, pu as f64 / nu as f64, (ev_v + ev_u) as f64 / (nv + nu) as f64);
+            }
+        }
     }
 }
