@@ -27,19 +27,29 @@
 //! entire function, is integrated directly: on [0, u(V)] with V =
 //! [`cut_depth`] (the dropped tail is at most e^(−V), since the integrand is
 //! at most e^(−v) there and u spans at most 1; it is added to the error
-//! estimate), split where φ = 2, 8 and 20.
+//! estimate).
 //!
-//! # Rule and error estimate
+//! # Rules and error estimate
 //!
-//! Globally adaptive 7/15-point Gauss–Kronrod ([`crate::gk15`]) with
-//! QUADPACK's error estimate: the panel with the largest estimate is bisected
-//! until the sum of estimates is within the target. bilby's
-//! `AdaptiveIntegrator` computes the same thing and was used first; it falls
-//! short only in speed, because it builds its rule and a heap on every call,
-//! about a quarter of the bake's time (docs/performance.md). A panel's 15
-//! points are evaluated together ([`gk15::Integrand::at16`]), eight lanes at a
-//! time on AVX-512. The tests hold the estimate to the true error on 7,000
-//! reference points.
+//! Globally adaptive Gauss–Kronrod ([`crate::gk`]) with QUADPACK's error
+//! estimate: the panel with the largest estimate is bisected until the sum
+//! of estimates is within the target. The v-form takes the 7/15-point pair
+//! (one panel does for most entries); the u-form, whose integrand falls by
+//! e^(−V) across its range, the 15/31-point pair, which resolves it in one
+//! panel about three times in four where the 15-point pair needed four
+//! panels split at φ = 2, 8, 20 (study: `rule_study` below; figures in
+//! docs/performance.md). bilby's `AdaptiveIntegrator` computes the same
+//! thing and was used first (a test holds ours to it); it falls short only
+//! in speed, because it builds its rule and a heap on every call.
+//!
+//! # Speed
+//!
+//! [`psi_batch`] runs the quadratures eight at a time on AVX-512, one per
+//! vector lane ([`crate::lanes`]), with our own `ln` and `exp`
+//! ([`crate::simd`]); the scalar path performs the same IEEE
+//! operations, so both give the same bits (tested), and [`psi`] is the
+//! one-at-a-time reference. The tests hold the estimate to the true error on
+//! 7,000 reference points.
 
 #[cfg(target_arch = "x86_64")]
 use core::arch::x86_64::*;
@@ -303,11 +313,8 @@ impl Integrand for VForm {
     /// The same operations as [`VForm::at8`], lane for lane.
     fn at(&self, s: f64) -> f64 {
         let r = 1.0 - s;
-        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does:
-        // ln(r) − ((r − 1) + s)/r, with 1/r ≈ 2 − r. The numerator is 0
-        // unless s < ½, and there the relative error (1 − r)²/r of 2 − r
-        // costs less than an ulp of ln(1 − s).
-        let ln1p = crate::simd::ln_scalar(r) - ((r - 1.0) + s) * (2.0 - r);
+        // ln(1 − s) with the rounding of 1 − s corrected, as log1p does.
+        let ln1p = crate::simd::ln_scalar(r) - ((r - 1.0) + s) / r;
         let v = -MAP_C * ln1p;
         let w2 = self.two_delta.mul_add(v, self.b2).max(0.0);
         if w2 == 0.0 {
@@ -315,7 +322,7 @@ impl Integrand for VForm {
         } else {
             let r2 = r * r;
             let r4 = r2 * r2;
-            MAP_C * (r4 * r2 * r) * crate::simd::rsqrt_scalar(w2)
+            MAP_C * (r4 * r2 * r) / w2.sqrt()
         }
     }
 
@@ -342,17 +349,14 @@ impl LaneForm for VForm {
     #[inline]
     #[target_feature(enable = "avx512f")]
     unsafe fn at8n<const N: usize>(b2: __m512d, two_delta: __m512d, x: &mut [__m512d; N]) {
-        use crate::simd::{ln_n, rsqrt_n};
+        use crate::simd::ln_n;
         let one = _mm512_set1_pd(1.0);
         let mut r = *x;
         let mut corr = *x;
         for j in 0..N {
             r[j] = _mm512_sub_pd(one, x[j]);
             // ln(1 − s) with the rounding of 1 − s corrected (see `at`).
-            corr[j] = _mm512_mul_pd(
-                _mm512_add_pd(_mm512_sub_pd(r[j], one), x[j]),
-                _mm512_sub_pd(_mm512_set1_pd(2.0), r[j]),
-            );
+            corr[j] = _mm512_div_pd(_mm512_add_pd(_mm512_sub_pd(r[j], one), x[j]), r[j]);
         }
         let mut ln_r = r;
         ln_n(&mut ln_r);
@@ -366,10 +370,11 @@ impl LaneForm for VForm {
             let r4 = _mm512_mul_pd(r2, r2);
             r7[j] = _mm512_mul_pd(_mm512_mul_pd(r4, r2), r[j]);
         }
-        let mut y = w2;
-        rsqrt_n(&mut y);
         for j in 0..N {
-            let val = _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(MAP_C), r7[j]), y[j]);
+            let val = _mm512_div_pd(
+                _mm512_mul_pd(_mm512_set1_pd(MAP_C), r7[j]),
+                _mm512_sqrt_pd(w2[j]),
+            );
             let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(w2[j], _mm512_setzero_pd());
             x[j] = _mm512_mask_blend_pd(zero, val, _mm512_setzero_pd());
         }
