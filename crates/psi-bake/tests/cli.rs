@@ -595,6 +595,42 @@ fn output_does_not_depend_on_the_thread_count() {
     assert_eq!(std::fs::read(d.join("t1.psit")).unwrap(), before);
 }
 
+#[test]
+fn scalar_and_vector_integrands_give_the_same_bytes() {
+    // `PSI_BAKE_SCALAR=1` forces the scalar integrands and the one-at-a-time
+    // driver; without it, on AVX-512 machines, the lane engine runs. The
+    // bytes must agree (on other machines both runs are scalar).
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let args = [
+        "bake",
+        "--width",
+        "61",
+        "--height",
+        "47",
+        "--mapping-back",
+        "power:0.3,scale=0.7",
+        "--mapping-front",
+        "power:0.6",
+        "-o",
+    ];
+    ok(d, &[&args[..], &["vector.psit"]].concat());
+    let out = cmd(d)
+        .args([&args[..], &["scalar.psit"]].concat())
+        .env("PSI_BAKE_SCALAR", "1")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read(d.join("vector.psit")).unwrap(),
+        std::fs::read(d.join("scalar.psit")).unwrap()
+    );
+}
+
 // ---------------------------------------------------------------------- Ctrl-C
 
 fn stray_files(dir: &Path) -> Vec<PathBuf> {
