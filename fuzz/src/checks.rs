@@ -20,8 +20,9 @@ use psi_render::tf::TransferFunction;
 use psi_render::traverse::Scene;
 
 /// Once per process: panics raised inside the third-party VTK parser
-/// (vtkio), which psi-render's mesh reader contains with `catch_unwind` as a
-/// release build does, are silenced; every other panic goes to the hook that
+/// (vtkio, and quick-xml, the XML parser it drives), which psi-render's mesh
+/// reader contains with `catch_unwind` as a release build does, are
+/// silenced; every other panic goes to the hook that
 /// was installed before (libFuzzer's, which aborts, even if the panic would
 /// be caught; or the test harness's). Set `PSI_FUZZ_STRICT=1` to treat the
 /// contained vtkio panics as crashes too.
@@ -33,7 +34,13 @@ pub fn init() {
         }
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            let in_vtkio = info.location().is_some_and(|l| l.file().contains("vtkio"));
+            // quick-xml is reached only through vtkio's XML reader (session
+            // 2 found an assertion in its deserializer, 21:22, contained by
+            // psi-render: regression vtu/quick-xml-assert-8f75ac49).
+            let in_vtkio = info.location().is_some_and(|l| {
+                let f = l.file();
+                f.contains("vtkio") || f.contains("quick-xml")
+            });
             if !in_vtkio {
                 previous(info);
             }
