@@ -186,7 +186,7 @@ pub(crate) struct Job<F> {
 
 /// The P points of a panel on [a, b]: the centre, then −x and +x for each
 /// Kronrod abscissa, then a spare (the centre again). The lane engine
-/// ([`crate::lanes`]) places its nodes by the same operations.
+/// (`lanes.rs`) places its nodes by the same operations.
 #[inline]
 pub(crate) fn nodes<const H: usize, const G: usize, const P: usize>(
     rule: &Rule<H, G, P>,

@@ -45,7 +45,7 @@
 //! # Speed
 //!
 //! [`psi_batch`] runs the quadratures eight at a time on AVX-512, one per
-//! vector lane ([`crate::lanes`]), with our own `ln` and `exp`
+//! vector lane (`lanes.rs`), with our own `ln` and `exp`
 //! ([`crate::simd`]); the scalar path performs the same IEEE
 //! operations, so both give the same bits (tested), and [`psi`] is the
 //! one-at-a-time reference. The tests hold the estimate to the true error on
@@ -98,7 +98,7 @@ pub fn psi(a: f64, b: f64, tolerance: f64) -> Estimate {
 
 /// Ψ at many points, to the error target `tolerance`: the same results, bit
 /// for bit, as [`psi`] at each point, faster. With AVX-512 the quadratures
-/// run eight at a time, one per vector lane ([`crate::lanes`]).
+/// run eight at a time, one per vector lane (`lanes.rs`).
 #[must_use]
 pub fn psi_batch(points: &[(f64, f64)], tolerance: f64) -> Vec<Estimate> {
     let mut out = vec![

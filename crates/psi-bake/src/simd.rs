@@ -1,5 +1,5 @@
 //! AVX-512 evaluation of the quadrature's integrands, eight f64 lanes a
-//! vector, for the lane engine ([`crate::lanes`]) and for single panels.
+//! vector, for the lane engine (`lanes.rs`) and for single panels.
 //! The scalar forms here ([`ln_scalar`], [`exp_scalar`]) are the
 //! reference; the tests hold the vector forms to them bit for bit.
 //!
