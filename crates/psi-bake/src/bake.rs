@@ -2,7 +2,9 @@
 //!
 //! Reproducibility: each entry depends only on its own node depths and the
 //! quadrature, which evaluates the same operations in the same order on any
-//! thread; the largest error estimate is a maximum, which does not depend on
+//! thread and in any lane of the lane engine (a row is one
+//! [`quadrature::psi_batch`] call; which entries share a vector changes no
+//! entry's operations); the largest error estimate is a maximum, which does not depend on
 //! the order rows finish in. So the bytes are the same at any thread count.
 //! Across machines: the integrands use our own `ln`/`exp`
 //! ([`crate::simd`]), whose AVX-512 and scalar forms give the same bits, so
@@ -10,7 +12,8 @@
 //! still does is the node depths (`f64::ln_1p`/`exp_m1` in
 //! `psi_lookup::mapping`) and the integration limits (`ln`, `exp_m1`); on
 //! x86-64 Linux with glibc these agree across CPUs. `PSI_BAKE_SCALAR=1`
-//! forces the scalar integrands (bit-identical, slower); `cargo xtask
+//! forces the scalar integrands and the one-at-a-time driver (bit-identical,
+//! 15× slower); `cargo xtask
 //! verify-tables` checks the shipped tables byte for byte.
 
 use std::sync::atomic::{AtomicBool, Ordering};
