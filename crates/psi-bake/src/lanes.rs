@@ -1,14 +1,15 @@
 //! The lane engine: eight quadratures advanced together on AVX-512.
 //!
-//! One panel costs 15 integrand evaluations. Evaluated for one integral at
-//! a time (two vectors of eight nodes), a panel is a chain of dependent
-//! operations — `ln` or `exp`, a square root, the Kronrod sums — and the
-//! core waits on latencies most of the time. Here each of the eight f64
-//! lanes belongs to a different integral: a step evaluates one panel of
-//! each, node by node (15 independent vectors, so the core overlaps them),
-//! and the Kronrod and Gauss sums run down the lanes. A lane whose integral
-//! is done takes the next one from the list at once, so the lanes stay
-//! busy until the list runs out.
+//! One panel costs 15 or 31 integrand evaluations. Evaluated for one
+//! integral at a time (two or four vectors of eight nodes), a panel is a
+//! chain of dependent operations — `ln` or `exp`, a square root, the
+//! Kronrod sums — and the core waits on latencies most of the time. Here
+//! each of the eight f64 lanes belongs to a different integral: a step
+//! evaluates one panel of each, node by node (15 or 31 independent vectors,
+//! four at a time, so the core overlaps them), and the Kronrod and Gauss
+//! sums run down the lanes. A lane whose integral is done takes the next
+//! one from the list at once, so the lanes stay busy until the list runs
+//! out.
 //!
 //! Every lane performs the same IEEE operations in the same order as
 //! [`crate::gk::integrate`] does for that integral alone — the nodes of
@@ -140,21 +141,10 @@ pub(crate) unsafe fn run<
     max_evaluations: usize,
     done: impl FnMut(usize, Outcome),
 ) {
-    // The eight lane states (4 KiB each) are made once per thread: building
-    // them per call was a tenth of the bake (copies of the panel arrays).
-    thread_local! {
-        static STATES: core::cell::RefCell<Vec<Adaptive>> = const { core::cell::RefCell::new(Vec::new()) };
-    }
-    STATES.with(|cell| {
-        let mut states = cell.borrow_mut();
-        if states.len() != 8 {
-            *states = (0..8)
-                .map(|_| Adaptive::new(0.0, 0.0, &[], tolerance, max_evaluations, N))
-                .collect();
-        }
-        // The closure inherits `run`'s AVX-512F, which the caller guarantees.
-        run_with::<F, H, G, P, N>(rule, jobs, tolerance, max_evaluations, &mut states, done);
-    });
+    let mut states: Vec<Adaptive> = (0..8)
+        .map(|_| Adaptive::new(0.0, 0.0, &[], tolerance, max_evaluations, N))
+        .collect();
+    run_with::<F, H, G, P, N>(rule, jobs, tolerance, max_evaluations, &mut states, done);
 }
 
 /// [`run`] with the lane states given.
