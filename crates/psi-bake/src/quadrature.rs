@@ -54,7 +54,7 @@
 #[cfg(target_arch = "x86_64")]
 use core::arch::x86_64::*;
 
-use crate::gk::{self, Integrand, Job, Outcome, GK15, GK31};
+use crate::gk::{self, Integrand, Job, Outcome, Rule, GK15, GK31};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::LaneForm;
 
@@ -122,7 +122,7 @@ pub fn psi_batch(points: &[(f64, f64)], tolerance: f64) -> Vec<Estimate> {
                 Plan::Done(e) => out[i] = e,
                 Plan::V(job) => {
                     v_jobs.push(job);
-                    v_index.push((i, 0.0));
+                    v_index.push(i);
                 }
                 Plan::U(job, tail) => {
                     u_jobs.push(job);
@@ -132,18 +132,16 @@ pub fn psi_batch(points: &[(f64, f64)], tolerance: f64) -> Vec<Estimate> {
         }
         // SAFETY: `simd_available` checked AVX-512F.
         unsafe {
+            // N = 2H − 1 nodes of V_RULE and U_RULE (checked at compile time).
             crate::lanes::run::<_, 8, 4, 16, 15>(
-                &GK15,
+                &V_RULE,
                 &v_jobs,
                 tolerance,
                 MAX_EVALUATIONS,
-                |j, o| {
-                    let (i, tail) = v_index[j];
-                    out[i] = finish(o, tail);
-                },
+                |j, o| out[v_index[j]] = finish(o, 0.0),
             );
             crate::lanes::run::<_, 16, 8, 32, 31>(
-                &GK31,
+                &U_RULE,
                 &u_jobs,
                 tolerance,
                 MAX_EVALUATIONS,
@@ -171,10 +169,17 @@ enum Plan {
     U(Job<UForm>, f64),
 }
 
-/// The v-form by G7K15: its integrand is smooth, one panel usually does.
+/// The v-form's rule, G7K15: its integrand is smooth, one panel usually
+/// does.
+const V_RULE: Rule<8, 4, 16> = GK15;
+/// The u-form's rule, G15K31: its integrand falls by e^(−V) across the
+/// range (V = [`cut_depth`], ~37), which one 31-point panel usually
+/// resolves and a 15-point one does not (docs/performance.md).
+const U_RULE: Rule<16, 8, 32> = GK31;
+
 fn integrate_v(job: &Job<VForm>, tolerance: f64) -> Outcome {
     gk::integrate(
-        &GK15,
+        &V_RULE,
         job.lo,
         job.hi,
         &[],
@@ -184,12 +189,9 @@ fn integrate_v(job: &Job<VForm>, tolerance: f64) -> Outcome {
     )
 }
 
-/// The u-form by G15K31: its integrand falls by e^(−V) across the range
-/// (V = [`cut_depth`], ~37), which one 31-point panel usually resolves and
-/// a 15-point one does not (docs/performance.md).
 fn integrate_u(job: &Job<UForm>, tolerance: f64) -> Outcome {
     gk::integrate(
-        &GK31,
+        &U_RULE,
         job.lo,
         job.hi,
         &[],
@@ -214,11 +216,17 @@ fn finish(o: Outcome, tail: f64) -> Estimate {
     }
 }
 
-/// The form, range and break points of Ψ(a, b)'s quadrature.
+/// Below this optical depth T = (a + b)/2, Ψ is its two-term Taylor
+/// series (error ≤ T²/2 < 1e-40).
+const TINY_DEPTH: f64 = 1e-20;
+
+/// The form and range of Ψ(a, b)'s quadrature.
 fn plan(a: f64, b: f64, tolerance: f64) -> Plan {
     plan_with(a, b, tolerance, SINGULAR_DISTANCE)
 }
 
+/// [`plan`] with the branch-point distance below which the u-form is used
+/// as a parameter (the rule study varies it).
 fn plan_with(a: f64, b: f64, tolerance: f64, singular_distance: f64) -> Plan {
     if a == f64::INFINITY || b == f64::INFINITY {
         return Plan::Done(Estimate {
@@ -237,6 +245,17 @@ fn plan_with(a: f64, b: f64, tolerance: f64, singular_distance: f64) -> Plan {
         });
     }
     let t = 0.5 * a + 0.5 * b;
+    if t < TINY_DEPTH {
+        // Ψ = 1 − (a/6 + b/3) + R with 0 ≤ R ≤ T²/2: the quadratures would
+        // square depths this small into underflow (b² = 0 made the v-form's
+        // integrand vanish, and Ψ(1e-200, 1e-200) came out 0).
+        return Plan::Done(Estimate {
+            value: 1.0 - (a / 6.0 + b / 3.0),
+            error: 0.5 * t * t,
+            evaluations: 0,
+            converged: true,
+        });
+    }
     let delta = a - b;
     let cut = cut_depth(tolerance);
     // Distance in v from the range [0, T] to the singularity of 1/w.
@@ -605,6 +624,27 @@ mod tests {
     #[test]
     fn limits() {
         assert_eq!(psi(0.0, 0.0, 1e-13).value, 1.0);
+        // Depths so small that their squares underflow (a bug once: 0).
+        for (a, b) in [
+            (1e-200, 1e-200),
+            (1e-300, 0.0),
+            (0.0, 5e-324),
+            (1e-21, 3e-21),
+        ] {
+            let q = psi(a, b, 1e-13);
+            assert!(
+                (q.value - exact::psi(a, b)).abs() < 1e-15 && q.converged,
+                "({a}, {b}): {q:?}"
+            );
+        }
+        // Just above the series' threshold, the quadratures agree with it.
+        for (a, b) in [(1e-19, 1e-19), (3e-18, 0.0), (0.0, 2e-19), (1e-150, 1e-150)] {
+            let q = psi(a, b, 1e-13);
+            assert!(
+                (q.value - 1.0).abs() < 1e-13 && q.converged,
+                "({a}, {b}): {q:?}"
+            );
+        }
         assert_eq!(psi(f64::INFINITY, 1.0, 1e-13).value, 0.0);
         assert_eq!(psi(1.0, f64::INFINITY, 1e-13).value, 0.0);
     }
