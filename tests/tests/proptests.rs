@@ -130,6 +130,33 @@ proptest! {
         prop_assert!(pb <= p + 2e-7, "Ψ({a}, {}) = {pb} > Ψ({a}, {b}) = {p}", b + db);
     }
 
+    /// The quadrature (`psi_bake::quadrature`, one at a time and in
+    /// batches) within its target of `exact::psi` at every scale f64 holds,
+    /// 1e-300 to 1e15 (tiny depths once gave 0 instead of 1), with an error
+    /// estimate that covers the true error.
+    #[test]
+    fn quadrature_matches_the_closed_form_at_every_scale(
+        pts in proptest::collection::vec(
+            (
+                prop_oneof![1 => Just(0.0f64), 6 => (-300.0f64..15.0).prop_map(|e| 10f64.powf(e))],
+                prop_oneof![1 => Just(0.0f64), 6 => (-300.0f64..15.0).prop_map(|e| 10f64.powf(e))],
+                // τ_b = τ_f exactly, where the v-form is used at any scale.
+                proptest::bool::weighted(0.2),
+            )
+                .prop_map(|(a, b, same)| if same { (a, a) } else { (a, b) }),
+            1..20,
+        )
+    ) {
+        let batch = psi_bake::quadrature::psi_batch(&pts, 1e-13);
+        for (&(a, b), q) in pts.iter().zip(&batch) {
+            let one = psi_bake::quadrature::psi(a, b, 1e-13);
+            prop_assert_eq!(one.value.to_bits(), q.value.to_bits(), "({}, {}): batch differs", a, b);
+            let err = (q.value - exact::psi(a, b)).abs();
+            prop_assert!(q.converged && err <= 2e-13, "Ψ({a}, {b}): {q:?}, error {err:e}");
+            prop_assert!(q.error + 1e-15 >= err, "Ψ({a}, {b}): estimate {} < error {err:e}", q.error);
+        }
+    }
+
     /// The embedded table within its error of `exact::psi`.
     #[test]
     fn table_psi_is_within_its_error_of_exact(a in depth(), b in depth()) {
