@@ -132,14 +132,14 @@ proptest! {
 
     /// The quadrature (`psi_bake::quadrature`, one at a time and in
     /// batches) within its target of `exact::psi` at every scale f64 holds,
-    /// 1e-300 to 1e15 (tiny depths once gave 0 instead of 1), with an error
+    /// 1e-300 to 1e300 (tiny depths once gave 0 instead of 1), with an error
     /// estimate that covers the true error.
     #[test]
     fn quadrature_matches_the_closed_form_at_every_scale(
         pts in proptest::collection::vec(
             (
-                prop_oneof![1 => Just(0.0f64), 6 => (-300.0f64..15.0).prop_map(|e| 10f64.powf(e))],
-                prop_oneof![1 => Just(0.0f64), 6 => (-300.0f64..15.0).prop_map(|e| 10f64.powf(e))],
+                prop_oneof![1 => Just(0.0f64), 6 => (-300.0f64..300.0).prop_map(|e| 10f64.powf(e))],
+                prop_oneof![1 => Just(0.0f64), 6 => (-300.0f64..300.0).prop_map(|e| 10f64.powf(e))],
                 // τ_b = τ_f exactly, where the v-form is used at any scale.
                 proptest::bool::weighted(0.2),
             )
