@@ -4,7 +4,8 @@
 # Needs cargo-fuzz (`cargo install cargo-fuzz`); on the stable toolchain,
 # RUSTC_BOOTSTRAP=1 lets it pass its -Z flags. New inputs go to
 # fuzz/corpus/<target>/, crashes to fuzz/artifacts/<target>/, logs to
-# fuzz/logs/<target>.log. See docs/reliability.md.
+# fuzz/logs/<target>.log (libFuzzer runs in-process: with -jobs it would write
+# its own fuzz-N.log and overwrite it per target). See docs/reliability.md.
 set -u
 cd "$(dirname "$0")"
 export RUSTC_BOOTSTRAP=1
@@ -16,7 +17,7 @@ for spec in "$@"; do
   t=${spec%%:*}; secs=${spec##*:}
   mkdir -p "artifacts/$t"
   echo "start $t $(date +%s)" >> logs/times.log
-  nice -n 19 "$BIN/$t" -jobs=1 -workers=1 -max_total_time="$secs" -timeout=10 \
+  nice -n 19 "$BIN/$t" -max_total_time="$secs" -timeout=10 \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
     -artifact_prefix="artifacts/$t/" "corpus/$t" > "logs/$t.log" 2>&1
   echo "end $t $(date +%s) rc=$?" >> logs/times.log
