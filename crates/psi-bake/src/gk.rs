@@ -289,17 +289,15 @@ pub(crate) struct Adaptive {
 }
 
 impl Adaptive {
-    /// Start ∫ₐᵇ, split first at `breaks`, with a rule of
-    /// `panel_evaluations` points.
+    /// A state for integrals by a rule of `panel_evaluations` points, to
+    /// an absolute `tolerance`, using at most `max_evaluations` each; idle
+    /// until [`Adaptive::start`].
     pub(crate) fn new(
-        a: f64,
-        b: f64,
-        breaks: &[f64],
         tolerance: f64,
         max_evaluations: usize,
         panel_evaluations: usize,
     ) -> Adaptive {
-        let mut s = Adaptive {
+        Adaptive {
             panels: [Panel::default(); MAX_PANELS],
             n: 0,
             queue: [0; MAX_PANELS],
@@ -309,28 +307,16 @@ impl Adaptive {
             panel_evaluations,
             tolerance,
             max_evaluations,
-        };
-        s.reset(a, b, breaks, tolerance, max_evaluations, panel_evaluations);
-        s
+        }
     }
 
-    /// Start a new integral in this state (as [`Adaptive::new`], without
-    /// clearing the panel array: slots at and above `n` are never read).
-    pub(crate) fn reset(
-        &mut self,
-        a: f64,
-        b: f64,
-        breaks: &[f64],
-        tolerance: f64,
-        max_evaluations: usize,
-        panel_evaluations: usize,
-    ) {
+    /// Start ∫ₐᵇ, split first at `breaks`, dropping whatever integral the
+    /// state held (the panel array is not cleared: slots at and above `n`
+    /// are never read).
+    pub(crate) fn start(&mut self, a: f64, b: f64, breaks: &[f64]) {
         self.n = 0;
-        self.panel_evaluations = panel_evaluations;
         self.head = 0;
         self.len = 0;
-        self.tolerance = tolerance;
-        self.max_evaluations = max_evaluations;
         let mut lo = a;
         for &hi in breaks.iter().chain(std::iter::once(&b)) {
             if hi > lo && self.n < MAX_PANELS {
@@ -424,14 +410,8 @@ pub fn integrate<const H: usize, const G: usize, const P: usize>(
     max_evaluations: usize,
     f: impl Integrand,
 ) -> Outcome {
-    let mut s = Adaptive::new(
-        a,
-        b,
-        breaks,
-        tolerance,
-        max_evaluations,
-        Rule::<H, G, P>::EVALUATIONS,
-    );
+    let mut s = Adaptive::new(tolerance, max_evaluations, Rule::<H, G, P>::EVALUATIONS);
+    s.start(a, b, breaks);
     loop {
         while let Some((lo, hi)) = s.pending() {
             s.accept(panel(rule, lo, hi, &f));

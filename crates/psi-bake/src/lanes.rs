@@ -139,33 +139,20 @@ pub(crate) unsafe fn run<
     jobs: &[Job<F>],
     tolerance: f64,
     max_evaluations: usize,
-    done: impl FnMut(usize, Outcome),
-) {
-    let mut states: Vec<Adaptive> = (0..8)
-        .map(|_| Adaptive::new(0.0, 0.0, &[], tolerance, max_evaluations, N))
-        .collect();
-    run_with::<F, H, G, P, N>(rule, jobs, tolerance, max_evaluations, &mut states, done);
-}
-
-/// [`run`] with the lane states given.
-#[target_feature(enable = "avx512f")]
-fn run_with<F: LaneForm, const H: usize, const G: usize, const P: usize, const N: usize>(
-    rule: &Rule<H, G, P>,
-    jobs: &[Job<F>],
-    tolerance: f64,
-    max_evaluations: usize,
-    states: &mut [Adaptive],
     mut done: impl FnMut(usize, Outcome),
 ) {
+    let mut states: Vec<Adaptive> = (0..8)
+        .map(|_| Adaptive::new(tolerance, max_evaluations, N))
+        .collect();
     let mut lanes = Lanes {
-        panel_evaluations: N,
+        jobs,
         job_of: [IDLE; 8],
         params: [[0.0f64; 8]; 2],
         next: 0,
     };
     for (l, state) in states.iter_mut().enumerate() {
-        lanes.start(l, state, jobs, tolerance, max_evaluations);
-        lanes.settle(l, state, jobs, tolerance, max_evaluations, &mut done);
+        lanes.start(l, state);
+        lanes.settle(l, state, &mut done);
     }
     loop {
         // Idle lanes integrate an empty dummy panel whose result is dropped.
@@ -188,7 +175,7 @@ fn run_with<F: LaneForm, const H: usize, const G: usize, const P: usize, const N
         for (l, state) in states.iter_mut().enumerate() {
             if lanes.job_of[l] != IDLE {
                 state.accept(panels[l]);
-                lanes.settle(l, state, jobs, tolerance, max_evaluations, &mut done);
+                lanes.settle(l, state, &mut done);
             }
         }
     }
@@ -196,33 +183,19 @@ fn run_with<F: LaneForm, const H: usize, const G: usize, const P: usize, const N
 
 const IDLE: usize = usize::MAX;
 
-/// Which job each lane runs, and the lanes' integrand parameters.
-struct Lanes {
-    panel_evaluations: usize,
+/// The jobs, which one each lane runs, and the lanes' integrand parameters.
+struct Lanes<'a, F> {
+    jobs: &'a [Job<F>],
     job_of: [usize; 8],
     params: [[f64; 8]; 2],
     next: usize,
 }
 
-impl Lanes {
+impl<F: LaneForm> Lanes<'_, F> {
     /// Give lane `l` the next job, or mark it idle when none is left.
-    fn start<F: LaneForm>(
-        &mut self,
-        l: usize,
-        state: &mut Adaptive,
-        jobs: &[Job<F>],
-        tolerance: f64,
-        max_evaluations: usize,
-    ) {
-        if let Some(job) = jobs.get(self.next) {
-            state.reset(
-                job.lo,
-                job.hi,
-                &[],
-                tolerance,
-                max_evaluations,
-                self.panel_evaluations,
-            );
+    fn start(&mut self, l: usize, state: &mut Adaptive) {
+        if let Some(job) = self.jobs.get(self.next) {
+            state.start(job.lo, job.hi, &[]);
             let [p0, p1] = job.form.params();
             self.params[0][l] = p0;
             self.params[1][l] = p1;
@@ -235,19 +208,11 @@ impl Lanes {
 
     /// Advance lane `l` until it has a panel to evaluate or runs dry,
     /// finishing integrals (and starting the next ones) on the way.
-    fn settle<F: LaneForm>(
-        &mut self,
-        l: usize,
-        state: &mut Adaptive,
-        jobs: &[Job<F>],
-        tolerance: f64,
-        max_evaluations: usize,
-        done: &mut impl FnMut(usize, Outcome),
-    ) {
+    fn settle(&mut self, l: usize, state: &mut Adaptive, done: &mut impl FnMut(usize, Outcome)) {
         while self.job_of[l] != IDLE && state.pending().is_none() {
             if let Some(outcome) = state.advance() {
                 done(self.job_of[l], outcome);
-                self.start(l, state, jobs, tolerance, max_evaluations);
+                self.start(l, state);
             }
         }
     }

@@ -274,7 +274,10 @@ fn plan_with(a: f64, b: f64, tolerance: f64, singular_distance: f64) -> Plan {
         // v-space, exponential map v = −C ln(1 − s): e^(−v) dv = C (1 − s)^(C−1) ds.
         let s_end = -(-t / MAP_C).exp_m1();
         return Plan::V(Job {
-            form: VForm::new(b * b, delta),
+            form: VForm {
+                b2: b * b,
+                two_delta: 2.0 * delta,
+            },
             lo: 0.0,
             hi: s_end,
         });
@@ -301,7 +304,7 @@ fn plan_with(a: f64, b: f64, tolerance: f64, singular_distance: f64) -> Plan {
     let tail = if t > cut { (-cut).exp() } else { 0.0 };
     Plan::U(
         Job {
-            form: UForm::new(b, d),
+            form: UForm { b, d },
             lo: 0.0,
             hi: u_end,
         },
@@ -315,21 +318,10 @@ fn plan_with(a: f64, b: f64, tolerance: f64, singular_distance: f64) -> Plan {
 struct VForm {
     b2: f64,
     two_delta: f64,
-    simd: bool,
-}
-
-impl VForm {
-    fn new(b2: f64, delta: f64) -> VForm {
-        VForm {
-            b2,
-            two_delta: 2.0 * delta,
-            simd: simd_available(),
-        }
-    }
 }
 
 impl Integrand for VForm {
-    /// The same operations as [`VForm::at8`], lane for lane.
+    /// The same operations as the vector form (`at8n`), lane for lane.
     fn at(&self, s: f64) -> f64 {
         let r = 1.0 - s;
         // ln(1 − s) with the rounding of 1 − s corrected, as log1p does.
@@ -346,15 +338,7 @@ impl Integrand for VForm {
     }
 
     fn at_all(&self, x: &[f64], out: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if self.simd {
-            // SAFETY: `simd` is set only when AVX-512F was detected.
-            unsafe { at_all_simd(self, x, out) };
-            return;
-        }
-        for (o, &x) in out.iter_mut().zip(x) {
-            *o = self.at(x);
-        }
+        at_all(self, x, out);
     }
 }
 
@@ -405,35 +389,16 @@ impl LaneForm for VForm {
 struct UForm {
     b: f64,
     d: f64,
-    simd: bool,
-}
-
-impl UForm {
-    fn new(b: f64, d: f64) -> UForm {
-        UForm {
-            b,
-            d,
-            simd: simd_available(),
-        }
-    }
 }
 
 impl Integrand for UForm {
-    /// The same operations as [`UForm::at8`], lane for lane.
+    /// The same operations as the vector form (`at8n`), lane for lane.
     fn at(&self, u: f64) -> f64 {
         crate::simd::exp_scalar(0.0 - (self.d * u).mul_add(u, self.b * u))
     }
 
     fn at_all(&self, x: &[f64], out: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if self.simd {
-            // SAFETY: `simd` is set only when AVX-512F was detected.
-            unsafe { at_all_simd(self, x, out) };
-            return;
-        }
-        for (o, &x) in out.iter_mut().zip(x) {
-            *o = self.at(x);
-        }
+        at_all(self, x, out);
     }
 }
 
@@ -456,8 +421,29 @@ impl LaneForm for UForm {
     }
 }
 
-/// One integrand at many points, eight lanes at a time (the tail, if
-/// any, by the scalar form, which gives the same bits).
+/// One integrand at many points: eight lanes at a time where AVX-512F is
+/// available (and `PSI_BAKE_SCALAR` unset), else by the scalar form, which
+/// gives the same bits.
+#[cfg(target_arch = "x86_64")]
+fn at_all<F: LaneForm>(f: &F, x: &[f64], out: &mut [f64]) {
+    if simd_available() {
+        // SAFETY: `simd_available` checked AVX-512F.
+        unsafe { at_all_simd(f, x, out) };
+    } else {
+        for (o, &x) in out.iter_mut().zip(x) {
+            *o = f.at(x);
+        }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn at_all<F: Integrand>(f: &F, x: &[f64], out: &mut [f64]) {
+    for (o, &x) in out.iter_mut().zip(x) {
+        *o = f.at(x);
+    }
+}
+
+/// [`at_all`] on AVX-512 (the tail, if any, by the scalar form).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn at_all_simd<F: LaneForm>(f: &F, x: &[f64], out: &mut [f64]) {
@@ -582,8 +568,14 @@ mod tests {
         let mut checked = 0;
         for &b in &[0.0, 1e-30, 3e-7, 0.02, 0.4, 1.0, 7.0, 300.0, 1e6, 1e12] {
             for &a in &[0.0, 1e-30, 1e-5, 0.3, 1.0, 9.0, 500.0, 2e6, 1e13] {
-                let v = VForm::new(b * b, a - b);
-                let u = UForm::new(b, 0.5 * (a - b));
+                let v = VForm {
+                    b2: b * b,
+                    two_delta: 2.0 * (a - b),
+                };
+                let u = UForm {
+                    b,
+                    d: 0.5 * (a - b),
+                };
                 for k in 0..64 {
                     // Points across [0, 1) with full mantissas (so that
                     // 1 − x rounds), dense near 0 and near 1.
