@@ -10,52 +10,57 @@ use crate::mapping::PowerKind;
 
 const LANES: usize = 16;
 
-/// z^(−½) to about 1 ulp for 1 ≤ z ≤ 2¹⁰⁰: `vrsqrt14ps` (relative error
-/// < 2⁻¹⁴) and one Newton step y·(3 − z·y²)/2, which squares the error to
-/// < 2⁻²⁷.
-#[inline(always)]
-unsafe fn rsqrt(z: __m512) -> __m512 {
-    // SAFETY: only called from the entry points below, whose
-    // #[target_feature] the dispatcher checked at run time.
-    unsafe {
-        let y = _mm512_rsqrt14_ps(z);
-        let h = _mm512_fnmadd_ps(_mm512_mul_ps(z, y), y, _mm512_set1_ps(3.0));
-        _mm512_mul_ps(_mm512_mul_ps(y, _mm512_set1_ps(0.5)), h)
-    }
-}
-
 /// The lower node of the cell (as a float, exact) and the fraction within
 /// it, on one axis, for sanitised depths (x ≥ 0, no NaN).
+///
+/// t = γ·(n − 1) = (1 − r)(n − 1) with r = z^(−P), z = 1 + x/S (the mapping
+/// of [`crate::mapping`]). For P = ½ and ¼, r comes from `vrsqrt14ps`
+/// (relative error < 2⁻¹⁴) and one Newton step, and the step's last product
+/// is fused into t:
+///
+/// - P = ½: y ≈ z^(−½), r = y(3 − z·y²)/2 (error 1.5ε², < 2⁻²⁷), so
+///   t = (n − 1) − (y(n − 1)/2)·(3 − z·y²).
+/// - P = ¼: y = rsqrt(z·rsqrt(z)) ≈ z^(−¼) (error < 1.5·2⁻¹⁴); Newton on
+///   y⁻⁴ = z gives r = y(5 − z·y⁴)/4 (error 2.5ε², < 2⁻²⁵), so
+///   t = (n − 1) − (y(n − 1))·(1.25 − ¼·z·y⁴).
+///
+/// Either way t is within about one ulp of the scalar path's. For P = 1
+/// (Moreland's axis) r = 1/z and t = (1 − r)(n − 1) in the scalar path's
+/// order: near γ = 1 a cell of that table spans 0.06 in Ψ, and one ulp of t
+/// there (3e-5 at n = 512) would show.
 #[inline(always)]
 unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
     // SAFETY: only called from the entry points below, whose
     // #[target_feature] the dispatcher checked at run time.
     unsafe {
         let one = _mm512_set1_ps(1.0);
-        // z is capped at 2¹⁰⁰ so that z·y² stays finite; γ rounds to 1 long before.
+        let last = _mm512_set1_ps(ax.last);
+        // z is capped at 2¹⁰⁰ so that z·y⁴ stays finite; γ rounds to 1 long before.
         let z = _mm512_min_ps(
             _mm512_fmadd_ps(x, _mm512_set1_ps(ax.inv_scale), one),
             _mm512_set1_ps(1.267_650_6e30),
         );
-        let r = match ax.kind {
-            PowerKind::One => _mm512_div_ps(one, z),
-            PowerKind::Half => rsqrt(z),
-            // z^(−¼) = (z·z^(−½))^(−½).
-            _ => rsqrt(_mm512_mul_ps(z, rsqrt(z))),
+        let t = match ax.kind {
+            PowerKind::One => _mm512_mul_ps(_mm512_sub_ps(one, _mm512_div_ps(one, z)), last),
+            PowerKind::Half => {
+                let y = _mm512_rsqrt14_ps(z);
+                let h = _mm512_fnmadd_ps(_mm512_mul_ps(z, y), y, _mm512_set1_ps(3.0));
+                _mm512_fnmadd_ps(_mm512_mul_ps(y, _mm512_set1_ps(0.5 * ax.last)), h, last)
+            }
+            _ => {
+                let y = _mm512_rsqrt14_ps(_mm512_mul_ps(z, _mm512_rsqrt14_ps(z)));
+                let y2 = _mm512_mul_ps(y, y);
+                let zy4 = _mm512_mul_ps(_mm512_mul_ps(z, y2), y2);
+                let h = _mm512_fnmadd_ps(zy4, _mm512_set1_ps(0.25), _mm512_set1_ps(1.25));
+                _mm512_fnmadd_ps(_mm512_mul_ps(y, last), h, last)
+            }
         };
-        // x = 0 must land exactly on node 0 (r may round to 1 − 2⁻²⁴).
-        let r = _mm512_mask_blend_ps(
-            _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(x, _mm512_setzero_ps()),
-            r,
-            one,
-        );
-        // t = (1 − r)(n − 1) ∈ [0, n − 1], rounded in the scalar path's order
-        // (1 − r first): near γ = 1 a cell of Moreland's table spans 0.06 in Ψ
-        // and one ulp of t there (3e-5 at n = 512) would show. r ≥ 0 bounds t
-        // above; the max catches an r rounded a hair above 1.
-        let last = _mm512_set1_ps(ax.last);
-        let t = _mm512_max_ps(
-            _mm512_mul_ps(_mm512_sub_ps(one, r), last),
+        // t ∈ [0, n − 1]: r ≥ 0 bounds t above, the max catches an r rounded
+        // a hair above 1, and x = 0 lands exactly on node 0 whatever r
+        // rounded to (lanes with x = 0 are zeroed by the mask).
+        let t = _mm512_maskz_max_ps(
+            _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(x, _mm512_setzero_ps()),
+            t,
             _mm512_setzero_ps(),
         );
         // floor(t), at most n − 2 so that the cell's far corner exists.
@@ -250,6 +255,7 @@ pub(super) unsafe fn integrate_batch(
     // caller); offsets and masks as in `psi_batch`.
     unsafe {
         let half = _mm512_set1_ps(0.5);
+        let neg_half = _mm512_set1_ps(-0.5);
         let one = _mm512_set1_ps(1.0);
         for start in (0..n).step_by(BLOCK) {
             // Pass 1: optical depths, cells, and ζ (NaN where an input is),
@@ -261,11 +267,10 @@ pub(super) unsafe fn integrate_batch(
                     _mm512_mul_ps(load(seg.tau_back, k, mask), len),
                     _mm512_mul_ps(load(seg.tau_front, k, mask), len),
                 );
-                locate(view, a, b, nan, &mut s, o);
-                let zeta = exp(_mm512_sub_ps(
-                    _mm512_setzero_ps(),
-                    _mm512_fmadd_ps(half, a, _mm512_mul_ps(half, b)),
-                ));
+                // No NaN mark in the fractions: a NaN ζ makes Ψ NaN in pass 2.
+                locate(view, a, b, 0, &mut s, o);
+                // −(a/2 + b/2), rounded as the scalar path's −(a/2 + b/2).
+                let zeta = exp(_mm512_fnmadd_ps(half, a, _mm512_mul_ps(neg_half, b)));
                 let zeta = _mm512_mask_blend_ps(nan, zeta, _mm512_set1_ps(f32::NAN));
                 store(out.transmittance, k, mask, zeta);
             }

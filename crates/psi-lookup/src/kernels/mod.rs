@@ -8,8 +8,10 @@
 //! | NEON     | `neon.rs`     | aarch64 (4 lanes)                                |
 //! | scalar   | `scalar.rs`   | always; the reference the others are tested to   |
 //!
-//! Every backend computes the same steps as [`scalar`] for the mappings with a
-//! cheap power (P = 1, ½, ¼); tables with another P use the scalar kernel.
+//! Every backend computes the steps of [`scalar`] for the mappings with a
+//! cheap power (P = 1, ½, ¼), to within about an ulp of the cell coordinate
+//! (the AVX-512 backend reaches z^(−¼) by one Newton step on y⁻⁴ = z rather
+//! than through a square root); tables with another P use the scalar kernel.
 //! The environment variable `PSI_KERNEL` (`scalar`, `avx2`, `avx512`, `neon`)
 //! forces a backend at first use, if the machine has it.
 
