@@ -178,6 +178,66 @@ fn integrate_batch_matches_scalar_on_every_kernel() {
     }
 }
 
+/// Batches of a million segments and more take the kernels' streaming path
+/// (prefetch, non-temporal stores after an alignment peel): held to the
+/// scalar reference too, with the color outputs at every 4-byte offset of a
+/// 64-byte line relative to each other, so that the peel and the
+/// per-stream choice of store both vary.
+#[test]
+fn streamed_batches_match_scalar_on_every_kernel() {
+    let mut rng = Rng(SEED ^ 2);
+    let n = (1 << 20) + 37;
+    let table = PsiTable::embedded();
+    let inputs: Vec<Vec<f32>> = (0..9)
+        .map(|m| {
+            (0..n)
+                .map(|_| if m < 3 { rng.depth() } else { rng.unit() })
+                .collect()
+        })
+        .collect();
+    let batch = SegmentBatch {
+        length: &inputs[0],
+        tau_back: &inputs[1],
+        tau_front: &inputs[2],
+        color_back: [&inputs[3], &inputs[4], &inputs[5]],
+        color_front: [&inputs[6], &inputs[7], &inputs[8]],
+    };
+    for shifts in [[0, 0, 0, 0], [3, 3, 3, 3], [0, 1, 5, 15], [9, 0, 16, 2]] {
+        let run = |k: Kernel| {
+            let mut o: Vec<Vec<f32>> = vec![vec![0f32; n + 16]; 4];
+            let [c0, c1, c2, t] = &mut o[..] else {
+                unreachable!()
+            };
+            let mut out = LightBatch {
+                color: [
+                    &mut c0[shifts[0]..shifts[0] + n],
+                    &mut c1[shifts[1]..shifts[1] + n],
+                    &mut c2[shifts[2]..shifts[2] + n],
+                ],
+                transmittance: &mut t[shifts[3]..shifts[3] + n],
+            };
+            table.integrate_batch_with(k, &batch, &mut out).unwrap();
+            o.iter()
+                .zip(shifts)
+                .map(|(v, s)| v[s..s + n].to_vec())
+                .collect::<Vec<_>>()
+        };
+        let want = run(Kernel::Scalar);
+        for kernel in Kernel::available() {
+            let got = run(kernel);
+            for c in 0..4 {
+                let bad = (0..n).find(|&k| !same(got[c][k], want[c][k]));
+                assert!(
+                    bad.is_none(),
+                    "{kernel} shifts={shifts:?} out{c} at {bad:?}: {:?} vs scalar {:?}",
+                    bad.map(|k| got[c][k]),
+                    bad.map(|k| want[c][k])
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn mismatched_lengths_are_an_error() {
     let table = PsiTable::embedded();

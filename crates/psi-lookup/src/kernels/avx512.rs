@@ -242,6 +242,15 @@ pub(super) unsafe fn psi_batch(view: &View<'_>, a: &[f32], b: &[f32], out: &mut 
     }
 }
 
+/// Batches at least this long are streamed: their inputs are prefetched
+/// [`AHEAD`] segments ahead and their colors written with non-temporal
+/// stores, which at 8 M segments gave +20 % (docs/performance.md). Shorter
+/// batches, whose colors a renderer reads back at once, leave the caches be.
+const STREAMING: usize = 1 << 20;
+
+/// Prefetch distance of streamed batches, in segments (1 KiB a stream).
+const AHEAD: usize = 256;
+
 /// Every segment of a batch; lengths checked by the caller.
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn integrate_batch(
@@ -250,18 +259,61 @@ pub(super) unsafe fn integrate_batch(
     out: &mut LightBatch<'_>,
 ) {
     let n = seg.len();
+    // SAFETY (all three calls): AVX-512F is enabled; lo ≤ hi ≤ n, the
+    // common length of the slices (checked by the caller).
+    unsafe {
+        if n < STREAMING {
+            return integrate_range(view, seg, out, 0, n, false);
+        }
+        // Non-temporal stores need 64-byte alignment: peel the segments
+        // before the first color output's next 64-byte boundary.
+        let peel = (64 - out.color[0].as_ptr() as usize % 64) % 64 / 4;
+        integrate_range(view, seg, out, 0, peel, false);
+        integrate_range(view, seg, out, peel, n, true);
+        _mm_sfence();
+    }
+}
+
+/// Segments `lo..hi` of a batch, streamed or not (see [`STREAMING`]).
+///
+/// # Safety
+/// AVX-512F; `lo ≤ hi ≤` the common length of the slices.
+#[inline(always)]
+unsafe fn integrate_range(
+    view: &View<'_>,
+    seg: &SegmentBatch<'_>,
+    out: &mut LightBatch<'_>,
+    lo: usize,
+    hi: usize,
+    streamed: bool,
+) {
     let mut s = Scratch::new();
-    // SAFETY: AVX-512F is enabled; every slice has length n (checked by the
-    // caller); offsets and masks as in `psi_batch`.
+    // Which color outputs take non-temporal stores: those 64-byte aligned
+    // at `lo` (then at every full vector after it, BLOCK being a multiple
+    // of 16).
+    let nt = out
+        .color
+        .each_ref()
+        .map(|c| streamed && (c.as_ptr().wrapping_add(lo) as usize).is_multiple_of(64));
+    // SAFETY: AVX-512F is enabled; `vectors(start, hi)` yields offsets o
+    // with o + 16 ≤ BLOCK and masks covering only lanes start + o + l < hi,
+    // within every slice; prefetches are issued only for k + AHEAD < hi.
     unsafe {
         let half = _mm512_set1_ps(0.5);
         let neg_half = _mm512_set1_ps(-0.5);
         let one = _mm512_set1_ps(1.0);
-        for start in (0..n).step_by(BLOCK) {
+        for start in (lo..hi).step_by(BLOCK) {
             // Pass 1: optical depths, cells, and ζ (NaN where an input is),
             // written straight to the output.
-            for (o, mask) in vectors(start, n) {
+            for (o, mask) in vectors(start, hi) {
                 let k = start + o;
+                if streamed && k + AHEAD < hi {
+                    // One line of each input stream, into L2.
+                    let inputs = [seg.length, seg.tau_back, seg.tau_front];
+                    for p in inputs.iter().chain(&seg.color_back).chain(&seg.color_front) {
+                        _mm_prefetch::<_MM_HINT_T1>(p.as_ptr().add(k + AHEAD).cast());
+                    }
+                }
                 let len = load(seg.length, k, mask);
                 let (nan, a, b) = sanitize(
                     _mm512_mul_ps(load(seg.tau_back, k, mask), len),
@@ -276,7 +328,7 @@ pub(super) unsafe fn integrate_batch(
             }
             // Pass 2: Ψ, clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0; the
             // operand order carries a NaN ζ through), and the colors.
-            for (o, mask) in vectors(start, n) {
+            for (o, mask) in vectors(start, hi) {
                 let k = start + o;
                 let zeta = load(out.transmittance, k, mask);
                 let psi = _mm512_min_ps(one, _mm512_max_ps(interpolate(view, &s, o), zeta));
@@ -288,7 +340,11 @@ pub(super) unsafe fn integrate_batch(
                         wb,
                         _mm512_mul_ps(load(seg.color_front[c], k, mask), wf),
                     );
-                    store(out.color[c], k, mask, col);
+                    if nt[c] && mask == 0xffff {
+                        _mm512_stream_ps(out.color[c].as_mut_ptr().add(k), col);
+                    } else {
+                        store(out.color[c], k, mask, col);
+                    }
                 }
             }
         }
