@@ -7,6 +7,15 @@
 //!   `exp` for ζ, as `vtkUnstructuredGridPartialPreIntegration` does.
 //! - `integrate_batch/stream/<n>`: a trivial pass over the same bytes (9
 //!   input and 4 output floats a segment), the memory-bandwidth yardstick.
+//! - `integrate_batch_aligned/…`: the same three on other arrays. In
+//!   `integrate_batch` the 13 arrays are separate `Vec`s, placed by the
+//!   allocator as a renderer's would be: 16-byte aligned and, at 4,096
+//!   segments (16 KiB + a header apart) or 8M (page-aligned by `mmap`),
+//!   nearly or exactly congruent modulo 4 KiB, so that element k of every
+//!   array falls in the same L1 set. In `integrate_batch_aligned` they are
+//!   cut from one buffer, each 64-byte aligned and 256 bytes further along
+//!   the 4 KiB cycle than the one before. The yardstick moves the most
+//!   between the two (docs/performance.md).
 //! - `psi_batch/<kernel>`, `psi/scalar`, `exact/psi`.
 //!
 //! Set `PSI_BENCH_QUICK=1` for a short run.
@@ -27,44 +36,96 @@ impl Rng {
     }
 }
 
+/// Where the 13 arrays of a batch live (see the module docs).
+#[derive(Clone, Copy)]
+enum Layout {
+    /// Separate `Vec`s, as the allocator places them.
+    Vecs,
+    /// One buffer; each array 64-byte aligned, successive arrays 256 bytes
+    /// apart modulo 4 KiB.
+    Aligned,
+}
+
 /// Segments as a renderer makes them: lengths up to 0.1, τ log-uniform so
 /// that τD spans 1e-4 … 1e3, colors in [0, 1].
 struct Data {
-    inputs: Vec<Vec<f32>>,
-    outputs: Vec<Vec<f32>>,
+    /// The 9 inputs then the 4 outputs, each its own `Vec` (`Layout::Vecs`),
+    /// or one `Vec` holding all 13 (`Layout::Aligned`).
+    buffers: Vec<Vec<f32>>,
+    /// Start of array m: (buffer, offset).
+    at: [(usize, usize); 13],
+    n: usize,
 }
 
 impl Data {
-    fn new(n: usize) -> Data {
+    fn new(n: usize, layout: Layout) -> Data {
+        let (mut buffers, at) = match layout {
+            Layout::Vecs => {
+                let mut v: Vec<Vec<f32>> = (0..9).map(|_| Vec::with_capacity(n)).collect();
+                v.extend((0..4).map(|_| vec![0f32; n]));
+                (v, std::array::from_fn(|m| (m, 0)))
+            }
+            Layout::Aligned => {
+                // Stride n + 64 floats: 256 bytes more than n, so (for n a
+                // multiple of 1,024) each array sits 256 bytes further
+                // along the 4 KiB cycle.
+                let stride = n + 64;
+                let buf = vec![0f32; 13 * stride + 16];
+                let first = (64 - buf.as_ptr() as usize % 64) % 64 / 4;
+                (vec![buf], std::array::from_fn(|m| (0, first + m * stride)))
+            }
+        };
         let mut rng = Rng(0x1234_5678_9abc_def1);
-        let mut inputs: Vec<Vec<f32>> = (0..9).map(|_| Vec::with_capacity(n)).collect();
-        for _ in 0..n {
+        let mut put = |m: usize, k: usize, v: f32| {
+            let (b, o) = at[m];
+            let buf = &mut buffers[b];
+            if buf.len() == o + k {
+                buf.push(v); // Layout::Vecs: the inputs grow as generated
+            } else {
+                buf[o + k] = v;
+            }
+        };
+        for k in 0..n {
             let len = 0.001 + 0.099 * rng.unit();
-            inputs[0].push(len);
-            for v in &mut inputs[1..3] {
-                v.push(10f32.powf(rng.unit() * 7.0 - 3.0) / len * 0.1);
+            put(0, k, len);
+            for m in 1..3 {
+                put(m, k, 10f32.powf(rng.unit() * 7.0 - 3.0) / len * 0.1);
             }
-            for v in &mut inputs[3..9] {
-                v.push(rng.unit());
+            for m in 3..9 {
+                put(m, k, rng.unit());
             }
         }
-        Data {
-            inputs,
-            outputs: vec![vec![0f32; n]; 4],
-        }
+        Data { buffers, at, n }
     }
 
     fn run(&mut self, f: impl FnOnce(&SegmentBatch<'_>, &mut LightBatch<'_>)) {
-        let i = &self.inputs;
-        let batch = SegmentBatch {
-            length: &i[0],
-            tau_back: &i[1],
-            tau_front: &i[2],
-            color_back: [&i[3], &i[4], &i[5]],
-            color_front: [&i[6], &i[7], &i[8]],
-        };
-        let [c0, c1, c2, t] = &mut self.outputs[..] else {
+        let n = self.n;
+        let at = self.at;
+        // Split the buffers into the 13 disjoint arrays, in order of start.
+        let mut arrays: Vec<&mut [f32]> = Vec::with_capacity(13);
+        match self.buffers.len() {
+            1 => {
+                let mut rest: &mut [f32] = &mut self.buffers[0];
+                let mut pos = 0;
+                for &(_, o) in &at {
+                    let (_, tail) = std::mem::take(&mut rest).split_at_mut(o - pos);
+                    let (array, tail) = tail.split_at_mut(n);
+                    arrays.push(array);
+                    rest = tail;
+                    pos = o + n;
+                }
+            }
+            _ => arrays.extend(self.buffers.iter_mut().map(|b| &mut b[..n])),
+        }
+        let [l, tb, tf, cb0, cb1, cb2, cf0, cf1, cf2, c0, c1, c2, t] = &mut arrays[..] else {
             unreachable!()
+        };
+        let batch = SegmentBatch {
+            length: l,
+            tau_back: tb,
+            tau_front: tf,
+            color_back: [cb0, cb1, cb2],
+            color_front: [cf0, cf1, cf2],
         };
         let mut out = LightBatch {
             color: [c0, c1, c2],
@@ -136,14 +197,19 @@ fn quick() -> bool {
 }
 
 fn integrate(c: &mut Criterion) {
+    integrate_on(c, "integrate_batch", Layout::Vecs);
+    integrate_on(c, "integrate_batch_aligned", Layout::Aligned);
+}
+
+fn integrate_on(c: &mut Criterion, group: &str, layout: Layout) {
     let table = PsiTable::embedded();
     let moreland = PsiTable::from_bytes(include_bytes!("../../../tables/moreland-512.psit"))
         .unwrap_or_else(|e| panic!("moreland table: {e}"));
-    let mut g = c.benchmark_group("integrate_batch");
+    let mut g = c.benchmark_group(group);
     g.warm_up_time(Duration::from_millis(if quick() { 200 } else { 1000 }));
     g.measurement_time(Duration::from_secs(if quick() { 1 } else { 3 }));
     for n in [4096usize, 8 << 20] {
-        let mut data = Data::new(n);
+        let mut data = Data::new(n, layout);
         g.throughput(Throughput::Elements(n as u64));
         if n > 4096 {
             g.sample_size(10);
@@ -172,8 +238,8 @@ fn integrate(c: &mut Criterion) {
 fn psi(c: &mut Criterion) {
     let table = PsiTable::embedded();
     let n = 4096;
-    let data = Data::new(n);
-    let (a, b) = (&data.inputs[1], &data.inputs[2]);
+    let data = Data::new(n, Layout::Vecs);
+    let (a, b) = (&data.buffers[1], &data.buffers[2]);
     let mut out = vec![0f32; n];
     let mut g = c.benchmark_group("psi_batch");
     g.warm_up_time(Duration::from_millis(if quick() { 200 } else { 1000 }));
