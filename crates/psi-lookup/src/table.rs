@@ -241,6 +241,15 @@ impl PsiTable {
     /// [`integrate`](Self::integrate) for every segment of a batch, with the
     /// fastest kernel. Errors if any slice's length differs from
     /// `segments.length`'s.
+    ///
+    /// Speed depends on where the arrays live as well as on the kernel:
+    /// 64-byte-aligned arrays that are not all congruent modulo 4 KiB (e.g.
+    /// cut from one buffer at strides that are not a multiple of 4 KiB) run
+    /// about 10 % faster in cache than separately allocated `Vec`s
+    /// (docs/performance.md). With AVX-512, batches of 2²⁰ segments or more
+    /// prefetch their inputs and write their colors with non-temporal
+    /// stores, which bypass the caches: at that size the colors would not
+    /// have stayed in cache anyway.
     pub fn integrate_batch(
         &self,
         segments: &SegmentBatch<'_>,
