@@ -247,8 +247,8 @@ impl PsiTable {
     /// cut from one buffer at strides that are not a multiple of 4 KiB) run
     /// about 10 % faster in cache than separately allocated `Vec`s
     /// (docs/performance.md). With AVX-512, batches of 2²⁰ segments or more
-    /// prefetch their inputs and write their colors with non-temporal
-    /// stores, which bypass the caches: at that size the colors would not
+    /// prefetch their inputs and write their outputs with non-temporal
+    /// stores, which bypass the caches: at that size the outputs would not
     /// have stayed in cache anyway.
     pub fn integrate_batch(
         &self,

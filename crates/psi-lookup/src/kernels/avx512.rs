@@ -243,9 +243,9 @@ pub(super) unsafe fn psi_batch(view: &View<'_>, a: &[f32], b: &[f32], out: &mut 
 }
 
 /// Batches at least this long are streamed: their inputs are prefetched
-/// [`AHEAD`] segments ahead and their colors written with non-temporal
-/// stores, which at 8 M segments gave +20 % (docs/performance.md). Shorter
-/// batches, whose colors a renderer reads back at once, leave the caches be.
+/// [`AHEAD`] segments ahead and their outputs written with non-temporal
+/// stores, which at 8 M segments gave +20–40 % (docs/performance.md). Shorter
+/// batches, whose light a renderer reads back at once, leave the caches be.
 const STREAMING: usize = 1 << 20;
 
 /// Prefetch distance of streamed batches, in segments (1 KiB a stream).
@@ -288,13 +288,16 @@ unsafe fn integrate_range(
     streamed: bool,
 ) {
     let mut s = Scratch::new();
-    // Which color outputs take non-temporal stores: those 64-byte aligned
+    // Which outputs (colors, then ζ) take non-temporal stores: those 64-byte aligned
     // at `lo` (then at every full vector after it, BLOCK being a multiple
     // of 16).
-    let nt = out
-        .color
-        .each_ref()
-        .map(|c| streamed && (c.as_ptr().wrapping_add(lo) as usize).is_multiple_of(64));
+    let nt = [
+        &out.color[0],
+        &out.color[1],
+        &out.color[2],
+        &out.transmittance,
+    ]
+    .map(|c| streamed && (c.as_ptr().wrapping_add(lo) as usize).is_multiple_of(64));
     // SAFETY: AVX-512F is enabled; `vectors(start, hi)` yields offsets o
     // with o + 16 ≤ BLOCK and masks covering only lanes start + o + l < hi,
     // within every slice; prefetches are issued only for k + AHEAD < hi.
@@ -304,7 +307,7 @@ unsafe fn integrate_range(
         let one = _mm512_set1_ps(1.0);
         for start in (lo..hi).step_by(BLOCK) {
             // Pass 1: optical depths, cells, and ζ (NaN where an input is),
-            // written straight to the output.
+            // into the scratch.
             for (o, mask) in vectors(start, hi) {
                 let k = start + o;
                 if streamed && k + AHEAD < hi {
@@ -324,13 +327,18 @@ unsafe fn integrate_range(
                 // −(a/2 + b/2), rounded as the scalar path's −(a/2 + b/2).
                 let zeta = exp(_mm512_fnmadd_ps(half, a, _mm512_mul_ps(neg_half, b)));
                 let zeta = _mm512_mask_blend_ps(nan, zeta, _mm512_set1_ps(f32::NAN));
-                store(out.transmittance, k, mask, zeta);
+                _mm512_storeu_ps(s.zeta.as_mut_ptr().add(o), zeta);
             }
             // Pass 2: Ψ, clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0; the
             // operand order carries a NaN ζ through), and the colors.
             for (o, mask) in vectors(start, hi) {
                 let k = start + o;
-                let zeta = load(out.transmittance, k, mask);
+                let zeta = _mm512_loadu_ps(s.zeta.as_ptr().add(o));
+                if nt[3] && mask == 0xffff {
+                    _mm512_stream_ps(out.transmittance.as_mut_ptr().add(k), zeta);
+                } else {
+                    store(out.transmittance, k, mask, zeta);
+                }
                 let psi = _mm512_min_ps(one, _mm512_max_ps(interpolate(view, &s, o), zeta));
                 let wb = _mm512_sub_ps(psi, zeta);
                 let wf = _mm512_sub_ps(one, psi);

@@ -111,7 +111,7 @@ impl std::fmt::Display for Kernel {
 #[cfg(target_arch = "x86_64")]
 pub(crate) const BLOCK: usize = 256;
 
-/// Per-lane results of the first pass of a block (3 KiB).
+/// Per-lane results of the first pass of a block (4 KiB).
 #[cfg(target_arch = "x86_64")]
 pub(crate) struct Scratch {
     /// Cell index j·(width − 1) + i.
@@ -120,6 +120,8 @@ pub(crate) struct Scratch {
     pub(crate) fx: [f32; BLOCK],
     /// Fraction along the front axis.
     pub(crate) fy: [f32; BLOCK],
+    /// ζ (AVX-512's `integrate_batch`, which writes the output in pass 2).
+    pub(crate) zeta: [f32; BLOCK],
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -129,6 +131,7 @@ impl Scratch {
             cell: [0; BLOCK],
             fx: [0.0; BLOCK],
             fy: [0.0; BLOCK],
+            zeta: [0.0; BLOCK],
         }
     }
 }
