@@ -1,5 +1,7 @@
 //! Structure-of-arrays batches for [`crate::PsiTable::integrate_batch`].
 
+use crate::{PsiTable, Segment, SegmentLight};
+
 /// Many segments as parallel slices (structure of arrays), all of one length.
 /// Field meanings as in [`crate::Segment`].
 #[derive(Debug, Clone, Copy)]
@@ -81,5 +83,226 @@ impl SegmentBatch<'_> {
             }
         }
         Ok(n)
+    }
+}
+
+/// Arrays in a [`SegmentArrays`]: the 9 inputs, then the 4 outputs.
+const ARRAYS: usize = 13;
+
+/// Owned storage for a batch of segments and their light, laid out the way
+/// the batch kernels run fastest.
+///
+/// All 13 arrays (9 inputs, 4 outputs) are cut from one allocation, each
+/// 64-byte aligned and 256 bytes further along the 4 KiB cycle than the one
+/// before, so that element k of different arrays never shares an L1 set and
+/// no vector load straddles two cache lines. Separately allocated `Vec`s are
+/// placed by the allocator nearly or exactly congruent modulo 4 KiB, where
+/// [`PsiTable::integrate_batch`](crate::PsiTable::integrate_batch) measured
+/// up to 1.4× slower in cache (docs/performance.md, `integrate_batch` versus
+/// `integrate_batch_aligned`). The light is that of the last
+/// [`integrate`](Self::integrate).
+///
+/// ```
+/// use psi_lookup::{PsiTable, Segment, SegmentArrays};
+///
+/// let mut arrays = SegmentArrays::with_capacity(4096);
+/// for k in 0..1000 {
+///     arrays.push(&Segment {
+///         length: 0.01,
+///         tau_back: k as f32,
+///         tau_front: 1.0,
+///         color_back: [1.0, 0.5, 0.0],
+///         color_front: [0.0, 0.5, 1.0],
+///     });
+/// }
+/// arrays.integrate(PsiTable::embedded());
+/// let light = arrays.light(999).unwrap();
+/// assert!(light.transmittance > 0.0 && light.transmittance < 1.0);
+/// assert_eq!(arrays.transmittance().len(), 1000);
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct SegmentArrays {
+    buf: Vec<f32>,
+    /// Start of array 0 in `buf` (64-byte alignment).
+    first: usize,
+    /// Floats from one array's start to the next's.
+    stride: usize,
+    /// Segments each array holds room for.
+    capacity: usize,
+    len: usize,
+}
+
+impl SegmentArrays {
+    /// Empty, with no storage yet.
+    #[must_use]
+    pub fn new() -> SegmentArrays {
+        SegmentArrays::default()
+    }
+
+    /// Empty, with room for `capacity` segments before it reallocates.
+    #[must_use]
+    pub fn with_capacity(capacity: usize) -> SegmentArrays {
+        let mut arrays = SegmentArrays::new();
+        arrays.reserve(capacity);
+        arrays
+    }
+
+    /// Segments held.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no segment is held.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Segments it holds room for without reallocating.
+    #[must_use]
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Drops every segment, keeping the storage.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// Makes room for at least `additional` more segments.
+    pub fn reserve(&mut self, additional: usize) {
+        let need = self.len.saturating_add(additional);
+        if need <= self.capacity {
+            return;
+        }
+        let capacity = need.max(self.capacity.saturating_mul(2)).max(64);
+        // The smallest stride ≥ capacity that is 64 floats (256 bytes) past a
+        // multiple of 1,024 floats (4 KiB): the 13 arrays then start 256
+        // bytes apart modulo 4 KiB (13 × 256 < 4,096).
+        let stride = capacity.saturating_sub(64).div_ceil(1024) * 1024 + 64;
+        // 15 spare floats to align the first array to 64 bytes.
+        let mut buf = vec![0f32; ARRAYS * stride + 15];
+        let first = (64 - buf.as_ptr() as usize % 64) % 64 / 4;
+        for m in 0..ARRAYS {
+            let (old, new) = (self.first + m * self.stride, first + m * stride);
+            buf[new..new + self.len].copy_from_slice(&self.buf[old..old + self.len]);
+        }
+        *self = SegmentArrays {
+            buf,
+            first,
+            stride,
+            capacity,
+            len: self.len,
+        };
+    }
+
+    /// Appends a segment (its light is set by the next
+    /// [`integrate`](Self::integrate)).
+    pub fn push(&mut self, segment: &Segment) {
+        if self.len == self.capacity {
+            self.reserve(1);
+        }
+        let k = self.first + self.len;
+        let values = [
+            segment.length,
+            segment.tau_back,
+            segment.tau_front,
+            segment.color_back[0],
+            segment.color_back[1],
+            segment.color_back[2],
+            segment.color_front[0],
+            segment.color_front[1],
+            segment.color_front[2],
+        ];
+        for (m, v) in values.into_iter().enumerate() {
+            self.buf[k + m * self.stride] = v;
+        }
+        self.len += 1;
+    }
+
+    /// Segment `k`, if held.
+    #[must_use]
+    pub fn segment(&self, k: usize) -> Option<Segment> {
+        (k < self.len).then(|| {
+            let v = |m: usize| self.buf[self.first + m * self.stride + k];
+            Segment {
+                length: v(0),
+                tau_back: v(1),
+                tau_front: v(2),
+                color_back: [v(3), v(4), v(5)],
+                color_front: [v(6), v(7), v(8)],
+            }
+        })
+    }
+
+    /// The light of segment `k` from the last [`integrate`](Self::integrate),
+    /// if held (zero for segments pushed since).
+    #[must_use]
+    pub fn light(&self, k: usize) -> Option<SegmentLight> {
+        (k < self.len).then(|| {
+            let v = |m: usize| self.buf[self.first + m * self.stride + k];
+            SegmentLight {
+                color: [v(9), v(10), v(11)],
+                transmittance: v(12),
+            }
+        })
+    }
+
+    /// Array `m`, `len` long.
+    fn array(&self, m: usize) -> &[f32] {
+        let start = self.first + m * self.stride;
+        &self.buf[start..start + self.len]
+    }
+
+    /// The emitted colors from the last [`integrate`](Self::integrate), one
+    /// slice per channel.
+    #[must_use]
+    pub fn colors(&self) -> [&[f32]; 3] {
+        [self.array(9), self.array(10), self.array(11)]
+    }
+
+    /// ζ of each segment from the last [`integrate`](Self::integrate).
+    #[must_use]
+    pub fn transmittance(&self) -> &[f32] {
+        self.array(12)
+    }
+
+    /// The inputs as a [`SegmentBatch`] and the outputs as a [`LightBatch`],
+    /// for calling a batch kernel directly (e.g.
+    /// [`PsiTable::integrate_batch_with`](crate::PsiTable::integrate_batch_with)).
+    pub fn split(&mut self) -> (SegmentBatch<'_>, LightBatch<'_>) {
+        let (n, stride) = (self.len, self.stride);
+        let mut arrays: [&mut [f32]; ARRAYS] = Default::default();
+        let mut rest = &mut self.buf[self.first..];
+        for a in &mut arrays {
+            // `buf` holds 13 strides after `first` (≤ 15 floats in).
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(stride);
+            *a = &mut head[..n];
+            rest = tail;
+        }
+        let [l, tb, tf, cb0, cb1, cb2, cf0, cf1, cf2, c0, c1, c2, t] = arrays;
+        (
+            SegmentBatch {
+                length: l,
+                tau_back: tb,
+                tau_front: tf,
+                color_back: [cb0, cb1, cb2],
+                color_front: [cf0, cf1, cf2],
+            },
+            LightBatch {
+                color: [c0, c1, c2],
+                transmittance: t,
+            },
+        )
+    }
+
+    /// Computes the light of every segment held, with the fastest kernel.
+    pub fn integrate(&mut self, table: &PsiTable) {
+        let (batch, mut out) = self.split();
+        // Every array is `len` long by construction, so the length check
+        // cannot fail.
+        let checked = table.integrate_batch(&batch, &mut out);
+        debug_assert!(checked.is_ok());
     }
 }

@@ -65,7 +65,7 @@ pub mod mapping;
 pub mod segment;
 mod table;
 
-pub use batch::{BatchError, LightBatch, SegmentBatch};
+pub use batch::{BatchError, LightBatch, SegmentArrays, SegmentBatch};
 pub use error::TableError;
 pub use format::{Precision, TableMeta};
 pub use kernels::Kernel;
