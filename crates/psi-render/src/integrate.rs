@@ -13,7 +13,7 @@ use crate::camera::Camera;
 use crate::tf::TransferFunction;
 use crate::traverse::{Frame, Hit, RayState, Scene, TILE};
 use crate::Error;
-use psi_lookup::{LightBatch, PsiTable, SegmentBatch};
+use psi_lookup::{PsiTable, Segment, SegmentArrays};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -85,32 +85,21 @@ impl RenderStats {
     }
 }
 
-/// Structure-of-arrays pieces and their light.
+/// Structure-of-arrays pieces and their light, in psi-lookup's
+/// [`SegmentArrays`] (the layout its kernels run fastest on).
 #[derive(Debug, Default)]
 pub(crate) struct SegBuf {
-    len: Vec<f32>,
-    tb: Vec<f32>,
-    tf: Vec<f32>,
-    cb: [Vec<f32>; 3],
-    cf: [Vec<f32>; 3],
-    out_c: [Vec<f32>; 3],
-    out_z: Vec<f32>,
+    arrays: SegmentArrays,
 }
 
 impl SegBuf {
     fn clear(&mut self) {
-        self.len.clear();
-        self.tb.clear();
-        self.tf.clear();
-        for c in 0..3 {
-            self.cb[c].clear();
-            self.cf[c].clear();
-        }
+        self.arrays.clear();
     }
 
     #[inline]
     fn n(&self) -> usize {
-        self.len.len()
+        self.arrays.len()
     }
 
     #[inline]
@@ -120,13 +109,13 @@ impl SegBuf {
         {
             return;
         }
-        self.len.push(length);
-        self.tb.push(back[0]);
-        self.tf.push(front[0]);
-        for c in 0..3 {
-            self.cb[c].push(back[c + 1]);
-            self.cf[c].push(front[c + 1]);
-        }
+        self.arrays.push(&Segment {
+            length,
+            tau_back: back[0],
+            tau_front: front[0],
+            color_back: [back[1], back[2], back[3]],
+            color_front: [front[1], front[2], front[3]],
+        });
     }
 
     /// Push the cell segment [t0, t1] (t0 nearer the eye) whose scalar runs
@@ -164,27 +153,8 @@ impl SegBuf {
         self.push(t1 - ta, v1, va);
     }
 
-    fn integrate(&mut self, table: &PsiTable) -> Result<(), Error> {
-        let n = self.n();
-        for c in 0..3 {
-            self.out_c[c].resize(n, 0.0);
-        }
-        self.out_z.resize(n, 0.0);
-        let [o0, o1, o2] = &mut self.out_c;
-        table.integrate_batch(
-            &SegmentBatch {
-                length: &self.len,
-                tau_back: &self.tb,
-                tau_front: &self.tf,
-                color_back: [&self.cb[0], &self.cb[1], &self.cb[2]],
-                color_front: [&self.cf[0], &self.cf[1], &self.cf[2]],
-            },
-            &mut LightBatch {
-                color: [&mut o0[..n], &mut o1[..n], &mut o2[..n]],
-                transmittance: &mut self.out_z[..n],
-            },
-        )?;
-        Ok(())
+    fn integrate(&mut self, table: &PsiTable) {
+        self.arrays.integrate(table);
     }
 }
 
@@ -345,15 +315,16 @@ fn render_tile(
         stats.traversal += t_walked - t_mark;
         stats.segments += seg.n() as u64;
         if seg.n() > 0 {
-            seg.integrate(table)?;
+            seg.integrate(table);
         }
+        let ([c0, c1, c2], z) = (seg.arrays.colors(), seg.arrays.transmittance());
         for r in rays.iter_mut() {
             for k in r.seg_a as usize..r.seg_b as usize {
                 let tr = r.trans;
-                r.color[0] += tr * seg.out_c[0][k];
-                r.color[1] += tr * seg.out_c[1][k];
-                r.color[2] += tr * seg.out_c[2][k];
-                r.trans = tr * seg.out_z[k];
+                r.color[0] += tr * c0[k];
+                r.color[1] += tr * c1[k];
+                r.color[2] += tr * c2[k];
+                r.trans = tr * z[k];
             }
             if r.trans < OPAQUE {
                 r.st.done = true;
