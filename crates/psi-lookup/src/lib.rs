@@ -52,6 +52,8 @@
 //! - [`mapping`]: the axis mapping, the one definition the baker uses too.
 //! - [`format`](mod@format): the `.psit` and OpenEXR formats.
 //! - [`Kernel`]: which SIMD backend runs batch calls.
+//! - [`SegmentBatch`], [`LightBatch`]: a batch as borrowed slices;
+//!   [`SegmentArrays`]: an owned batch in the layout the kernels run fastest on.
 
 #![warn(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
