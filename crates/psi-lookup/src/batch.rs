@@ -120,7 +120,7 @@ const ARRAYS: usize = 13;
 /// assert!(light.transmittance > 0.0 && light.transmittance < 1.0);
 /// assert_eq!(arrays.transmittance().len(), 1000);
 /// ```
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct SegmentArrays {
     buf: Vec<f32>,
     /// Start of array 0 in `buf` (64-byte alignment).
@@ -130,6 +130,20 @@ pub struct SegmentArrays {
     /// Segments each array holds room for.
     capacity: usize,
     len: usize,
+}
+
+/// A clone gets its own aligned layout (a copy of the buffer could start
+/// elsewhere modulo 64 bytes).
+impl Clone for SegmentArrays {
+    fn clone(&self) -> SegmentArrays {
+        let mut c = SegmentArrays::with_capacity(self.capacity);
+        for m in 0..ARRAYS {
+            let (from, to) = (self.first + m * self.stride, c.first + m * c.stride);
+            c.buf[to..to + self.len].copy_from_slice(&self.buf[from..from + self.len]);
+        }
+        c.len = self.len;
+        c
+    }
 }
 
 impl SegmentArrays {

@@ -61,6 +61,16 @@ fn push_grows_and_keeps_every_segment() {
         assert_eq!(arrays.segment(k), Some(segment(k)), "segment {k}");
     }
     assert_eq!(arrays.segment(3000), None);
+    arrays.integrate(PsiTable::embedded());
+    let mut copy = arrays.clone();
+    assert_eq!(copy.len(), 3000);
+    for k in 0..3000 {
+        assert_eq!(copy.segment(k), arrays.segment(k));
+        assert_eq!(copy.light(k), arrays.light(k));
+    }
+    let (batch, out) = copy.split();
+    assert_eq!(batch.length.as_ptr() as usize % 64, 0);
+    assert_eq!(out.transmittance.as_ptr() as usize % 64, 0);
     assert_eq!(arrays.light(3000), None);
     let capacity = arrays.capacity();
     arrays.clear();
