@@ -92,6 +92,17 @@ fn tables() -> Vec<PsiTable> {
     out
 }
 
+/// The nine input arrays (length, τ_b, τ_f, C_b, C_f) as a batch.
+fn batch_of(inputs: &[Vec<f32>]) -> SegmentBatch<'_> {
+    SegmentBatch {
+        length: &inputs[0],
+        tau_back: &inputs[1],
+        tau_front: &inputs[2],
+        color_back: [&inputs[3], &inputs[4], &inputs[5]],
+        color_front: [&inputs[6], &inputs[7], &inputs[8]],
+    }
+}
+
 fn same(a: f32, b: f32) -> bool {
     (a.is_nan() && b.is_nan()) || (a - b).abs() <= TOLERANCE || a == b
 }
@@ -139,13 +150,7 @@ fn integrate_batch_matches_scalar_on_every_kernel() {
                 for _ in 0..6 {
                     inputs.push((0..n).map(|_| rng.unit()).collect());
                 }
-                let batch = SegmentBatch {
-                    length: &inputs[0],
-                    tau_back: &inputs[1],
-                    tau_front: &inputs[2],
-                    color_back: [&inputs[3], &inputs[4], &inputs[5]],
-                    color_front: [&inputs[6], &inputs[7], &inputs[8]],
-                };
+                let batch = batch_of(&inputs);
                 let run = |k: Kernel| {
                     let mut o: Vec<Vec<f32>> = vec![vec![0f32; n]; 4];
                     let [c0, c1, c2, t] = &mut o[..] else {
@@ -195,13 +200,7 @@ fn streamed_batches_match_scalar_on_every_kernel() {
                 .collect()
         })
         .collect();
-    let batch = SegmentBatch {
-        length: &inputs[0],
-        tau_back: &inputs[1],
-        tau_front: &inputs[2],
-        color_back: [&inputs[3], &inputs[4], &inputs[5]],
-        color_front: [&inputs[6], &inputs[7], &inputs[8]],
-    };
+    let batch = batch_of(&inputs);
     for shifts in [[0, 0, 0, 0], [3, 3, 3, 3], [0, 1, 5, 15], [9, 0, 16, 2]] {
         let run = |k: Kernel| {
             let mut o: Vec<Vec<f32>> = vec![vec![0f32; n + 16]; 4];

@@ -45,9 +45,6 @@ pub enum Error {
     /// The Ψ table could not be loaded.
     #[error(transparent)]
     Table(#[from] psi_lookup::TableError),
-    /// The batch kernel refused its input (a bug in psi-render).
-    #[error(transparent)]
-    Batch(#[from] psi_lookup::BatchError),
     /// The render was interrupted (Ctrl-C); nothing was written.
     #[error("interrupted; nothing was written")]
     Cancelled,
