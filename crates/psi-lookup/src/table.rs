@@ -30,9 +30,11 @@ use crate::segment::{Segment, SegmentLight};
 pub struct PsiTable {
     meta: TableMeta,
     values: Vec<f32>,
-    /// The four corners of every cell side by side,
-    /// `quads[j·(width − 1) + i] = [v(i, j), v(i + 1, j), v(i, j + 1), v(i + 1, j + 1)]`,
-    /// so a SIMD lane fetches its cell with one 16-byte load: gathers are
+    /// Every cell's corners and differences along the back axis side by side,
+    /// `quads[j·(width − 1) + i] = [v(i, j), v(i + 1, j) − v(i, j), v(i, j + 1),
+    /// v(i + 1, j + 1) − v(i, j + 1)]` (the two f32 subtractions the bilinear
+    /// step would make, done once here: the kernels' results are unchanged
+    /// to the bit), so a SIMD lane fetches its cell with one 16-byte load: gathers are
     /// microcoded and slow on some CPUs (Zen 4: ~25 cycles per 8-element
     /// gather, measured in docs/performance.md). 16 bytes a cell: 4 MiB at 512².
     quads: Vec<[f32; 4]>,
@@ -71,9 +73,9 @@ impl PsiTable {
                 let k = j * width + i;
                 [
                     values[k],
-                    values[k + 1],
+                    values[k + 1] - values[k],
                     values[k + width],
-                    values[k + width + 1],
+                    values[k + width + 1] - values[k + width],
                 ]
             })
             .collect();

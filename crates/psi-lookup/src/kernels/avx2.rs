@@ -111,9 +111,10 @@ unsafe fn locate(view: &View<'_>, a: __m256, b: __m256, nan: __m256, s: &mut Scr
     unsafe {
         let (i, fx) = cell(&view.back, a);
         let (j, fy) = cell(&view.front, b);
-        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
+        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴),
+        // stored as the byte offset of its quad.
         let k = _mm256_cvtps_epi32(_mm256_fmadd_ps(j, _mm256_set1_ps(view.back.last), i));
-        _mm256_storeu_si256(s.cell.as_mut_ptr().add(o).cast(), k);
+        _mm256_storeu_si256(s.cell.as_mut_ptr().add(o).cast(), _mm256_slli_epi32::<4>(k));
         let fx = _mm256_blendv_ps(fx, _mm256_set1_ps(f32::NAN), nan);
         _mm256_storeu_ps(s.fx.as_mut_ptr().add(o), fx);
         _mm256_storeu_ps(s.fy.as_mut_ptr().add(o), fy);
@@ -132,9 +133,9 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m256 {
     unsafe {
         let q = view.quads.as_ptr();
         let c = s.cell.as_ptr().add(o);
-        let load = |l: usize| _mm_loadu_ps((*q.add(*c.add(l) as usize)).as_ptr());
-        // Z_m holds lanes m and 4 + m; two rounds of unpacks leave the corners
-        // v00, v10, v01, v11 in lane order (see avx512.rs).
+        let load = |l: usize| _mm_loadu_ps(q.byte_add(*c.add(l) as usize).cast());
+        // Z_m holds lanes m and 4 + m; two rounds of unpacks leave v00, d0,
+        // v01, d1 in lane order (see avx512.rs).
         let z = |m: usize| _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(m)), load(4 + m));
         let (z0, z1, z2, z3) = (z(0), z(1), z(2), z(3));
         let t0 = _mm256_unpacklo_ps(z0, z1);
@@ -144,13 +145,13 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m256 {
         let pd = _mm256_castps_pd;
         let ps = _mm256_castpd_ps;
         let v00 = ps(_mm256_unpacklo_pd(pd(t0), pd(t2)));
-        let v10 = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
+        let d0 = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
         let v01 = ps(_mm256_unpacklo_pd(pd(t1), pd(t3)));
-        let v11 = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
+        let d1 = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
         let fx = _mm256_loadu_ps(s.fx.as_ptr().add(o));
         let fy = _mm256_loadu_ps(s.fy.as_ptr().add(o));
-        let lo = _mm256_fmadd_ps(fx, _mm256_sub_ps(v10, v00), v00);
-        let hi = _mm256_fmadd_ps(fx, _mm256_sub_ps(v11, v01), v01);
+        let lo = _mm256_fmadd_ps(fx, d0, v00);
+        let hi = _mm256_fmadd_ps(fx, d1, v01);
         _mm256_fmadd_ps(fy, _mm256_sub_ps(hi, lo), lo)
     }
 }

@@ -1,6 +1,8 @@
-//! AVX-512F backend, 16 lanes. Same steps as [`super::scalar`]; see there and
-//! [`super::avx2`] for the lane-wise handling of NaN and of ζ. The tail of a
-//! slice uses masked loads and stores (masked-off lanes never touch memory).
+//! AVX-512F backend, 16 lanes. Same steps as [`super::scalar`]. A NaN depth
+//! needs no mask here: it travels through the mapping and `exp2` to a NaN Ψ
+//! and ζ by the operand order of the clamps (see [`cell`]), while the cell it
+//! indexes stays in bounds. The tail of a slice uses masked loads and stores
+//! (masked-off lanes never touch memory).
 
 use core::arch::x86_64::*;
 
@@ -11,7 +13,7 @@ use crate::mapping::PowerKind;
 const LANES: usize = 16;
 
 /// The lower node of the cell (as a float, exact) and the fraction within
-/// it, on one axis, for sanitised depths (x ≥ 0, no NaN).
+/// it, on one axis, for sanitised depths (x ≥ 0 or NaN).
 ///
 /// t = γ·(n − 1) = (1 − r)(n − 1) with r = z^(−P), z = 1 + x/S (the mapping
 /// of [`crate::mapping`]). For P = ½ and ¼, r comes from `vrsqrt14ps`
@@ -22,12 +24,17 @@ const LANES: usize = 16;
 ///   t = (n − 1) − (y(n − 1)/2)·(3 − z·y²).
 /// - P = ¼: y = rsqrt(z·rsqrt(z)) ≈ z^(−¼) (error < 1.5·2⁻¹⁴); Newton on
 ///   y⁻⁴ = z gives r = y(5 − z·y⁴)/4 (error 2.5ε², < 2⁻²⁵), so
-///   t = (n − 1) − (y(n − 1))·(1.25 − ¼·z·y⁴).
+///   t = (n − 1) − y·((n − 1)(1.25 − ¼·z·y⁴)).
 ///
 /// Either way t is within about one ulp of the scalar path's. For P = 1
 /// (Moreland's axis) r = 1/z and t = (1 − r)(n − 1) in the scalar path's
 /// order: near γ = 1 a cell of that table spans 0.06 in Ψ, and one ulp of t
 /// there (3e-5 at n = 512) would show.
+///
+/// A NaN x gives node n − 2 and a NaN fraction, so that Ψ comes out NaN with
+/// no mask: `vminps`/`vmaxps` return their second operand when either is
+/// NaN, so every clamp here takes the value that may be NaN second, except
+/// the node's, which takes it first and so stays in bounds.
 #[inline(always)]
 unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
     // SAFETY: only called from the entry points below, whose
@@ -37,8 +44,8 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
         let last = _mm512_set1_ps(ax.last);
         // z is capped at 2¹⁰⁰ so that z·y⁴ stays finite; γ rounds to 1 long before.
         let z = _mm512_min_ps(
-            _mm512_fmadd_ps(x, _mm512_set1_ps(ax.inv_scale), one),
             _mm512_set1_ps(1.267_650_6e30),
+            _mm512_fmadd_ps(x, _mm512_set1_ps(ax.inv_scale), one),
         );
         let t = match ax.kind {
             PowerKind::One => _mm512_mul_ps(_mm512_sub_ps(one, _mm512_div_ps(one, z)), last),
@@ -51,19 +58,25 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
                 let y = _mm512_rsqrt14_ps(_mm512_mul_ps(z, _mm512_rsqrt14_ps(z)));
                 let y2 = _mm512_mul_ps(y, y);
                 let zy4 = _mm512_mul_ps(_mm512_mul_ps(z, y2), y2);
-                let h = _mm512_fnmadd_ps(zy4, _mm512_set1_ps(0.25), _mm512_set1_ps(1.25));
-                _mm512_fnmadd_ps(_mm512_mul_ps(y, last), h, last)
+                // (n − 1)·(1.25 − ¼·z·y⁴), the constants scaled beforehand.
+                let h = _mm512_fnmadd_ps(
+                    zy4,
+                    _mm512_set1_ps(0.25 * ax.last),
+                    _mm512_set1_ps(1.25 * ax.last),
+                );
+                _mm512_fnmadd_ps(y, h, last)
             }
         };
-        // t ∈ [0, n − 1]: r ≥ 0 bounds t above, the max catches an r rounded
-        // a hair above 1, and x = 0 lands exactly on node 0 whatever r
-        // rounded to (lanes with x = 0 are zeroed by the mask).
+        // t ∈ [0, n − 1] or NaN: r ≥ 0 bounds t above, the max catches an r
+        // rounded a hair above 1, and x = 0 lands exactly on node 0 whatever
+        // r rounded to (lanes with x = ±0 are zeroed by the mask).
         let t = _mm512_maskz_max_ps(
             _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(x, _mm512_setzero_ps()),
-            t,
             _mm512_setzero_ps(),
+            t,
         );
-        // floor(t), at most n − 2 so that the cell's far corner exists.
+        // floor(t), at most n − 2 so that the cell's far corner exists (and
+        // n − 2 for a NaN t, the min's second operand).
         let node = _mm512_min_ps(
             _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t),
             _mm512_set1_ps(ax.last - 1.0),
@@ -72,47 +85,49 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
     }
 }
 
-/// e^x for x ≤ 0 (and −∞): the polynomial of [`super::avx2::exp`], with
-/// the power of two applied by `vscalefps`, which also produces the
-/// subnormal and zero results below e^(−87.3) that the AVX2 version flushes.
+/// 2^u for u ≤ 0 (and −∞, and NaN → NaN): u = n + f with n = round(u) and |f| ≤ ½, 2^f
+/// from a degree-6 polynomial (near-minimax on [−½, ½], fitted here: relative
+/// error 2.0e-9, 1.3 ulp evaluated in f32, constant term exactly 1 so that
+/// 2⁰ = 1), and 2ⁿ applied by `vscalefps`, which also produces the subnormal
+/// and zero results that the AVX2 version flushes. Working in base 2 spares
+/// the Cody–Waite reduction of e^x: ζ's argument arrives multiplied by
+/// log₂e, whose rounding costs at most |u|·2⁻²⁴ relative, under 5e-8 in ζ.
 #[inline(always)]
-unsafe fn exp(x: __m512) -> __m512 {
+unsafe fn exp2(u: __m512) -> __m512 {
     // SAFETY: only called from the entry points below, whose
     // #[target_feature] the dispatcher checked at run time.
     unsafe {
-        // Below −104, e^x < 2⁻¹⁴⁹ rounds to 0; the clamp keeps −∞ from
-        // making r = −∞ + ∞.
-        let x = _mm512_max_ps(x, _mm512_set1_ps(-104.0));
-        let n = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
-            _mm512_mul_ps(x, _mm512_set1_ps(core::f32::consts::LOG2_E)),
-        );
-        let r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693_359_375), x);
-        let r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.121_944_4e-4), r);
-        let mut y = _mm512_set1_ps(1.987_569_1e-4);
+        // Below −151, 2^u rounds to 0; the clamp keeps −∞ from making
+        // f = −∞ + ∞, and lets a NaN through (the second operand).
+        let u = _mm512_max_ps(_mm512_set1_ps(-151.0), u);
+        let n = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(u);
+        let f = _mm512_sub_ps(u, n); // exact
+        let mut p = _mm512_set1_ps(1.535_332_8e-4);
         for c in [
-            1.398_199_9e-3,
-            8.333_452e-3,
-            4.166_579_6e-2,
-            1.666_666_5e-1,
-            5.000_000_1e-1,
+            1.339_886_8e-3,
+            9.618_438e-3,
+            5.550_332_4e-2,
+            2.402_264_8e-1,
+            6.931_472e-1,
+            1.0,
         ] {
-            y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(c));
+            p = _mm512_fmadd_ps(p, f, _mm512_set1_ps(c));
         }
-        let r2 = _mm512_mul_ps(r, r);
-        y = _mm512_fmadd_ps(y, r2, _mm512_add_ps(r, _mm512_set1_ps(1.0)));
-        _mm512_scalef_ps(y, n)
+        _mm512_scalef_ps(p, n)
     }
 }
 
+/// Depths as [`cell`] and [`exp2`] take them: negative → 0, NaN kept (it
+/// makes Ψ and ζ NaN on its way through, as in the scalar path), ±0 kept
+/// (both map to node 0 and ζ = 1).
 #[inline(always)]
-unsafe fn sanitize(a: __m512, b: __m512) -> (__mmask16, __m512, __m512) {
+unsafe fn sanitize(a: __m512, b: __m512) -> (__m512, __m512) {
     // SAFETY: only called from the entry points below, whose
     // #[target_feature] the dispatcher checked at run time.
     unsafe {
-        let nan = _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(a, b);
+        // vmaxps returns its second operand when either is NaN or both are zero.
         let zero = _mm512_setzero_ps();
-        // vmaxps returns its second operand when the first is NaN: NaN → 0, −0 → +0.
-        (nan, _mm512_max_ps(a, zero), _mm512_max_ps(b, zero))
+        (_mm512_max_ps(zero, a), _mm512_max_ps(zero, b))
     }
 }
 
@@ -121,21 +136,21 @@ fn tail_mask(m: usize) -> __mmask16 {
 }
 
 /// First pass for 16 lanes at scratch offset `o`: the cell and fractions of
-/// sanitised depths `a`, `b`; lanes in `nan` get fx = NaN.
+/// sanitised depths `a`, `b` (a NaN depth gives a NaN fraction).
 ///
 /// # Safety
 /// AVX-512F (checked by the dispatcher); `o + 16 ≤ BLOCK`.
 #[inline(always)]
-unsafe fn locate(view: &View<'_>, a: __m512, b: __m512, nan: __mmask16, s: &mut Scratch, o: usize) {
+unsafe fn locate(view: &View<'_>, a: __m512, b: __m512, s: &mut Scratch, o: usize) {
     // SAFETY: the caller guarantees AVX-512F and o + 16 ≤ BLOCK, so every
     // store below writes inside its 256-element array.
     unsafe {
         let (i, fx) = cell(&view.back, a);
         let (j, fy) = cell(&view.front, b);
-        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴).
+        // Cell index j·(width − 1) + i, exact in f32 (below MAX_ENTRIES = 2²⁴),
+        // stored as the byte offset of its quad.
         let k = _mm512_cvtps_epi32(_mm512_fmadd_ps(j, _mm512_set1_ps(view.back.last), i));
-        _mm512_storeu_si512(s.cell.as_mut_ptr().add(o).cast(), k);
-        let fx = _mm512_mask_blend_ps(nan, fx, _mm512_set1_ps(f32::NAN));
+        _mm512_storeu_si512(s.cell.as_mut_ptr().add(o).cast(), _mm512_slli_epi32::<4>(k));
         _mm512_storeu_ps(s.fx.as_mut_ptr().add(o), fx);
         _mm512_storeu_ps(s.fy.as_mut_ptr().add(o), fy);
     }
@@ -156,9 +171,10 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m512 {
     unsafe {
         let q = view.quads.as_ptr();
         let c = s.cell.as_ptr().add(o);
-        let load = |l: usize| _mm_loadu_ps((*q.add(*c.add(l) as usize)).as_ptr());
-        // Z_m holds lanes m, 4 + m, 8 + m, 12 + m (one cell's corners per 128
-        // bits); two rounds of unpacks leave v00, v10, v01, v11 in lane order.
+        let load = |l: usize| _mm_loadu_ps(q.byte_add(*c.add(l) as usize).cast());
+        // Z_m holds lanes m, 4 + m, 8 + m, 12 + m (one cell's quad per 128
+        // bits: v00, d0 = v10 − v00, v01, d1 = v11 − v01); two rounds of
+        // unpacks leave v00, d0, v01, d1 in lane order.
         let z = |m: usize| {
             let v = _mm512_castps128_ps512(load(m));
             let v = _mm512_insertf32x4::<1>(v, load(4 + m));
@@ -173,13 +189,13 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m512 {
         let pd = _mm512_castps_pd;
         let ps = _mm512_castpd_ps;
         let v00 = ps(_mm512_unpacklo_pd(pd(t0), pd(t2)));
-        let v10 = ps(_mm512_unpackhi_pd(pd(t0), pd(t2)));
+        let d0 = ps(_mm512_unpackhi_pd(pd(t0), pd(t2)));
         let v01 = ps(_mm512_unpacklo_pd(pd(t1), pd(t3)));
-        let v11 = ps(_mm512_unpackhi_pd(pd(t1), pd(t3)));
+        let d1 = ps(_mm512_unpackhi_pd(pd(t1), pd(t3)));
         let fx = _mm512_loadu_ps(s.fx.as_ptr().add(o));
         let fy = _mm512_loadu_ps(s.fy.as_ptr().add(o));
-        let lo = _mm512_fmadd_ps(fx, _mm512_sub_ps(v10, v00), v00);
-        let hi = _mm512_fmadd_ps(fx, _mm512_sub_ps(v11, v01), v01);
+        let lo = _mm512_fmadd_ps(fx, d0, v00);
+        let hi = _mm512_fmadd_ps(fx, d1, v01);
         _mm512_fmadd_ps(fy, _mm512_sub_ps(hi, lo), lo)
     }
 }
@@ -232,8 +248,8 @@ pub(super) unsafe fn psi_batch(view: &View<'_>, a: &[f32], b: &[f32], out: &mut 
     unsafe {
         for start in (0..n).step_by(BLOCK) {
             for (o, mask) in vectors(start, n) {
-                let (nan, x, y) = sanitize(load(a, start + o, mask), load(b, start + o, mask));
-                locate(view, x, y, nan, &mut s, o);
+                let (x, y) = sanitize(load(a, start + o, mask), load(b, start + o, mask));
+                locate(view, x, y, &mut s, o);
             }
             for (o, mask) in vectors(start, n) {
                 store(out, start + o, mask, interpolate(view, &s, o));
@@ -302,8 +318,8 @@ unsafe fn integrate_range(
     // with o + 16 ≤ BLOCK and masks covering only lanes start + o + l < hi,
     // within every slice; prefetches are issued only for k + AHEAD < hi.
     unsafe {
-        let half = _mm512_set1_ps(0.5);
-        let neg_half = _mm512_set1_ps(-0.5);
+        let h = _mm512_set1_ps(0.5 * core::f32::consts::LOG2_E);
+        let neg_h = _mm512_set1_ps(-0.5 * core::f32::consts::LOG2_E);
         let one = _mm512_set1_ps(1.0);
         for start in (lo..hi).step_by(BLOCK) {
             // Pass 1: optical depths, cells, and ζ (NaN where an input is),
@@ -318,15 +334,13 @@ unsafe fn integrate_range(
                     }
                 }
                 let len = load(seg.length, k, mask);
-                let (nan, a, b) = sanitize(
+                let (a, b) = sanitize(
                     _mm512_mul_ps(load(seg.tau_back, k, mask), len),
                     _mm512_mul_ps(load(seg.tau_front, k, mask), len),
                 );
-                // No NaN mark in the fractions: a NaN ζ makes Ψ NaN in pass 2.
-                locate(view, a, b, 0, &mut s, o);
-                // −(a/2 + b/2), rounded as the scalar path's −(a/2 + b/2).
-                let zeta = exp(_mm512_fnmadd_ps(half, a, _mm512_mul_ps(neg_half, b)));
-                let zeta = _mm512_mask_blend_ps(nan, zeta, _mm512_set1_ps(f32::NAN));
+                locate(view, a, b, &mut s, o);
+                // ζ = 2^u, u = −(a/2 + b/2)·log₂e (NaN if a or b is).
+                let zeta = exp2(_mm512_fnmadd_ps(h, a, _mm512_mul_ps(neg_h, b)));
                 _mm512_storeu_ps(s.zeta.as_mut_ptr().add(o), zeta);
             }
             // Pass 2: Ψ, clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0; the

@@ -114,7 +114,7 @@ pub(crate) const BLOCK: usize = 256;
 /// Per-lane results of the first pass of a block (4 KiB).
 #[cfg(target_arch = "x86_64")]
 pub(crate) struct Scratch {
-    /// Cell index j·(width − 1) + i.
+    /// Byte offset of the cell's quad in `View::quads`, 16·(j·(width − 1) + i).
     pub(crate) cell: [u32; BLOCK],
     /// Fraction along the back axis; NaN marks a NaN input.
     pub(crate) fx: [f32; BLOCK],

@@ -46,14 +46,14 @@ fn lookup(view: &View<'_>, a: float32x4_t, b: float32x4_t) -> float32x4_t {
         for l in 0..LANES {
             corners[l] = view.quads[idx[l] as usize];
         }
-        // Transpose the four quads [v00 v10 v01 v11] into one vector per corner.
+        // Transpose the four quads [v00 d0 v01 d1] into one vector per entry.
         let column = |c: usize| {
             let t = [corners[0][c], corners[1][c], corners[2][c], corners[3][c]];
             vld1q_f32(t.as_ptr())
         };
-        let (v00, v10, v01, v11) = (column(0), column(1), column(2), column(3));
-        let lo = vfmaq_f32(v00, fx, vsubq_f32(v10, v00));
-        let hi = vfmaq_f32(v01, fx, vsubq_f32(v11, v01));
+        let (v00, d0, v01, d1) = (column(0), column(1), column(2), column(3));
+        let lo = vfmaq_f32(v00, fx, d0);
+        let hi = vfmaq_f32(v01, fx, d1);
         vfmaq_f32(lo, fy, vsubq_f32(hi, lo))
     }
 }
