@@ -85,13 +85,14 @@ unsafe fn cell(ax: &Axis, x: __m512) -> (__m512, __m512) {
     }
 }
 
-/// 2^u for u ≤ 0 (and −∞, and NaN → NaN): u = n + f with n = round(u) and |f| ≤ ½, 2^f
-/// from a degree-6 polynomial (near-minimax on [−½, ½], fitted here: relative
-/// error 2.0e-9, 1.3 ulp evaluated in f32, constant term exactly 1 so that
-/// 2⁰ = 1; docs/math.md §6 has the fit), and 2ⁿ applied by `vscalefps`, which also produces the subnormal
-/// and zero results that the AVX2 version flushes. Working in base 2 spares
-/// the Cody–Waite reduction of e^x: ζ's argument arrives multiplied by
-/// log₂e, whose rounding costs at most |u|·2⁻²⁴ relative, under 5e-8 in ζ.
+/// 2^u for u ≤ 0 (and −∞; NaN gives NaN). u = n + f with n = round(u) and
+/// |f| ≤ ½; 2^f from a degree-6 polynomial, a near-minimax fit on [−½, ½]
+/// with the constant term pinned to 1 so that 2⁰ = 1 (docs/math.md §6:
+/// relative error 2.0e-9, 1.3 ulp evaluated in f32); 2ⁿ applied by
+/// `vscalefps`, which also gives the subnormal and zero results that the
+/// AVX2 version flushes. Base 2 spares the Cody–Waite reduction of e^x: ζ's
+/// argument arrives multiplied by log₂e, whose rounding costs at most
+/// |u|·2⁻²⁴ relative, under 5e-8 in ζ.
 #[inline(always)]
 unsafe fn exp2(u: __m512) -> __m512 {
     // SAFETY: only called from the entry points below, whose
