@@ -143,6 +143,12 @@ impl TetMesh {
 }
 
 /// Read a `.vtu` or `.vtk` file and take point array `scalar` as the scalar.
+///
+/// Malformed files give an [`Error`], never a panic: the parsing is vtkio's,
+/// which panics on some truncated or inconsistent files, and runs under
+/// [`std::panic::catch_unwind`]. A program that embeds this reader and builds
+/// with `panic = "abort"` loses that containment (such a file would abort
+/// it); the `psi-render` binary builds with unwinding.
 pub fn read(path: &Path, scalar: &str) -> Result<TetMesh, Error> {
     let mesh_err = |message: String| Error::Mesh {
         path: path.to_path_buf(),
