@@ -15,6 +15,8 @@
 //!   yardstick moves the most between the two (docs/performance.md;
 //!   `cargo run --release -p psi-lookup --example layouts` measures two
 //!   more layouts).
+//! - `integrate_batch_small/<kernel>/32`: one ray's worth of segments a call
+//!   (the active kernel, and the VTK-style loop), where per-call costs show.
 //! - `psi_batch/<kernel>`, `psi/scalar`, `exact/psi`.
 //!
 //! Set `PSI_BENCH_QUICK=1` for a short run.
@@ -72,6 +74,35 @@ fn integrate_on(c: &mut Criterion, group: &str, layout: Layout) {
     g.finish();
 }
 
+/// Batches as a renderer integrating one ray at a time makes them: 32
+/// segments a call, where the per-call cost (dispatch, length checks, the
+/// scratch) shows.
+fn small(c: &mut Criterion) {
+    let table = PsiTable::embedded();
+    let moreland = PsiTable::from_bytes(include_bytes!("../../../tables/moreland-512.psit"))
+        .unwrap_or_else(|e| panic!("moreland table: {e}"));
+    let n = 32;
+    let mut data = Data::new(n, Layout::Aligned);
+    let mut g = c.benchmark_group("integrate_batch_small");
+    g.warm_up_time(Duration::from_millis(if quick() { 200 } else { 1000 }));
+    g.measurement_time(Duration::from_secs(if quick() { 1 } else { 3 }));
+    g.throughput(Throughput::Elements(n as u64));
+    data.run(|s, o| {
+        let kernel = Kernel::active();
+        g.bench_function(BenchmarkId::new(kernel.name(), n), |bench| {
+            bench.iter(|| {
+                table
+                    .integrate_batch(black_box(s), o)
+                    .unwrap_or_else(|e| panic!("{e}"))
+            })
+        });
+        g.bench_function(BenchmarkId::new("vtk_style", n), |bench| {
+            bench.iter(|| vtk_style(moreland.values(), 512, black_box(s), o))
+        });
+    });
+    g.finish();
+}
+
 fn psi(c: &mut Criterion) {
     let table = PsiTable::embedded();
     let n = 4096;
@@ -104,5 +135,5 @@ fn psi(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, integrate, psi);
+criterion_group!(benches, integrate, small, psi);
 criterion_main!(benches);

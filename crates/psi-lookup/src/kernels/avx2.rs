@@ -116,8 +116,8 @@ unsafe fn locate(view: &View<'_>, a: __m256, b: __m256, nan: __m256, s: &mut Scr
         let k = _mm256_cvtps_epi32(_mm256_fmadd_ps(j, _mm256_set1_ps(view.back.last), i));
         _mm256_storeu_si256(s.cell.as_mut_ptr().add(o).cast(), _mm256_slli_epi32::<4>(k));
         let fx = _mm256_blendv_ps(fx, _mm256_set1_ps(f32::NAN), nan);
-        _mm256_storeu_ps(s.fx.as_mut_ptr().add(o), fx);
-        _mm256_storeu_ps(s.fy.as_mut_ptr().add(o), fy);
+        _mm256_storeu_ps(s.fx.as_mut_ptr().add(o).cast(), fx);
+        _mm256_storeu_ps(s.fy.as_mut_ptr().add(o).cast(), fy);
     }
 }
 
@@ -132,7 +132,7 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m256 {
     // the last cell of `quads`; each cell is a [f32; 4], 16 readable bytes.
     unsafe {
         let q = view.quads.as_ptr();
-        let c = s.cell.as_ptr().add(o);
+        let c = s.cell.as_ptr().add(o).cast::<u32>();
         let load = |l: usize| _mm_loadu_ps(q.byte_add(*c.add(l) as usize).cast());
         // Z_m holds lanes m and 4 + m; two rounds of unpacks leave v00, d0,
         // v01, d1 in lane order (see avx512.rs).
@@ -148,8 +148,8 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m256 {
         let d0 = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
         let v01 = ps(_mm256_unpacklo_pd(pd(t1), pd(t3)));
         let d1 = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
-        let fx = _mm256_loadu_ps(s.fx.as_ptr().add(o));
-        let fy = _mm256_loadu_ps(s.fy.as_ptr().add(o));
+        let fx = _mm256_loadu_ps(s.fx.as_ptr().add(o).cast());
+        let fy = _mm256_loadu_ps(s.fy.as_ptr().add(o).cast());
         let lo = _mm256_fmadd_ps(fx, d0, v00);
         let hi = _mm256_fmadd_ps(fx, d1, v01);
         _mm256_fmadd_ps(fy, _mm256_sub_ps(hi, lo), lo)

@@ -152,8 +152,8 @@ unsafe fn locate(view: &View<'_>, a: __m512, b: __m512, s: &mut Scratch, o: usiz
         // stored as the byte offset of its quad.
         let k = _mm512_cvtps_epi32(_mm512_fmadd_ps(j, _mm512_set1_ps(view.back.last), i));
         _mm512_storeu_si512(s.cell.as_mut_ptr().add(o).cast(), _mm512_slli_epi32::<4>(k));
-        _mm512_storeu_ps(s.fx.as_mut_ptr().add(o), fx);
-        _mm512_storeu_ps(s.fy.as_mut_ptr().add(o), fy);
+        _mm512_storeu_ps(s.fx.as_mut_ptr().add(o).cast(), fx);
+        _mm512_storeu_ps(s.fy.as_mut_ptr().add(o).cast(), fy);
     }
 }
 
@@ -171,7 +171,7 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m512 {
     // each cell is a [f32; 4], 16 readable bytes.
     unsafe {
         let q = view.quads.as_ptr();
-        let c = s.cell.as_ptr().add(o);
+        let c = s.cell.as_ptr().add(o).cast::<u32>();
         let load = |l: usize| _mm_loadu_ps(q.byte_add(*c.add(l) as usize).cast());
         // Z_m holds lanes m, 4 + m, 8 + m, 12 + m (one cell's quad per 128
         // bits: v00, d0 = v10 − v00, v01, d1 = v11 − v01); two rounds of
@@ -193,8 +193,8 @@ unsafe fn interpolate(view: &View<'_>, s: &Scratch, o: usize) -> __m512 {
         let d0 = ps(_mm512_unpackhi_pd(pd(t0), pd(t2)));
         let v01 = ps(_mm512_unpacklo_pd(pd(t1), pd(t3)));
         let d1 = ps(_mm512_unpackhi_pd(pd(t1), pd(t3)));
-        let fx = _mm512_loadu_ps(s.fx.as_ptr().add(o));
-        let fy = _mm512_loadu_ps(s.fy.as_ptr().add(o));
+        let fx = _mm512_loadu_ps(s.fx.as_ptr().add(o).cast());
+        let fy = _mm512_loadu_ps(s.fy.as_ptr().add(o).cast());
         let lo = _mm512_fmadd_ps(fx, d0, v00);
         let hi = _mm512_fmadd_ps(fx, d1, v01);
         _mm512_fmadd_ps(fy, _mm512_sub_ps(hi, lo), lo)
@@ -342,13 +342,13 @@ unsafe fn integrate_range(
                 locate(view, a, b, &mut s, o);
                 // ζ = 2^u, u = −(a/2 + b/2)·log₂e (NaN if a or b is).
                 let zeta = exp2(_mm512_fnmadd_ps(h, a, _mm512_mul_ps(neg_h, b)));
-                _mm512_storeu_ps(s.zeta.as_mut_ptr().add(o), zeta);
+                _mm512_storeu_ps(s.zeta.as_mut_ptr().add(o).cast(), zeta);
             }
             // Pass 2: Ψ, clamped into [ζ, 1] (Eq. 1.5 weights stay ≥ 0; the
             // operand order carries a NaN ζ through), and the colors.
             for (o, mask) in vectors(start, hi) {
                 let k = start + o;
-                let zeta = _mm512_loadu_ps(s.zeta.as_ptr().add(o));
+                let zeta = _mm512_loadu_ps(s.zeta.as_ptr().add(o).cast());
                 if nt[3] && mask == 0xffff {
                     _mm512_stream_ps(out.transmittance.as_mut_ptr().add(k), zeta);
                 } else {

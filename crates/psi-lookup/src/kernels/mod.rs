@@ -15,6 +15,8 @@
 //! The environment variable `PSI_KERNEL` (`scalar`, `avx2`, `avx512`, `neon`)
 //! forces a backend at first use, if the machine has it.
 
+#[cfg(target_arch = "x86_64")]
+use std::mem::MaybeUninit;
 use std::sync::OnceLock;
 
 use crate::batch::{LightBatch, SegmentBatch};
@@ -111,27 +113,31 @@ impl std::fmt::Display for Kernel {
 #[cfg(target_arch = "x86_64")]
 pub(crate) const BLOCK: usize = 256;
 
-/// Per-lane results of the first pass of a block (4 KiB).
+/// Per-lane results of the first pass of a block (4 KiB), left uninitialised:
+/// zeroing it cost about 35 ns a call (two `memset`s of 4 KiB in a streamed
+/// batch), a quarter of the time of a 32-segment batch. Every lane the second
+/// pass reads was written by the first pass of the same block, which stores
+/// whole vectors at every offset the second pass visits.
 #[cfg(target_arch = "x86_64")]
 pub(crate) struct Scratch {
     /// Byte offset of the cell's quad in `View::quads`, 16·(j·(width − 1) + i).
-    pub(crate) cell: [u32; BLOCK],
+    pub(crate) cell: [MaybeUninit<u32>; BLOCK],
     /// Fraction along the back axis; NaN marks a NaN input.
-    pub(crate) fx: [f32; BLOCK],
+    pub(crate) fx: [MaybeUninit<f32>; BLOCK],
     /// Fraction along the front axis.
-    pub(crate) fy: [f32; BLOCK],
+    pub(crate) fy: [MaybeUninit<f32>; BLOCK],
     /// ζ (AVX-512's `integrate_batch`, which writes the output in pass 2).
-    pub(crate) zeta: [f32; BLOCK],
+    pub(crate) zeta: [MaybeUninit<f32>; BLOCK],
 }
 
 #[cfg(target_arch = "x86_64")]
 impl Scratch {
     pub(crate) fn new() -> Scratch {
         Scratch {
-            cell: [0; BLOCK],
-            fx: [0.0; BLOCK],
-            fy: [0.0; BLOCK],
-            zeta: [0.0; BLOCK],
+            cell: [MaybeUninit::uninit(); BLOCK],
+            fx: [MaybeUninit::uninit(); BLOCK],
+            fy: [MaybeUninit::uninit(); BLOCK],
+            zeta: [MaybeUninit::uninit(); BLOCK],
         }
     }
 }
