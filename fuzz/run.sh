@@ -20,7 +20,7 @@ for spec in "$@"; do
   [ -f "dict/$t.dict" ] && dict=("-dict=dict/$t.dict")
   echo "start $t $(date +%s)" >> logs/times.log
   nice -n 19 "$BIN/$t" -max_total_time="$secs" -timeout=10 \
-    -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 "${dict[@]}" \
+    -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 ${dict[@]+"${dict[@]}"} \
     -artifact_prefix="artifacts/$t/" "corpus/$t" > "logs/$t.log" 2>&1
   echo "end $t $(date +%s) rc=$?" >> logs/times.log
 done

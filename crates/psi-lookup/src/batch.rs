@@ -239,7 +239,7 @@ impl SegmentArrays {
     #[must_use]
     pub fn segment(&self, k: usize) -> Option<Segment> {
         (k < self.len).then(|| {
-            let v = |m: usize| self.buf[self.first + m * self.stride + k];
+            let v = |m: usize| self.array(m)[k];
             Segment {
                 length: v(0),
                 tau_back: v(1),
@@ -255,7 +255,7 @@ impl SegmentArrays {
     #[must_use]
     pub fn light(&self, k: usize) -> Option<SegmentLight> {
         (k < self.len).then(|| {
-            let v = |m: usize| self.buf[self.first + m * self.stride + k];
+            let v = |m: usize| self.array(m)[k];
             SegmentLight {
                 color: [v(9), v(10), v(11)],
                 transmittance: v(12),
