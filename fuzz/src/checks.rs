@@ -313,8 +313,8 @@ pub fn compare_kernels(table: &PsiTable, s: &Batch) {
             let moderate = colors.iter().all(|v| v.abs() <= 1e30);
             if moderate {
                 let scale = 1.0 + colors.iter().map(|v| v.abs()).sum::<f32>();
-                for ch in 0..3 {
-                    assert!(same(c[ch][k], r.color[ch], 1e-5 * scale), "{}", lane());
+                for (got, want) in c.iter().zip(r.color) {
+                    assert!(same(got[k], want, 1e-5 * scale), "{}", lane());
                 }
             } else {
                 // Huge or non-finite colors: whether ∞·w is ∞ or NaN (w = 0)
@@ -322,9 +322,9 @@ pub fn compare_kernels(table: &PsiTable, s: &Batch) {
                 // a NaN in the lane's D, τ or this channel's colors.
                 let lane_nan =
                     s.length[k].is_nan() || s.tau_back[k].is_nan() || s.tau_front[k].is_nan();
-                for ch in 0..3 {
+                for (ch, got) in c.iter().enumerate() {
                     if lane_nan || s.color_back[ch][k].is_nan() || s.color_front[ch][k].is_nan() {
-                        assert!(c[ch][k].is_nan() && r.color[ch].is_nan(), "{}", lane());
+                        assert!(got[k].is_nan() && r.color[ch].is_nan(), "{}", lane());
                     }
                 }
             }
@@ -434,7 +434,8 @@ pub fn vtk(data: &[u8]) {
 }
 
 /// An accepted mesh satisfies what `TetMesh::new` promises, builds a scene
-/// (or is refused as non-manifold) and renders to finite, non-negative pixels.
+/// (or is refused as non-manifold) and renders to finite, non-negative
+/// pixels from outside, in a close-up and from inside its first cell.
 pub fn check_mesh(m: &TetMesh) {
     assert_eq!(m.points.len(), m.scalars.len());
     assert!(!m.tets.is_empty());
@@ -452,14 +453,16 @@ pub fn check_mesh(m: &TetMesh) {
     let (lo, hi) = m.bounds();
     let center = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
     let diag = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
-    let eye = [
+    let outside = [
         center[0] + 0.3 * diag,
         center[1] + 0.2 * diag,
         center[2] + 2.0 * diag,
     ];
-    let Ok(camera) = Camera::new(eye, center, [0.0, 1.0, 0.0], 30.0) else {
-        return;
-    };
+    // Inside the first cell, looking across the mesh: the eye-in-a-cell
+    // start and the faces behind or beside the eye.
+    let first = m.tets[0].map(|v| m.points[v as usize]);
+    let inside = [0, 1, 2].map(|k| first.iter().map(|p| p[k]).sum::<f64>() / 4.0);
+    let across = [0, 1, 2].map(|k| 2.0 * center[k] - inside[k] + 0.1 * diag);
     let (slo, shi) = m.scalar_range();
     let tf = TransferFunction::new(vec![
         psi_render::tf::ControlPoint {
@@ -476,14 +479,25 @@ pub fn check_mesh(m: &TetMesh) {
     let Ok(tf) = tf else {
         return;
     };
-    if let Ok((image, _)) =
-        psi_render::integrate::render(&scene, &tf, &camera, 6, 5, PsiTable::embedded())
-    {
-        for p in &image.pixels {
-            assert!(
-                p.iter().all(|c| c.is_finite() && *c >= 0.0),
-                "pixel {p:?} of a valid mesh"
-            );
+    // The whole mesh in view; a 3° close-up, most faces off screen; and the
+    // view from inside.
+    for (eye, target, fov) in [
+        (outside, center, 30.0),
+        (outside, center, 3.0),
+        (inside, across, 60.0),
+    ] {
+        let Ok(camera) = Camera::new(eye, target, [0.0, 1.0, 0.0], fov) else {
+            continue;
+        };
+        if let Ok((image, _)) =
+            psi_render::integrate::render(&scene, &tf, &camera, 6, 5, PsiTable::embedded())
+        {
+            for p in &image.pixels {
+                assert!(
+                    p.iter().all(|c| c.is_finite() && *c >= 0.0),
+                    "pixel {p:?} of a valid mesh"
+                );
+            }
         }
     }
 }

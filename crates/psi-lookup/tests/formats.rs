@@ -1036,6 +1036,81 @@ mod exr_format {
         assert!(at.windows(2).all(|w| w[0] < w[1]), "{at:?}");
         assert_eq!(psi_exr::encode(&t), b);
     }
+
+    /// Tables that OpenEXR 3.5.3 itself wrote (fuzz/make_seeds.py: a 32×32
+    /// table, scanline and tiled, HALF and FLOAT, in every compression):
+    /// the lossless ones load with the same entries, the lossy ones are
+    /// refused from the header, and ZSTD, which the `exr` crate cannot read,
+    /// gives an error.
+    #[test]
+    fn openexr_written_tables_load_losslessly_or_are_refused() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/exr");
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("seed-scan-32-") || n.starts_with("seed-tile-32-"))
+            .collect();
+        names.sort();
+        let mut loaded: Vec<(String, PsiTable)> = Vec::new();
+        let mut refused = Vec::new();
+        for name in &names {
+            let bytes = std::fs::read(dir.join(name)).unwrap();
+            let half = name.contains("-half-");
+            let lossy = name.contains("-dwa")
+                || (half && name.contains("-b44"))
+                || (!half && name.contains("-pxr24"));
+            match decode(&bytes) {
+                Ok(t) => {
+                    assert!(!lossy && !name.contains("-uint-"), "{name} loaded");
+                    assert_eq!((t.width(), t.height()), (32, 32), "{name}");
+                    loaded.push((name.clone(), t));
+                }
+                Err(TableError::BadHeader {
+                    field: "compression",
+                    ..
+                }) if lossy => {
+                    refused.push(name.clone());
+                }
+                Err(TableError::BadHeader {
+                    field: "channels", ..
+                }) if name.contains("-uint-") => {}
+                Err(TableError::Exr(m)) if name.contains("-zstd") => {
+                    assert!(m.contains("compression"), "{name}: {m}");
+                }
+                Err(e) => panic!("{name}: {e}"),
+            }
+        }
+        // Loaded: scanline HALF with none of the lossy ones (zip, zips, rle,
+        // piz, pxr24), scanline FLOAT (zip, zips, rle, piz, b44, b44a), tiled
+        // zip and piz in three level modes, HALF and FLOAT (12). Refused:
+        // DWAA and DWAB on both, B44 and B44A on HALF, PXR24 on FLOAT, and
+        // the six tiled DWAA files.
+        let names_of = |v: &[String]| v.join(" ");
+        let loaded_names: Vec<String> = loaded.iter().map(|(n, _)| n.clone()).collect();
+        assert_eq!(
+            (loaded.len(), refused.len()),
+            (23, 13),
+            "loaded {}; refused {}",
+            names_of(&loaded_names),
+            names_of(&refused)
+        );
+        let float = &loaded
+            .iter()
+            .find(|(n, _)| n == "seed-scan-32-float-zip.exr")
+            .unwrap()
+            .1;
+        for (name, t) in &loaded {
+            for (k, (&v, &f)) in t.values().iter().zip(float.values()).enumerate() {
+                // HALF files hold the FLOAT table's entries rounded to half.
+                let want = if name.contains("-half-") {
+                    half::f16::from_f32(f).to_f32()
+                } else {
+                    f
+                };
+                assert_eq!(v.to_bits(), want.to_bits(), "{name}, entry {k}");
+            }
+        }
+    }
 }
 
 // --------------------------------------------------------- never panic

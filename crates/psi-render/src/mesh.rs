@@ -234,7 +234,7 @@ fn extract(vtk: Vtk, scalar: &str) -> Result<Parts, String> {
         DataSet::UnstructuredGrid { pieces, .. } => pieces,
         other => {
             return Err(format!(
-                "holds a {} data set; psi-render reads unstructured grids",
+                "holds {}; psi-render reads unstructured grids (vtkUnstructuredGrid)",
                 data_set_name(&other)
             ))
         }
@@ -320,12 +320,12 @@ fn extract(vtk: Vtk, scalar: &str) -> Result<Parts, String> {
 
 fn data_set_name(d: &DataSet) -> &'static str {
     match d {
-        DataSet::ImageData { .. } => "image-data",
-        DataSet::StructuredGrid { .. } => "structured-grid",
-        DataSet::RectilinearGrid { .. } => "rectilinear-grid",
-        DataSet::PolyData { .. } => "poly-data",
-        DataSet::UnstructuredGrid { .. } => "unstructured-grid",
-        DataSet::Field { .. } => "field-data",
+        DataSet::ImageData { .. } => "image data (vtkImageData)",
+        DataSet::StructuredGrid { .. } => "a structured grid (vtkStructuredGrid)",
+        DataSet::RectilinearGrid { .. } => "a rectilinear grid (vtkRectilinearGrid)",
+        DataSet::PolyData { .. } => "polygonal data (vtkPolyData)",
+        DataSet::UnstructuredGrid { .. } => "an unstructured grid",
+        DataSet::Field { .. } => "field data only",
     }
 }
 
@@ -593,7 +593,9 @@ const MAX_COMPRESSION_RATIO: u64 = 1032;
 /// the process, which no `catch_unwind` can contain). The bound is the file's
 /// length times [`MAX_COMPRESSION_RATIO`]. Reads each header the way vtkio
 /// does (base64, `header_type`, `byte_order`); arrays it cannot read are left
-/// to vtkio, which refuses them itself.
+/// to vtkio, which refuses them itself. An empty array (0 blocks of a
+/// non-zero block size, as VTK writes it) is refused too: vtkio computes
+/// `nu·(nb − 1)` with `nb − 1` wrapping.
 pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
     use base64::Engine as _;
     let Some(start) = find(xml, b"<VTKFile") else {
@@ -676,9 +678,18 @@ pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
             continue;
         }
         let (nb, nu, np) = (num(&decoded, 0), num(&decoded, 1), num(&decoded, 2));
+        if nb == 0 && nu != 0 {
+            // VTK writes an empty array so (0 blocks of the writer's block
+            // size); vtkio's nu·(nb − 1) wraps to nearly 2⁶⁴ on it and aborts.
+            return Err(format!(
+                "an empty compressed data array (0 blocks of {nu} bytes), which the \
+                 VTK XML reader used here (vtkio 0.7) cannot read; write the file \
+                 uncompressed or without empty arrays"
+            ));
+        }
         // vtkio's own arithmetic, in u64 without wrapping.
         let claimed = if nb == 0 {
-            (nu == 0).then_some(np)
+            Some(np)
         } else {
             nu.checked_mul(nb - 1).and_then(|v| v.checked_add(np))
         };
@@ -691,7 +702,8 @@ pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
             Some(c) if c <= limit && header_fits => {}
             _ => {
                 return Err(format!(
-                    "a compressed data array claims {nb} blocks of {nu} bytes (last {np}):                      more than a {}-byte file can hold",
+                    "a compressed data array claims {nb} blocks of {nu} bytes (last {np}): \
+                     more than a {}-byte file can hold",
                     xml.len()
                 ))
             }

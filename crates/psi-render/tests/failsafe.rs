@@ -155,3 +155,84 @@ fn transfer_function_with_overflowing_slope_is_refused() {
     let err = TransferFunction::parse(&text).unwrap_err();
     assert!(err.to_string().contains("too close"), "{err}");
 }
+
+#[test]
+fn vtk_files_that_are_not_point_data_tetrahedra_are_refused_with_what_they_hold() {
+    // Files written by VTK 9.7.2 (fuzz/make_seeds.py), committed as fuzz
+    // seeds; source coverage showed that no earlier seed reached these refusals.
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus");
+    let refused = |target: &str, name: &str, needle: &str| {
+        let bytes = std::fs::read(corpus.join(target).join(name)).unwrap();
+        let err = mesh::from_bytes(&bytes, target == "vtk", "density").unwrap_err();
+        assert!(err.to_string().contains(needle), "{name}: {err}");
+    };
+    for (kind, needle) in [
+        ("image", "image data (vtkImageData)"),
+        ("structured", "a structured grid"),
+        ("rectilinear", "a rectilinear grid"),
+        ("poly", "polygonal data"),
+    ] {
+        for enc in ["ascii", "binary"] {
+            refused("vtk", &format!("seed-{kind}-{enc}.vtk"), needle);
+        }
+        let ext = match kind {
+            "image" => "vti",
+            "structured" => "vts",
+            "rectilinear" => "vtr",
+            _ => "vtp",
+        };
+        let encodings: &[&str] = if kind == "poly" {
+            &["ascii", "binary"]
+        } else {
+            &["ascii", "binary", "zlib"]
+        };
+        for enc in encodings {
+            refused("vtu", &format!("seed-{kind}-{enc}.{ext}"), needle);
+        }
+    }
+    // Except that VTK's compressed poly data has empty arrays (no lines, no
+    // strips), which vtkio cannot read: refused before vtkio aborts on them.
+    refused(
+        "vtu",
+        "seed-poly-zlib.vtp",
+        "an empty compressed data array",
+    );
+    for enc in ["ascii", "binary"] {
+        let name = format!("seed-cell-scalar-{enc}.vtk");
+        refused("vtk", &name, "\"density\" is cell data");
+        refused(
+            "vtk",
+            &format!("seed-other-name-{enc}.vtk"),
+            "the file has: pressure",
+        );
+    }
+    for enc in ["ascii", "binary", "zlib"] {
+        let name = format!("seed-cell-scalar-{enc}.vtu");
+        refused("vtu", &name, "\"density\" is cell data");
+        refused(
+            "vtu",
+            &format!("seed-other-name-{enc}.vtu"),
+            "the file has: pressure",
+        );
+        refused("vtu", &format!("seed-field-{enc}.vtu"), "no point data");
+    }
+    refused(
+        "vtu",
+        "seed-parallel.pvtu",
+        "parallel (.pvtu) files are not supported",
+    );
+    // The same cube with "density" beside other arrays loads, in every encoding.
+    for (target, name) in [
+        ("vtk", "seed-two-arrays-ascii.vtk"),
+        ("vtk", "seed-two-arrays-binary.vtk"),
+        ("vtu", "seed-two-arrays-ascii.vtu"),
+        ("vtu", "seed-two-arrays-binary.vtu"),
+        ("vtu", "seed-two-arrays-zlib.vtu"),
+    ] {
+        let bytes = std::fs::read(corpus.join(target).join(name)).unwrap();
+        let m = mesh::from_bytes(&bytes, target == "vtk", "density").unwrap();
+        assert_eq!((m.points.len(), m.tets.len()), (8, 5), "{name}");
+        let want: Vec<f64> = (1..=8).map(|i| f64::from(0.1f32 * i as f32)).collect();
+        assert_eq!(m.scalars, want, "{name}");
+    }
+}

@@ -18,8 +18,10 @@
 //! a `HashMap` and so writes them in a different order from run to run; ours
 //! writes attributes sorted by name, uncompressed, so that the same table
 //! gives the same bytes everywhere. The reader is the `exr` crate, so files
-//! re-saved by other tools (any compression) load too; the header is read and
-//! checked before any pixel memory is allocated.
+//! re-saved by other tools load too, scanline or tiled, with any lossless
+//! compression (none, RLE, ZIPS, ZIP, PIZ; PXR24 for HALF; B44 and B44A for
+//! FLOAT, which they leave uncompressed). Lossy ones are refused. The header
+//! is read and checked before any pixel memory is allocated.
 
 use std::io::Cursor;
 
@@ -160,6 +162,28 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     };
     if channel.sampling.0 != 1 || channel.sampling.1 != 1 {
         return Err(TableError::header("channels", "subsampled channel"));
+    }
+    // A lossy compression cannot keep a table to its accuracy: OpenEXR
+    // 3.5.3 changed the entries of a 32×32 table by up to 2.9e-3 with DWAA,
+    // 2.0e-3 with B44 (HALF) and 7.6e-6 with PXR24 (FLOAT), against a 3e-6
+    // bar, and DWAA and B44 gave entries below 0. Refusing them here
+    // also keeps the `exr` crate's DWA decoder from running: it allocates
+    // whatever sizes a chunk's header states, and a forged one aborted the
+    // process (found by fuzzing, fuzz/regressions/exr/).
+    if !header.compression.is_lossless_for(channel.sample_type) {
+        return Err(TableError::header(
+            "compression",
+            format!(
+                "{} is lossy for {} samples; store a Ψ table uncompressed or with \
+                 RLE, ZIPS, ZIP or PIZ",
+                header.compression,
+                if precision == Precision::F16 {
+                    "HALF"
+                } else {
+                    "FLOAT"
+                }
+            ),
+        ));
     }
     let attr = |name: &str| -> Option<&AttributeValue> {
         let key = Text::from(name);

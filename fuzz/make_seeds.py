@@ -1,0 +1,250 @@
+#!/usr/bin/env python3
+"""Seeds that make the fuzzers' third-party decoders do real work (session 5).
+
+    python3 fuzz/make_seeds.py PSI_BAKE OUT_DIR
+
+Writes OUT_DIR/exr/* and OUT_DIR/vtk/*, OUT_DIR/vtu/*, each written by the
+reference implementation of its format: OpenEXR 3.5.3 (pip install
+OpenEXR==3.5.3 numpy) and VTK 9.7.2 (pip install vtk==9.7.2).
+
+Why: source coverage of the committed corpora (docs/reliability.md,
+"Source coverage") showed that the `exr` crate's PIZ wavelet, DWA and B44
+decoders barely ran. The first seeds were 8x8 tables, and OpenEXR stores a
+block uncompressed whenever compressing it would not make it smaller, which
+for 256 bytes is always. The same replay showed that no seed had reached the
+readers' refusals of other data-set types, of cell-data scalars, of field
+arrays and of parallel (.pvtu) files. The EXR seeds here are 32x32 and
+64x64 Ψ tables from `psi-bake bake`: smooth enough that every compression
+really compresses them, and small enough for libFuzzer's default length
+limit. They come scanline and tiled (one level, mipmaps, ripmaps), HALF and
+FLOAT, with a UINT-channel variant and a deep one.
+"""
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+import OpenEXR
+import vtk
+
+COMPRESSIONS = {
+    "zip": OpenEXR.ZIP_COMPRESSION,
+    "zips": OpenEXR.ZIPS_COMPRESSION,
+    "rle": OpenEXR.RLE_COMPRESSION,
+    "piz": OpenEXR.PIZ_COMPRESSION,
+    "pxr24": OpenEXR.PXR24_COMPRESSION,
+    "b44": OpenEXR.B44_COMPRESSION,
+    "b44a": OpenEXR.B44A_COMPRESSION,
+    "dwaa": OpenEXR.DWAA_COMPRESSION,
+    "dwab": OpenEXR.DWAB_COMPRESSION,
+    # Not supported by the `exr` crate: its refusal is a path too.
+    "zstd": OpenEXR.ZSTD_COMPRESSION,
+}
+
+
+def baked(psi_bake, size, tmp):
+    """The entries and psi.* attributes of a size x size table from psi-bake."""
+    path = os.path.join(tmp, f"t{size}.exr")
+    subprocess.run(
+        [psi_bake, "bake", "--size", str(size), "--threads", "1", "-o", path],
+        check=True,
+        capture_output=True,
+    )
+    f = OpenEXR.File(path)
+    header = {k: v for k, v in f.header().items() if k.startswith("psi.")}
+    return f.channels()["Y"].pixels, header
+
+
+def write_exr(path, pixels, psi_header, compression, storage=None, tiles=None):
+    header = dict(psi_header)
+    header["compression"] = compression
+    if storage is not None:
+        header["type"] = storage
+    if tiles is not None:
+        header["tiles"] = tiles
+    OpenEXR.File(header, {"Y": pixels}).write(path)
+
+
+def exr_seeds(psi_bake, out):
+    os.makedirs(out, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        tables = {n: baked(psi_bake, n, tmp) for n in (32, 64)}
+    written = []
+    for size, (pixels, psi) in tables.items():
+        for prec, dtype in (("half", np.float16), ("float", np.float32)):
+            if size == 64 and prec == "float":
+                continue  # 16 KiB raw: past the length limit even compressed
+            px = pixels.astype(dtype)
+            for name, comp in COMPRESSIONS.items():
+                path = os.path.join(out, f"scan-{size}-{prec}-{name}.exr")
+                write_exr(path, px, psi, comp)
+                written.append(path)
+            for levels in ("ONE_LEVEL", "MIPMAP_LEVELS", "RIPMAP_LEVELS"):
+                if size == 64 and levels != "ONE_LEVEL":
+                    continue
+                for name in ("zip", "piz", "dwaa"):
+                    tiles = OpenEXR.TileDescription()
+                    tiles.xSize = tiles.ySize = 16
+                    tiles.mode = getattr(OpenEXR, levels)
+                    tiles.roundingMode = OpenEXR.ROUND_DOWN
+                    path = os.path.join(
+                        out, f"tile-{size}-{prec}-{levels.split('_')[0].lower()}-{name}.exr"
+                    )
+                    write_exr(path, px, psi, COMPRESSIONS[name], OpenEXR.tiledimage, tiles)
+                    written.append(path)
+    pixels, psi = tables[32]
+    # UINT samples: a layout psi refuses after reading the header.
+    path = os.path.join(out, "scan-32-uint-zip.exr")
+    write_exr(path, (pixels * 1e6).astype(np.uint32), psi, OpenEXR.ZIP_COMPRESSION)
+    written.append(path)
+    # Deep data: one sample per pixel.
+    path = os.path.join(out, "deep-8-float-zips.exr")
+    deep = np.empty((8, 8), dtype=object)
+    for j in range(8):
+        for i in range(8):
+            deep[j, i] = np.array([pixels[j * 4, i * 4]], dtype=np.float32)
+    header = dict(psi)
+    header["compression"] = OpenEXR.ZIPS_COMPRESSION
+    header["type"] = OpenEXR.deepscanline
+    OpenEXR.File(header, {"Y": deep}).write(path)
+    written.append(path)
+    return written
+
+
+def tet_grid():
+    """A unit cube in five tetrahedra, with point scalar "density"."""
+    pts = vtk.vtkPoints()
+    for c in range(8):
+        pts.InsertNextPoint(c & 1, (c >> 1) & 1, (c >> 2) & 1)
+    grid = vtk.vtkUnstructuredGrid()
+    grid.SetPoints(pts)
+    for t in ((0, 1, 2, 4), (1, 2, 3, 7), (1, 4, 5, 7), (2, 4, 6, 7), (1, 2, 4, 7)):
+        grid.InsertNextCell(vtk.VTK_TETRA, 4, t)
+    return grid
+
+
+def density(n, name="density"):
+    a = vtk.vtkFloatArray()
+    a.SetName(name)
+    for i in range(n):
+        a.InsertNextValue(0.1 * (i + 1))
+    return a
+
+
+def other_data_sets():
+    """The data-set types that are not unstructured grids, each with "density"."""
+    image = vtk.vtkImageData()
+    image.SetDimensions(2, 2, 2)
+    image.GetPointData().AddArray(density(8))
+    structured = vtk.vtkStructuredGrid()
+    structured.SetDimensions(2, 2, 2)
+    structured.SetPoints(tet_grid().GetPoints())
+    structured.GetPointData().AddArray(density(8))
+    rect = vtk.vtkRectilinearGrid()
+    rect.SetDimensions(2, 2, 2)
+    for setter in (rect.SetXCoordinates, rect.SetYCoordinates, rect.SetZCoordinates):
+        c = vtk.vtkFloatArray()
+        c.InsertNextValue(0.0)
+        c.InsertNextValue(1.0)
+        setter(c)
+    rect.GetPointData().AddArray(density(8))
+    poly = vtk.vtkPolyData()
+    poly.SetPoints(tet_grid().GetPoints())
+    tris = vtk.vtkCellArray()
+    tris.InsertNextCell(3, (0, 1, 2))
+    poly.SetPolys(tris)
+    poly.GetPointData().AddArray(density(8))
+    return {"image": image, "structured": structured, "rectilinear": rect, "poly": poly}
+
+
+def grid_variants():
+    """Unstructured grids that psi-render refuses for their data, not their syntax."""
+    cell_scalar = tet_grid()
+    cell_scalar.GetCellData().AddArray(density(5))
+    field = tet_grid()  # "density" only as field data of the data set
+    field.GetFieldData().AddArray(density(8))
+    other_name = tet_grid()
+    other_name.GetPointData().AddArray(density(8, "pressure"))
+    ok = tet_grid()
+    ok.GetPointData().AddArray(density(8))
+    ok.GetPointData().AddArray(density(8, "pressure"))
+    ok.GetCellData().AddArray(density(5, "quality"))
+    return {"cell-scalar": cell_scalar, "field": field, "other-name": other_name, "two-arrays": ok}
+
+
+def legacy(path, data, binary):
+    w = vtk.vtkDataSetWriter()
+    w.SetFileName(path)
+    w.SetInputData(data)
+    if binary:
+        w.SetFileTypeToBinary()
+    w.Write()
+
+
+XML_WRITERS = {
+    "image": (vtk.vtkXMLImageDataWriter, "vti"),
+    "structured": (vtk.vtkXMLStructuredGridWriter, "vts"),
+    "rectilinear": (vtk.vtkXMLRectilinearGridWriter, "vtr"),
+    "poly": (vtk.vtkXMLPolyDataWriter, "vtp"),
+}
+
+
+def xml(path, writer_class, data, mode):
+    w = writer_class()
+    w.SetFileName(path)
+    w.SetInputData(data)
+    if mode == "ascii":
+        w.SetDataModeToAscii()
+    else:
+        w.SetDataModeToBinary()
+        w.SetCompressorTypeToZLib() if mode == "zlib" else w.SetCompressorTypeToNone()
+    w.Write()
+
+
+def vtk_seeds(out):
+    legacy_dir, xml_dir = os.path.join(out, "vtk"), os.path.join(out, "vtu")
+    os.makedirs(legacy_dir, exist_ok=True)
+    os.makedirs(xml_dir, exist_ok=True)
+    written = []
+    sets = dict(other_data_sets())
+    sets.update(grid_variants())
+    for name, data in sets.items():
+        for binary in (False, True):
+            path = os.path.join(legacy_dir, f"{name}-{'binary' if binary else 'ascii'}.vtk")
+            legacy(path, data, binary)
+            written.append(path)
+        writer, ext = XML_WRITERS.get(name, (vtk.vtkXMLUnstructuredGridWriter, "vtu"))
+        for mode in ("ascii", "binary", "zlib"):
+            path = os.path.join(xml_dir, f"{name}-{mode}.{ext}")
+            xml(path, writer, data, mode)
+            written.append(path)
+    # A parallel file and its piece: the reader refuses the .pvtu's reference.
+    ok = grid_variants()["two-arrays"]
+    with tempfile.TemporaryDirectory() as tmp:
+        w = vtk.vtkXMLPUnstructuredGridWriter()
+        w.SetFileName(os.path.join(tmp, "parallel.pvtu"))
+        w.SetInputData(ok)
+        w.SetNumberOfPieces(1)
+        w.SetDataModeToAscii()
+        w.Write()
+        with open(os.path.join(tmp, "parallel.pvtu"), "rb") as src:
+            data = src.read()
+        path = os.path.join(xml_dir, "parallel.pvtu")
+        with open(path, "wb") as dst:
+            dst.write(data)
+        written.append(path)
+    return written
+
+
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    psi_bake, out = sys.argv[1], sys.argv[2]
+    written = exr_seeds(psi_bake, os.path.join(out, "exr")) + vtk_seeds(out)
+    for path in written:
+        print(f"{os.path.getsize(path):7d}  {os.path.relpath(path, out)}")
+
+
+if __name__ == "__main__":
+    main()
