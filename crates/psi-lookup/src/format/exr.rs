@@ -125,12 +125,24 @@ fn exr_error(e: exr::error::Error) -> TableError {
     TableError::Exr(e.to_string())
 }
 
+/// Run the `exr` crate's reader with its panics turned into an error, as
+/// psi-render contains vtkio's: a decoder bug on a malformed file must not
+/// take the renderer down. The one fuzzing found (a capacity overflow in
+/// the DWA decoder) is now refused from the header, and the fuzz targets
+/// still report any panic as a crash; this is the second line. Allocation failures abort whatever
+/// unwinds, which is why the header is checked first, and a program built
+/// with `panic = "abort"` loses this containment.
+fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
+        .map_err(|_| TableError::Exr("the decoder failed on malformed data".into()))
+}
+
 /// Decode an OpenEXR Ψ table.
 pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     // The header first: the exr crate has no allocation cap of its own, so
     // dimensions and layout are checked before any pixel is read.
-    let meta =
-        exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(exr_error)?;
+    let meta = contained(|| exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false))?
+        .map_err(exr_error)?;
     if meta.headers.len() != 1 {
         return Err(TableError::header(
             "parts",
@@ -248,15 +260,17 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     }
 
     use exr::prelude::{ReadChannels, ReadLayers};
-    let image = exr::prelude::read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .non_parallel()
-        .from_buffered(Cursor::new(bytes))
-        .map_err(exr_error)?;
+    let image = contained(|| {
+        exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .non_parallel()
+            .from_buffered(Cursor::new(bytes))
+    })?
+    .map_err(exr_error)?;
     let channels = &image.layer_data.channel_data.list;
     let samples = &channels
         .first()
@@ -276,4 +290,17 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
         )));
     }
     PsiTable::new(table_meta, values)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_in_the_decoder_is_an_error() {
+        // (The panic message is printed; the hook is global, so it stays.)
+        let r = contained(|| -> u32 { panic!("decoder bug") });
+        assert!(matches!(r, Err(TableError::Exr(m)) if m.contains("malformed")));
+        assert!(matches!(contained(|| 7), Ok(7)));
+    }
 }
