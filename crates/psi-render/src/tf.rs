@@ -254,4 +254,17 @@ mod tests {
             assert!(TransferFunction::parse(bad).is_err(), "{bad}");
         }
     }
+
+    #[test]
+    fn control_points_are_limited() {
+        let json = |n: usize| {
+            let points: Vec<String> = (0..n)
+                .map(|i| format!(r#"{{"scalar": {i}, "color": [0,0,0], "attenuation": 1}}"#))
+                .collect();
+            format!(r#"{{"points": [{}]}}"#, points.join(","))
+        };
+        assert!(TransferFunction::parse(&json(MAX_POINTS)).is_ok());
+        let err = TransferFunction::parse(&json(MAX_POINTS + 1)).unwrap_err();
+        assert!(err.to_string().contains("4097 control points"), "{err}");
+    }
 }
