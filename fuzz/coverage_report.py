@@ -62,7 +62,10 @@ def main():
         print(f"== {rel}: {len(missed)} of {len(hits)} lines never run")
         ranges = []
         for line in missed:
-            if ranges and all(hits.get(k, 0) == 0 for k in range(ranges[-1][1], line)):
+            # One range while at most two uninstrumented lines separate them.
+            if ranges and line - ranges[-1][1] <= 3 and all(
+                hits.get(k, 0) == 0 for k in range(ranges[-1][1], line)
+            ):
                 ranges[-1][1] = line
             else:
                 ranges.append([line, line])
