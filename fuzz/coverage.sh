@@ -15,13 +15,15 @@ TARGETS=("$@")
 TARGET_DIR=${CARGO_TARGET_DIR:-target}
 TOOLS="$(rustc +nightly --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bin"
 OBJECTS=()
+PROFILES=()
 for t in "${TARGETS[@]}"; do
   dirs=("corpus/$t")
   [ -d "regressions/$t" ] && dirs+=("regressions/$t")
   nice -n 5 cargo +nightly fuzz coverage "$t" "${dirs[@]}" --target-dir "$TARGET_DIR" >/dev/null 2>&1
   OBJECTS+=(-object "$TARGET_DIR/x86_64-unknown-linux-gnu/release/$t")
+  PROFILES+=("coverage/$t/coverage.profdata")
 done
-"$TOOLS/llvm-profdata" merge -sparse coverage/*/coverage.profdata -o coverage/all.profdata
+"$TOOLS/llvm-profdata" merge -sparse "${PROFILES[@]}" -o coverage/all.profdata
 "$TOOLS/llvm-cov" export "${OBJECTS[@]}" -instr-profile=coverage/all.profdata -format=lcov \
   --ignore-filename-regex='(rustc|/library/)' > coverage/all.lcov
 python3 coverage_report.py coverage/all.lcov | tee coverage/report.txt
