@@ -19,10 +19,12 @@ really compresses them, and small enough for libFuzzer's default length
 limit. They come scanline and tiled (one level, mipmaps, ripmaps), HALF and
 FLOAT, with a UINT-channel variant and a deep one.
 """
+import copy
 import os
 import subprocess
 import sys
 import tempfile
+from xml.etree import ElementTree
 
 import numpy as np
 import OpenEXR
@@ -143,8 +145,9 @@ def other_data_sets():
     structured.GetPointData().AddArray(density(8))
     rect = vtk.vtkRectilinearGrid()
     rect.SetDimensions(2, 2, 2)
-    for setter in (rect.SetXCoordinates, rect.SetYCoordinates, rect.SetZCoordinates):
+    for axis, setter in zip("xyz", (rect.SetXCoordinates, rect.SetYCoordinates, rect.SetZCoordinates)):
         c = vtk.vtkFloatArray()
+        c.SetName(axis)  # unnamed, VTK names it after its address
         c.InsertNextValue(0.0)
         c.InsertNextValue(1.0)
         setter(c)
@@ -219,8 +222,67 @@ def vtk_seeds(out):
             path = os.path.join(xml_dir, f"{name}-{mode}.{ext}")
             xml(path, writer, data, mode)
             written.append(path)
-    # A parallel file and its piece: the reader refuses the .pvtu's reference.
+    # The cube that loads, in the writer's other layouts: header and id
+    # types, byte order, the other compressors, appended data raw and
+    # base64, legacy 4.2.
     ok = grid_variants()["two-arrays"]
+    layouts = {
+        "uint64-header-zlib": lambda w: (w.SetHeaderTypeToUInt64(), w.SetCompressorTypeToZLib()),
+        "int64-ids-binary": lambda w: (w.SetIdTypeToInt64(), w.SetCompressorTypeToNone()),
+        "bigendian-binary": lambda w: (w.SetByteOrderToBigEndian(), w.SetCompressorTypeToNone()),
+        "bigendian-zlib": lambda w: (w.SetByteOrderToBigEndian(), w.SetCompressorTypeToZLib()),
+        "lz4": lambda w: w.SetCompressorTypeToLZ4(),
+        "lzma": lambda w: w.SetCompressorTypeToLZMA(),
+        "appended-raw": lambda w: (w.SetDataModeToAppended(), w.SetEncodeAppendedData(False),
+                                   w.SetCompressorTypeToNone()),
+        "appended-base64-zlib": lambda w: (w.SetDataModeToAppended(), w.SetEncodeAppendedData(True),
+                                           w.SetCompressorTypeToZLib()),
+        "appended-raw-uint64-zlib": lambda w: (w.SetDataModeToAppended(), w.SetEncodeAppendedData(False),
+                                               w.SetHeaderTypeToUInt64(), w.SetCompressorTypeToZLib()),
+    }
+    for name, configure in layouts.items():
+        w = vtk.vtkXMLUnstructuredGridWriter()
+        path = os.path.join(xml_dir, f"two-arrays-{name}.vtu")
+        w.SetFileName(path)
+        w.SetInputData(ok)
+        w.SetDataModeToBinary()
+        configure(w)
+        w.Write()
+        written.append(path)
+    # Two pieces: VTK writes a static grid whole into every piece, so the
+    # second piece is made by hand from the ASCII file, the cube moved by
+    # +1 in x and its densities +1, to hold the point offset between pieces.
+    path = os.path.join(xml_dir, "two-pieces-ascii.vtu")
+    w = vtk.vtkXMLUnstructuredGridWriter()
+    w.SetFileName(path)
+    w.SetInputData(ok)
+    w.SetDataModeToAscii()
+    w.Write()
+    tree = ElementTree.parse(path)
+    grid = tree.getroot().find("UnstructuredGrid")
+    second = copy.deepcopy(grid.find("Piece"))
+    points = second.find("Points/DataArray")
+    xyz = [float(v) for v in points.text.split()]
+    points.text = " ".join(str(v + 1.0 if k % 3 == 0 else v) for k, v in enumerate(xyz))
+    for array in second.find("PointData"):
+        array.text = " ".join(str(float(v) + 1.0) for v in array.text.split())
+    for array in second.find("Points"):
+        for attr in ("RangeMin", "RangeMax"):
+            array.attrib.pop(attr, None)
+    grid.append(second)
+    tree.write(path, xml_declaration=True)
+    written.append(path)
+    for binary in (False, True):
+        w = vtk.vtkDataSetWriter()
+        path = os.path.join(legacy_dir, f"two-arrays-v42-{'binary' if binary else 'ascii'}.vtk")
+        w.SetFileName(path)
+        w.SetInputData(ok)
+        w.SetFileVersion(42)
+        if binary:
+            w.SetFileTypeToBinary()
+        w.Write()
+        written.append(path)
+    # A parallel file and its piece: the reader refuses the .pvtu's reference.
     with tempfile.TemporaryDirectory() as tmp:
         w = vtk.vtkXMLPUnstructuredGridWriter()
         w.SetFileName(os.path.join(tmp, "parallel.pvtu"))

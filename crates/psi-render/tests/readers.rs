@@ -1,0 +1,143 @@
+//! What the mesh readers accept and refuse, on files VTK 9.7.2 wrote
+//! (fuzz/make_seeds.py; committed as fuzz seeds, since source coverage
+//! showed that no earlier seed reached these paths).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use psi_render::mesh::{self, TetMesh};
+use std::path::{Path, PathBuf};
+
+fn seed(target: &str, name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/corpus")
+        .join(target)
+        .join(format!("seed-{name}"))
+}
+
+fn load(target: &str, name: &str) -> Result<TetMesh, psi_render::Error> {
+    let bytes = std::fs::read(seed(target, name)).unwrap();
+    mesh::from_bytes(&bytes, target == "vtk", "density")
+}
+
+#[test]
+fn vtk_files_that_are_not_point_data_tetrahedra_are_refused_with_what_they_hold() {
+    let refused = |target: &str, name: &str, needle: &str| {
+        let err = load(target, name).unwrap_err();
+        assert!(err.to_string().contains(needle), "{name}: {err}");
+    };
+    for (kind, needle) in [
+        ("image", "image data (vtkImageData)"),
+        ("structured", "a structured grid"),
+        ("rectilinear", "a rectilinear grid"),
+        ("poly", "polygonal data"),
+    ] {
+        for enc in ["ascii", "binary"] {
+            refused("vtk", &format!("{kind}-{enc}.vtk"), needle);
+        }
+        let ext = match kind {
+            "image" => "vti",
+            "structured" => "vts",
+            "rectilinear" => "vtr",
+            _ => "vtp",
+        };
+        let encodings: &[&str] = if kind == "poly" {
+            &["ascii", "binary"]
+        } else {
+            &["ascii", "binary", "zlib"]
+        };
+        for enc in encodings {
+            refused("vtu", &format!("{kind}-{enc}.{ext}"), needle);
+        }
+    }
+    // Except that VTK's compressed poly data has empty arrays (no lines, no
+    // strips), which vtkio cannot read: refused before vtkio aborts on them.
+    refused("vtu", "poly-zlib.vtp", "an empty compressed data array");
+    for enc in ["ascii", "binary"] {
+        let name = format!("cell-scalar-{enc}.vtk");
+        refused("vtk", &name, "\"density\" is cell data");
+        refused(
+            "vtk",
+            &format!("other-name-{enc}.vtk"),
+            "the file has: pressure",
+        );
+    }
+    for enc in ["ascii", "binary", "zlib"] {
+        let name = format!("cell-scalar-{enc}.vtu");
+        refused("vtu", &name, "\"density\" is cell data");
+        refused(
+            "vtu",
+            &format!("other-name-{enc}.vtu"),
+            "the file has: pressure",
+        );
+        refused("vtu", &format!("field-{enc}.vtu"), "no point data");
+    }
+    refused(
+        "vtu",
+        "parallel.pvtu",
+        "parallel (.pvtu) files are not supported",
+    );
+    // A known gap, not a crash: vtkio 0.7's legacy parser expects POINTS
+    // right after the DATASET line, so data-set field data there (VTK
+    // writes it when a grid has any; ParaView for a time value) is refused.
+    for enc in ["ascii", "binary"] {
+        refused(
+            "vtk",
+            &format!("field-{enc}.vtk"),
+            "not a readable VTK file",
+        );
+    }
+}
+
+#[test]
+fn every_layout_vtk_writes_loads_the_same_mesh() {
+    let want_scalars: Vec<f64> = (1..=8).map(|i| f64::from(0.1f32 * i as f32)).collect();
+    let reference = load("vtu", "two-arrays-ascii.vtu").unwrap();
+    assert_eq!((reference.points.len(), reference.tets.len()), (8, 5));
+    assert_eq!(reference.scalars, want_scalars);
+    let mut names: Vec<(&str, String)> = ["ascii", "binary"]
+        .iter()
+        .chain(&["v42-ascii", "v42-binary"])
+        .map(|l| ("vtk", format!("two-arrays-{l}.vtk")))
+        .collect();
+    for layout in [
+        "binary",
+        "zlib",
+        "uint64-header-zlib",
+        "int64-ids-binary",
+        "bigendian-binary",
+        "bigendian-zlib",
+        "lz4",
+        "appended-raw",
+        "appended-base64-zlib",
+        "appended-raw-uint64-zlib",
+    ] {
+        names.push(("vtu", format!("two-arrays-{layout}.vtu")));
+    }
+    for (target, name) in &names {
+        let m = load(target, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.points, reference.points, "{name}");
+        assert_eq!(m.tets, reference.tets, "{name}");
+        assert_eq!(m.scalars, want_scalars, "{name}");
+    }
+    // LZMA is not compiled into vtkio here: a clear refusal.
+    let err = load("vtu", "two-arrays-lzma.vtu").unwrap_err();
+    assert!(err.to_string().contains("LZMA"), "{err}");
+}
+
+#[test]
+fn the_second_piece_s_cells_refer_to_its_own_points() {
+    // Piece 2 is piece 1 moved by +1 in x with densities +1.
+    let m = load("vtu", "two-pieces-ascii.vtu").unwrap();
+    assert_eq!((m.points.len(), m.tets.len()), (16, 10));
+    for k in 0..8 {
+        let (p, q) = (m.points[k], m.points[k + 8]);
+        assert_eq!([q[0] - 1.0, q[1], q[2]], p, "point {k}");
+        assert!(
+            (m.scalars[k + 8] - m.scalars[k] - 1.0).abs() < 1e-6,
+            "scalar {k}"
+        );
+    }
+    for c in 0..5 {
+        let shifted = m.tets[c].map(|v| v + 8);
+        assert_eq!(m.tets[c + 5], shifted, "cell {c}");
+    }
+}
