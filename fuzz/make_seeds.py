@@ -96,6 +96,44 @@ def exr_seeds(psi_bake, out):
                     write_exr(path, px, psi, COMPRESSIONS[name], OpenEXR.tiledimage, tiles)
                     written.append(path)
     pixels, psi = tables[32]
+    px = pixels.astype(np.float16)
+    # Header variants: line orders, a data window away from the origin, an
+    # attribute name over 31 bytes (the long-names flag), two parts.
+    variants = {
+        "decreasing-y": {"lineOrder": OpenEXR.DECREASING_Y},
+        "window-5-7": {
+            "dataWindow": (np.array([5, 7], dtype=np.int32), np.array([36, 38], dtype=np.int32)),
+            "displayWindow": (np.array([0, 0], dtype=np.int32), np.array([40, 40], dtype=np.int32)),
+        },
+        "long-name": {"psi.an.attribute.name.longer.than.31.bytes": "x"},
+    }
+    for name, extra in variants.items():
+        header = dict(psi)
+        header["compression"] = OpenEXR.ZIP_COMPRESSION
+        header.update(extra)
+        path = os.path.join(out, f"scan-32-half-zip-{name}.exr")
+        OpenEXR.File(header, {"Y": px}).write(path)
+        written.append(path)
+    header = dict(psi)
+    header["compression"] = OpenEXR.PIZ_COMPRESSION
+    header["type"] = OpenEXR.tiledimage
+    tiles = OpenEXR.TileDescription()
+    tiles.xSize = tiles.ySize = 16
+    tiles.mode = OpenEXR.ONE_LEVEL
+    tiles.roundingMode = OpenEXR.ROUND_UP
+    header["tiles"] = tiles
+    header["lineOrder"] = OpenEXR.RANDOM_Y
+    path = os.path.join(out, "tile-32-half-one-piz-random-y.exr")
+    OpenEXR.File(header, {"Y": px}).write(path)
+    written.append(path)
+    path = os.path.join(out, "two-parts-32-half-zip.exr")
+    parts = []
+    for part in ("a", "b"):
+        header = dict(psi)
+        header["compression"] = OpenEXR.ZIP_COMPRESSION
+        parts.append(OpenEXR.Part(header, {"Y": px}, part))
+    OpenEXR.File(parts).write(path)
+    written.append(path)
     # UINT samples: a layout psi refuses after reading the header.
     path = os.path.join(out, "scan-32-uint-zip.exr")
     write_exr(path, (pixels * 1e6).astype(np.uint32), psi, OpenEXR.ZIP_COMPRESSION)

@@ -1081,15 +1081,17 @@ mod exr_format {
             }
         }
         // Loaded: scanline HALF with none of the lossy ones (zip, zips, rle,
-        // piz, pxr24), scanline FLOAT (zip, zips, rle, piz, b44, b44a), tiled
-        // zip and piz in three level modes, HALF and FLOAT (12). Refused:
+        // piz, pxr24, and zip with decreasing y, a moved data window, a long
+        // attribute name), scanline FLOAT (zip, zips, rle, piz, b44, b44a),
+        // tiled zip and piz in three level modes, HALF and FLOAT (12), and
+        // tiled piz in random order. Refused:
         // DWAA and DWAB on both, B44 and B44A on HALF, PXR24 on FLOAT, and
         // the six tiled DWAA files.
         let names_of = |v: &[String]| v.join(" ");
         let loaded_names: Vec<String> = loaded.iter().map(|(n, _)| n.clone()).collect();
         assert_eq!(
             (loaded.len(), refused.len()),
-            (23, 13),
+            (27, 13),
             "loaded {}; refused {}",
             names_of(&loaded_names),
             names_of(&refused)
