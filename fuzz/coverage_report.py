@@ -2,10 +2,13 @@
 """Summarise an lcov file from fuzz/coverage.sh.
 
     python3 fuzz/coverage_report.py coverage/all.lcov
+    python3 fuzz/coverage_report.py coverage/all.lcov --since OLD.lcov
 
 Prints lines run / instrumented per crate (registry crates by name, ours by
 path), then, for our own code that reads untrusted input, every range of
-never-run lines with the text of its first line.
+never-run lines with the text of its first line. With --since, prints
+instead the lines run now that were not run in OLD.lcov (an earlier corpus),
+per crate, and lists them for our own code.
 """
 import collections
 import re
@@ -38,17 +41,43 @@ def records(path):
         yield m.group(1), hits
 
 
+def key_of(path):
+    """(crate key, path relative to the repository for our files, is ours)."""
+    crate = re.search(r"index\.crates\.io-[0-9a-f]+/([^/]+)/", path)
+    rel = path.split("/fuzz/../")[-1]
+    rel = re.sub(r"^.*?/(crates/|fuzz/src/)", r"\1", rel)
+    return (crate.group(1) if crate else rel.rsplit("/src/", 1)[0]), rel, not crate
+
+
+def since(new_path, old_path):
+    old = {path: {l for l, c in hits.items() if c} for path, hits in records(old_path)}
+    gained = collections.Counter()
+    listing = []
+    for path, hits in records(new_path):
+        key, rel, ours = key_of(path)
+        now = {l for l, c in hits.items() if c} - old.get(path, set())
+        gained[key] += len(now)
+        if ours and now:
+            src = open(path).read().split("\n")
+            listing += [f"  {rel}:{l}: {src[l - 1].strip()[:90]}" for l in sorted(now)]
+    print(f"lines run now and not in {old_path}, per crate")
+    for key in sorted(gained, key=lambda k: -gained[k]):
+        if gained[key]:
+            print(f"  {key:36s} {gained[key]:6d}")
+    print(f"\nof our code: {len(listing)} lines")
+    print("\n".join(listing))
+
+
 def main():
+    if len(sys.argv) == 4 and sys.argv[2] == "--since":
+        return since(sys.argv[1], sys.argv[3])
     total, run = collections.Counter(), collections.Counter()
     ours = {}
     for path, hits in records(sys.argv[1]):
-        crate = re.search(r"index\.crates\.io-[0-9a-f]+/([^/]+)/", path)
-        rel = path.split("/fuzz/../")[-1]
-        rel = re.sub(r"^.*?/(crates/|fuzz/src/)", r"\1", rel)
-        key = crate.group(1) if crate else rel.rsplit("/src/", 1)[0]
+        key, rel, is_ours = key_of(path)
         total[key] += len(hits)
         run[key] += sum(1 for c in hits.values() if c)
-        if not crate and rel.startswith(READERS):
+        if is_ours and rel.startswith(READERS):
             ours[rel] = (path, hits)
     print("lines run / instrumented, per crate (those with any line run)")
     for key in sorted(total, key=lambda k: -run[k]):
