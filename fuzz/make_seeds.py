@@ -199,6 +199,29 @@ def other_data_sets():
     return {"image": image, "structured": structured, "rectilinear": rect, "poly": poly}
 
 
+def with_field_data(strings=False):
+    """The cube with "density" and field data of the data set itself: a time
+    value, and a two-component array with a component name (METADATA)."""
+    grid = tet_grid()
+    grid.GetPointData().AddArray(density(8))
+    time = vtk.vtkDoubleArray()
+    time.SetName("TimeValue")
+    time.InsertNextValue(2.5)
+    grid.GetFieldData().AddArray(time)
+    cycle = vtk.vtkIntArray()
+    cycle.SetName("CYCLE")
+    cycle.SetNumberOfComponents(2)
+    cycle.SetComponentName(0, "first")
+    cycle.InsertNextTuple2(3, 4)
+    grid.GetFieldData().AddArray(cycle)
+    if strings:
+        names = vtk.vtkStringArray()
+        names.SetName("names")
+        names.InsertNextValue("a b")
+        grid.GetFieldData().AddArray(names)
+    return grid
+
+
 def grid_variants():
     """Unstructured grids that psi-render refuses for their data, not their syntax."""
     cell_scalar = tet_grid()
@@ -250,6 +273,12 @@ def vtk_seeds(out):
     written = []
     sets = dict(other_data_sets())
     sets.update(grid_variants())
+    for strings in (False, True):
+        for binary in (False, True):
+            name = f"field-data{'-strings' if strings else ''}-{'binary' if binary else 'ascii'}.vtk"
+            path = os.path.join(legacy_dir, name)
+            legacy(path, with_field_data(strings), binary)
+            written.append(path)
     for name, data in sets.items():
         for binary in (False, True):
             path = os.path.join(legacy_dir, f"{name}-{'binary' if binary else 'ascii'}.vtk")

@@ -199,7 +199,9 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             check_compressed_sizes(data)?;
             Vtk::parse_xml(data).map_err(|e| e.to_string())
         } else {
-            Vtk::parse_legacy_be(&bytes[..]).map_err(|e| e.to_string())
+            let stripped = strip_legacy_field_data(&bytes)?;
+            let data = stripped.as_deref().unwrap_or(&bytes);
+            Vtk::parse_legacy_be(data).map_err(|e| e.to_string())
         }
     });
     let vtk = match parsed {
@@ -712,6 +714,147 @@ pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+/// A legacy file without the data set's own field data, or `None` if it has
+/// none or it does not parse (then vtkio gets the file as it is and reports
+/// what is wrong); an error for an array it cannot skip (a binary file's
+/// `string`, `bit` or `vtkIdType` array), which vtkio could not read either.
+///
+/// VTK writes a data set's field data (ParaView: its time value) between the
+/// `DATASET` line and `POINTS`, where vtkio 0.7's legacy parser requires
+/// `POINTS` and gives up. Layout (VTK's file-format guide, "Dataset
+/// attribute format"): `FIELD name n`, then per array a line `name
+/// components tuples type` (or `NULL_ARRAY`) and its values: whitespace
+/// separated in ASCII files, big-endian and followed by a newline in binary
+/// ones; after an array, an optional `METADATA` block that ends at an empty
+/// line. psi-render needs none of it.
+pub(crate) fn strip_legacy_field_data(bytes: &[u8]) -> Result<Option<Vec<u8>>, String> {
+    let mut unskippable = None;
+    match strip_field(bytes, &mut unskippable) {
+        Some(stripped) => Ok(Some(stripped)),
+        None => match unskippable {
+            Some(ty) => Err(format!(
+                "its data set's field data (before POINTS) has a binary {ty} array, \
+                 which the VTK reader used here (vtkio 0.7) cannot read; save the file \
+                 without field data, or as ASCII"
+            )),
+            None => Ok(None),
+        },
+    }
+}
+
+fn strip_field(bytes: &[u8], unskippable: &mut Option<String>) -> Option<Vec<u8>> {
+    let mut pos = 0;
+    let mut lines = 0;
+    let mut binary = false;
+    // The header: version, title, ASCII/BINARY; then the DATASET line.
+    while lines < 4 {
+        let (line, next) = next_line(bytes, pos)?;
+        let line = line.trim_ascii();
+        if lines == 2 {
+            binary = line.eq_ignore_ascii_case(b"BINARY");
+        }
+        if lines == 3 && !line.is_empty() && !line.starts_with(b"DATASET") {
+            return None;
+        }
+        if lines < 3 || !line.is_empty() {
+            lines += 1;
+        }
+        pos = next;
+    }
+    let start = skip_blank_lines(bytes, pos);
+    let (line, mut pos) = next_line(bytes, start)?;
+    let mut words = line
+        .split(u8::is_ascii_whitespace)
+        .filter(|w| !w.is_empty());
+    if !words.next()?.eq_ignore_ascii_case(b"FIELD") {
+        return None;
+    }
+    let arrays: u32 = std::str::from_utf8(words.nth(1)?).ok()?.parse().ok()?;
+    for _ in 0..arrays {
+        pos = skip_blank_lines(bytes, pos);
+        let (line, after) = next_line(bytes, pos)?;
+        pos = after;
+        let words: Vec<&[u8]> = line
+            .split(u8::is_ascii_whitespace)
+            .filter(|w| !w.is_empty())
+            .collect();
+        if words.first() == Some(&&b"NULL_ARRAY"[..]) {
+            continue;
+        }
+        let [_, components, tuples, ty] = words[..] else {
+            return None;
+        };
+        let number = |w: &[u8]| std::str::from_utf8(w).ok()?.parse::<usize>().ok();
+        let values = number(components)?.checked_mul(number(tuples)?)?;
+        if binary {
+            let size: usize = match &ty.to_ascii_lowercase()[..] {
+                b"unsigned_char" | b"char" => 1,
+                b"unsigned_short" | b"short" => 2,
+                b"unsigned_int" | b"int" | b"float" => 4,
+                b"unsigned_long" | b"long" | b"double" | b"vtktypeint64" | b"vtktypeuint64" => 8,
+                _ => {
+                    // bit, string, vtkIdType: not skipped
+                    *unskippable = Some(String::from_utf8_lossy(ty).into_owned());
+                    return None;
+                }
+            };
+            pos = pos.checked_add(values.checked_mul(size)?)?;
+            if bytes.get(pos) != Some(&b'\n') {
+                return None;
+            }
+            pos += 1;
+        } else {
+            for _ in 0..values {
+                while bytes.get(pos)?.is_ascii_whitespace() {
+                    pos += 1;
+                }
+                while bytes.get(pos).is_some_and(|b| !b.is_ascii_whitespace()) {
+                    pos += 1;
+                }
+            }
+            pos = next_line(bytes, pos)?.1;
+        }
+        let after = skip_blank_lines(bytes, pos);
+        if next_line(bytes, after)?.0.trim_ascii() == b"METADATA" {
+            pos = after;
+            loop {
+                let (line, next) = next_line(bytes, pos)?;
+                pos = next;
+                if line.trim_ascii().is_empty() {
+                    break;
+                }
+            }
+        }
+    }
+    let end = skip_blank_lines(bytes, pos);
+    let mut out = Vec::with_capacity(bytes.len() - (end - start));
+    out.extend_from_slice(&bytes[..start]);
+    out.extend_from_slice(&bytes[end..]);
+    Some(out)
+}
+
+/// The line starting at `pos` (without its `\n`) and where the next begins.
+fn next_line(bytes: &[u8], pos: usize) -> Option<(&[u8], usize)> {
+    let rest = bytes.get(pos..)?;
+    if rest.is_empty() {
+        return None;
+    }
+    Some(match rest.iter().position(|&b| b == b'\n') {
+        Some(n) => (&rest[..n], pos + n + 1),
+        None => (rest, bytes.len()),
+    })
+}
+
+fn skip_blank_lines(bytes: &[u8], mut pos: usize) -> usize {
+    while let Some((line, next)) = next_line(bytes, pos) {
+        if !line.trim_ascii().is_empty() {
+            break;
+        }
+        pos = next;
+    }
+    pos
+}
+
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
     hay.windows(needle.len()).position(|w| w == needle)
 }
@@ -838,5 +981,38 @@ mod tests {
         let data = converted.as_deref().unwrap_or(bytes);
         let err = super::check_compressed_sizes(data).unwrap_err();
         assert!(err.contains("claims"), "{err}");
+    }
+
+    /// The field-data skip on VTK-written files, ASCII and binary: it
+    /// removes exactly the FIELD block, and on every cut of them it neither
+    /// panics nor turns a file cut before POINTS into a mesh.
+    #[test]
+    fn field_data_is_skipped_exactly_and_cuts_still_fail() {
+        for (file, binary) in [
+            (
+                &include_bytes!("../../../fuzz/corpus/vtk/seed-field-data-ascii.vtk")[..],
+                false,
+            ),
+            (
+                &include_bytes!("../../../fuzz/corpus/vtk/seed-field-data-binary.vtk")[..],
+                true,
+            ),
+        ] {
+            let stripped = super::strip_legacy_field_data(file).unwrap().unwrap();
+            let field = super::find(file, b"FIELD").unwrap();
+            let points = super::find(file, b"POINTS").unwrap();
+            assert_eq!(&stripped[..field], &file[..field]);
+            assert_eq!(&stripped[field..], &file[points..], "binary: {binary}");
+            for n in 0..file.len() {
+                let cut = &file[..n];
+                let _ = super::strip_legacy_field_data(cut);
+                if n < points {
+                    assert!(
+                        super::from_bytes(cut, true, "density").is_err(),
+                        "cut at {n}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -75,16 +75,16 @@ fn vtk_files_that_are_not_point_data_tetrahedra_are_refused_with_what_they_hold(
         "parallel.pvtu",
         "parallel (.pvtu) files are not supported",
     );
-    // A known gap, not a crash: vtkio 0.7's legacy parser expects POINTS
-    // right after the DATASET line, so data-set field data there (VTK
-    // writes it when a grid has any; ParaView for a time value) is refused.
+    // "density" only as the data set's field data, not point data.
     for enc in ["ascii", "binary"] {
-        refused(
-            "vtk",
-            &format!("field-{enc}.vtk"),
-            "not a readable VTK file",
-        );
+        refused("vtk", &format!("field-{enc}.vtk"), "no point data");
     }
+    // Binary string arrays in the data set's field data cannot be skipped.
+    refused(
+        "vtk",
+        "field-data-strings-binary.vtk",
+        "field data (before POINTS) has a binary string array",
+    );
 }
 
 #[test]
@@ -98,6 +98,15 @@ fn every_layout_vtk_writes_loads_the_same_mesh() {
         .chain(&["v42-ascii", "v42-binary"])
         .map(|l| ("vtk", format!("two-arrays-{l}.vtk")))
         .collect();
+    // Field data of the data set itself (a time value, an array with
+    // METADATA), which vtkio cannot parse where VTK writes it: skipped.
+    for name in [
+        "field-data-ascii",
+        "field-data-binary",
+        "field-data-strings-ascii",
+    ] {
+        names.push(("vtk", format!("{name}.vtk")));
+    }
     for layout in [
         "binary",
         "zlib",
