@@ -17,7 +17,15 @@ arrays and of parallel (.pvtu) files. The EXR seeds here are 32x32 and
 64x64 Ψ tables from `psi-bake bake`: smooth enough that every compression
 really compresses them, and small enough for libFuzzer's default length
 limit. They come scanline and tiled (one level, mipmaps, ripmaps), HALF and
-FLOAT, with a UINT-channel variant and a deep one.
+FLOAT, with header variants (line orders, a moved data window, a long
+attribute name, two parts), a UINT-channel variant and a deep one. The VTK
+seeds are a five-tetrahedron cube in every layout VTK's writers offer
+(header and id types, byte order, compressors, appended data, legacy 4.2
+and 5.1), beside the data sets psi-render refuses, a two-piece file and
+legacy files with the data set's own field data.
+
+The output is the same bytes on every run; fuzz/corpus/<target>/seed-* are
+these files (the EXR ones in both `exr` and `table_bytes`).
 """
 import copy
 import os
@@ -243,7 +251,7 @@ def legacy(path, data, binary):
     w.SetInputData(data)
     if binary:
         w.SetFileTypeToBinary()
-    w.Write()
+    assert w.Write() == 1, w.GetFileName()
 
 
 XML_WRITERS = {
@@ -263,7 +271,7 @@ def xml(path, writer_class, data, mode):
     else:
         w.SetDataModeToBinary()
         w.SetCompressorTypeToZLib() if mode == "zlib" else w.SetCompressorTypeToNone()
-    w.Write()
+    assert w.Write() == 1, w.GetFileName()
 
 
 def vtk_seeds(out):
@@ -314,7 +322,7 @@ def vtk_seeds(out):
         w.SetInputData(ok)
         w.SetDataModeToBinary()
         configure(w)
-        w.Write()
+        assert w.Write() == 1, w.GetFileName()
         written.append(path)
     # Two pieces: VTK writes a static grid whole into every piece, so the
     # second piece is made by hand from the ASCII file, the cube moved by
@@ -324,7 +332,7 @@ def vtk_seeds(out):
     w.SetFileName(path)
     w.SetInputData(ok)
     w.SetDataModeToAscii()
-    w.Write()
+    assert w.Write() == 1, w.GetFileName()
     tree = ElementTree.parse(path)
     grid = tree.getroot().find("UnstructuredGrid")
     second = copy.deepcopy(grid.find("Piece"))
@@ -347,7 +355,7 @@ def vtk_seeds(out):
         w.SetFileVersion(42)
         if binary:
             w.SetFileTypeToBinary()
-        w.Write()
+        assert w.Write() == 1, w.GetFileName()
         written.append(path)
     # A parallel file and its piece: the reader refuses the .pvtu's reference.
     with tempfile.TemporaryDirectory() as tmp:
@@ -356,7 +364,7 @@ def vtk_seeds(out):
         w.SetInputData(ok)
         w.SetNumberOfPieces(1)
         w.SetDataModeToAscii()
-        w.Write()
+        assert w.Write() == 1, w.GetFileName()
         with open(os.path.join(tmp, "parallel.pvtu"), "rb") as src:
             data = src.read()
         path = os.path.join(xml_dir, "parallel.pvtu")
