@@ -681,8 +681,8 @@ pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
         }
         let (nb, nu, np) = (num(&decoded, 0), num(&decoded, 1), num(&decoded, 2));
         if nb == 0 && nu != 0 {
-            // VTK writes an empty array so (0 blocks of the writer's block
-            // size); vtkio's nu·(nb − 1) wraps to nearly 2⁶⁴ on it and aborts.
+            // How VTK writes an empty array: 0 blocks of its block size.
+            // vtkio's nu·(nb − 1) wraps to nearly 2⁶⁴ on it and aborts.
             return Err(format!(
                 "an empty compressed data array (0 blocks of {nu} bytes), which the \
                  VTK XML reader used here (vtkio 0.7) cannot read; write the file \

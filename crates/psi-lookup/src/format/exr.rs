@@ -127,11 +127,11 @@ fn exr_error(e: exr::error::Error) -> TableError {
 
 /// Run the `exr` crate's reader with its panics turned into an error, as
 /// psi-render contains vtkio's: a decoder bug on a malformed file must not
-/// take the renderer down. The one fuzzing found (a capacity overflow in
-/// the DWA decoder) is now refused from the header, and the fuzz targets
-/// still report any panic as a crash; this is the second line. Allocation failures abort whatever
-/// unwinds, which is why the header is checked first, and a program built
-/// with `panic = "abort"` loses this containment.
+/// take the renderer down. This is the second line: the panic fuzzing found
+/// (a capacity overflow in the DWA decoder) is refused from the header, and
+/// the fuzz targets still report any panic as a crash. Failed allocations
+/// abort whatever unwinds, which is why the header is checked first; a
+/// program built with `panic = "abort"` loses this containment.
 fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
         .map_err(|_| TableError::Exr("the decoder failed on malformed data".into()))
