@@ -194,7 +194,11 @@ pub fn check_table(table: &PsiTable) {
         table.psi_batch_with(kernel, &a, &b, &mut out);
         for k in 0..a.len() {
             assert!(
-                same(out[k], scalar[k], KERNEL_TOLERANCE),
+                same(
+                    out[k],
+                    scalar[k],
+                    KERNEL_TOLERANCE + lookup_slack(table, a[k], b[k])
+                ),
                 "{kernel}: Ψ({}, {}) = {} but scalar {}",
                 a[k],
                 b[k],
@@ -216,6 +220,47 @@ pub fn check_table(table: &PsiTable) {
         color_front: [vec![0.0; n * n], vec![0.25; n * n], ones.clone()],
     };
     compare_kernels(table, &segments);
+}
+
+/// How far apart two kernels' Ψ may be at (a, b) on this table beyond
+/// `KERNEL_TOLERANCE`: each computes the cell coordinate t = γ·(n − 1)
+/// from its own rounding of r = z^(−P) (the scalar path by `sqrt` and a
+/// division, AVX-512 by `vrsqrt14ps` and a Newton step), and 1 − r cancels
+/// at small γ, so the two t differ by up to about (n − 1)·2⁻²² (5.9e-6 at
+/// n = 64 was seen). That moves Ψ by |Δt| times the change of the entries
+/// across a cell, tiny on a Ψ table (the kernel tests hold 1e-6 on those)
+/// but up to 1 on arbitrary entries in [0, 1]. Bounded here by (n − 1)·2⁻²⁰
+/// times the largest change between neighbouring entries around the cell
+/// (and the cells beside it, where a t near a node may land instead).
+pub fn lookup_slack(table: &PsiTable, a: f32, b: f32) -> f32 {
+    if a.is_nan() || b.is_nan() {
+        return 0.0;
+    }
+    let (w, h) = (table.width(), table.height());
+    let cell = |mapping: &psi_lookup::AxisMapping, x: f32, n: usize| {
+        let t = mapping.gamma_f32(x.max(0.0)) * (n - 1) as f32;
+        (t.max(0.0) as usize).min(n - 2)
+    };
+    let meta = table.meta();
+    let (i, j) = (
+        cell(&meta.mapping_back, a, w),
+        cell(&meta.mapping_front, b, h),
+    );
+    let v = table.values();
+    let (mut jump_x, mut jump_y) = (0.0f32, 0.0f32);
+    for r in j.saturating_sub(1)..(j + 3).min(h) {
+        for c in i.saturating_sub(1)..(i + 3).min(w) {
+            let here = v[r * w + c];
+            if c + 1 < w {
+                jump_x = jump_x.max((v[r * w + c + 1] - here).abs());
+            }
+            if r + 1 < h {
+                jump_y = jump_y.max((v[(r + 1) * w + c] - here).abs());
+            }
+        }
+    }
+    let ulps = 2f32.powi(-20);
+    ulps * ((w - 1) as f32 * jump_x + (h - 1) as f32 * jump_y)
 }
 
 /// Equal, both NaN, or within `tol` (absolute).
@@ -312,9 +357,12 @@ pub fn compare_kernels(table: &PsiTable, s: &Batch) {
                 .collect();
             let moderate = colors.iter().all(|v| v.abs() <= 1e30);
             if moderate {
-                let scale = 1.0 + colors.iter().map(|v| v.abs()).sum::<f32>();
+                let sum: f32 = colors.iter().map(|v| v.abs()).sum();
+                let (a, b) =
+                    psi_lookup::segment::optical_depths(s.length[k], s.tau_back[k], s.tau_front[k]);
+                let tol = 1e-5 * (1.0 + sum) + lookup_slack(table, a, b) * sum;
                 for (got, want) in c.iter().zip(r.color) {
-                    assert!(same(got[k], want, 1e-5 * scale), "{}", lane());
+                    assert!(same(got[k], want, tol), "{}", lane());
                 }
             } else {
                 // Huge or non-finite colors: whether ∞·w is ∞ or NaN (w = 0)

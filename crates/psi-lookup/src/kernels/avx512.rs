@@ -26,7 +26,13 @@ const LANES: usize = 16;
 ///   y⁻⁴ = z gives r = y(5 − z·y⁴)/4 (error 2.5ε², < 2⁻²⁵), so
 ///   t = (n − 1) − y·((n − 1)(1.25 − ¼·z·y⁴)).
 ///
-/// Either way t is within about one ulp of the scalar path's. For P = 1
+/// Either way r is within a few ulps of the scalar path's r (`sqrt`s and a
+/// division), so t is within about (n − 1)·2⁻²² of its t: 1 − r cancels at
+/// small γ, in both paths alike (5.9e-6 apart at t = 1.8 on a 64-node axis
+/// was seen; neither is the closer to exact). On a Ψ table that moves Ψ by
+/// far less than the 1e-6 the kernel tests hold; on arbitrary entries by
+/// that times the change across a cell (`lookup_slack` in
+/// fuzz/src/checks.rs, docs/reliability.md, session 5). For P = 1
 /// (Moreland's axis) r = 1/z and t = (1 − r)(n − 1) in the scalar path's
 /// order: near γ = 1 a cell of that table spans 0.06 in Ψ, and one ulp of t
 /// there (3e-5 at n = 512) would show.
