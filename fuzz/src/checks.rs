@@ -226,8 +226,9 @@ pub fn check_table(table: &PsiTable) {
 /// `KERNEL_TOLERANCE`: each computes the cell coordinate t = γ·(n − 1)
 /// from its own rounding of r = z^(−P) (the scalar path by `sqrt` and a
 /// division, AVX-512 by `vrsqrt14ps` and a Newton step), and 1 − r cancels
-/// at small γ, so the two t differ by up to about (n − 1)·2⁻²² (5.9e-6 at
-/// n = 64 was seen). That moves Ψ by |Δt| times the change of the entries
+/// at small γ, so the two t differ by up to about (n − 1)·2⁻²² (measured:
+/// 3.5·(n − 1)·2⁻²⁴; the kernels doc in avx512.rs). That moves Ψ by |Δt|
+/// times the change of the entries
 /// across a cell, tiny on a Ψ table (the kernel tests hold 1e-6 on those)
 /// but up to 1 on arbitrary entries in [0, 1]. Bounded here by (n − 1)·2⁻²⁰
 /// times the largest change between neighbouring entries around the cell

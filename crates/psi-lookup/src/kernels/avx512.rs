@@ -28,8 +28,10 @@ const LANES: usize = 16;
 ///
 /// Either way r is within a few ulps of the scalar path's r (`sqrt`s and a
 /// division), so t is within about (n − 1)·2⁻²² of its t: 1 − r cancels at
-/// small γ, in both paths alike (5.9e-6 apart at t = 1.8 on a 64-node axis
-/// was seen; neither is the closer to exact). On a Ψ table that moves Ψ by
+/// small γ, in both paths alike. Measured over 10⁶ depths from 1e-5 to 1e3
+/// (P = ¼ and ½, n = 64 and 512): at most 3.5·(n − 1)·2⁻²⁴ apart, and from
+/// the exact t 1.8–2.4·(n − 1)·2⁻²⁴ here against 2.4–2.5 for the scalar
+/// path. On a Ψ table that moves Ψ by
 /// far less than the 1e-6 the kernel tests hold; on arbitrary entries by
 /// that times the change across a cell (`lookup_slack` in
 /// fuzz/src/checks.rs, docs/reliability.md, session 5). For P = 1
