@@ -7,7 +7,9 @@
 # reader code. Needs a nightly toolchain with llvm-tools
 # (`rustup component add llvm-tools --toolchain nightly`): stable has no
 # llvm-cov that reads its profiles. Output: fuzz/coverage/report.txt,
-# fuzz/coverage/all.lcov. See docs/reliability.md, "Source coverage".
+# fuzz/coverage/all.lcov. CORPUS_ROOT=DIR replays DIR/<t>/ instead of
+# corpus/<t>/ (an earlier corpus, to compare with coverage_report.py
+# --since). See docs/reliability.md, "Source coverage".
 set -eu
 cd "$(dirname "$0")"
 TARGETS=("$@")
@@ -17,7 +19,7 @@ TOOLS="$(rustc +nightly --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bi
 OBJECTS=()
 PROFILES=()
 for t in "${TARGETS[@]}"; do
-  dirs=("corpus/$t")
+  dirs=("${CORPUS_ROOT:-corpus}/$t")
   [ -d "regressions/$t" ] && dirs+=("regressions/$t")
   nice -n 5 cargo +nightly fuzz coverage "$t" "${dirs[@]}" --target-dir "$TARGET_DIR" >/dev/null 2>&1
   OBJECTS+=(-object "$TARGET_DIR/x86_64-unknown-linux-gnu/release/$t")
