@@ -19,13 +19,17 @@ use psi_render::mesh::{self, TetMesh};
 use psi_render::tf::TransferFunction;
 use psi_render::traverse::Scene;
 
-/// Once per process: panics raised inside the third-party VTK parser
-/// (vtkio, and quick-xml, the XML parser it drives), which psi-render's mesh
-/// reader contains with `catch_unwind` as a release build does, are
-/// silenced; every other panic goes to the hook that
-/// was installed before (libFuzzer's, which aborts, even if the panic would
-/// be caught; or the test harness's). Set `PSI_FUZZ_STRICT=1` to treat the
-/// contained vtkio panics as crashes too.
+/// Once per process: panics raised inside the third-party parsers that our
+/// readers contain with `catch_unwind` are silenced: vtkio and quick-xml
+/// (the XML parser it drives) under psi-render's mesh reader, and the `exr`
+/// crate under psi-lookup's EXR reader (since session 5; fuzzing found a
+/// `debug_assert` of its level filter failing on a forged tile header,
+/// regression `table_bytes/exr-level-debug-assert-8937069c.exr`). Every
+/// other panic, including one in a crate those call (zune-inflate, say) or a
+/// capacity overflow, goes to the hook that was installed before
+/// (libFuzzer's, which aborts, even if the panic would be caught; or the
+/// test harness's). Set `PSI_FUZZ_STRICT=1` to treat the contained panics
+/// as crashes too.
 pub fn init() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
@@ -37,11 +41,11 @@ pub fn init() {
             // quick-xml is reached only through vtkio's XML reader (session
             // 2 found an assertion in its deserializer, 21:22, contained by
             // psi-render: regression vtu/quick-xml-assert-8f75ac49).
-            let in_vtkio = info.location().is_some_and(|l| {
+            let contained = info.location().is_some_and(|l| {
                 let f = l.file();
-                f.contains("vtkio") || f.contains("quick-xml")
+                f.contains("/vtkio-") || f.contains("/quick-xml-") || f.contains("/exr-")
             });
-            if !in_vtkio {
+            if !contained {
                 previous(info);
             }
         }));

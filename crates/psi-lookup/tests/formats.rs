@@ -1037,6 +1037,41 @@ mod exr_format {
         assert_eq!(psi_exr::encode(&t), b);
     }
 
+    /// Found by fuzzing (target `table_bytes`): a tiled file whose chunk
+    /// names another level than the one read fails a `debug_assert` in the
+    /// `exr` crate's sample reader. The reader's `catch_unwind` makes it an
+    /// error; the forged DWA files (the crate allocated their stated sizes)
+    /// are refused from the header.
+    #[test]
+    fn exr_decoder_faults_are_errors() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions");
+        let level =
+            std::fs::read(dir.join("table_bytes/exr-level-debug-assert-8937069c.exr")).unwrap();
+        match decode(&level) {
+            Err(TableError::Exr(m)) if cfg!(debug_assertions) => {
+                assert!(m.contains("malformed"), "{m}")
+            }
+            Err(_) => {}
+            Ok(t) => panic!("decoded a {}×{} table", t.width(), t.height()),
+        }
+        for name in [
+            "table_bytes/dwa-ac-size-alloc-4e053137.exr",
+            "exr/dwa-ac-size-capacity-overflow-838b9634",
+        ] {
+            let bytes = std::fs::read(dir.join(name)).unwrap();
+            assert!(
+                matches!(
+                    err(&bytes),
+                    TableError::BadHeader {
+                        field: "compression",
+                        ..
+                    }
+                ),
+                "{name}"
+            );
+        }
+    }
+
     /// Tables that OpenEXR 3.5.3 itself wrote (fuzz/make_seeds.py: a 32×32
     /// table, scanline and tiled, HALF and FLOAT, in every compression):
     /// the lossless ones load with the same entries, the lossy ones are
