@@ -134,7 +134,10 @@ impl SegBuf {
         let mut ta = t0;
         let mut va = v0;
         let mut cross = |k: usize, this: &mut SegBuf| {
-            let tk = (t0 + (tf.x[k] - s0) * inv).clamp(ta, t1);
+            // max/min, not clamp: with t0 and t1 near ±f32::MAX, inv is ∞
+            // and tk may be ∞·0 = NaN, which max drops (clamp panicked;
+            // found by fuzzing, regression vtk/huge-point-clamp-nan-e02b3cc5.vtk).
+            let tk = (t0 + (tf.x[k] - s0) * inv).max(ta).min(t1);
             let vk = tf.v[k];
             this.push(tk - ta, vk, va);
             ta = tk;
@@ -338,4 +341,41 @@ fn render_tile(
         }
     }
     Ok((rays.iter().map(|r| r.color).collect(), stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SegBuf;
+    use crate::tf::{ControlPoint, TransferFunction};
+
+    /// Found by fuzzing (target `vtk`, a point near f32::MAX): a cell
+    /// segment from t0 = −3e38 to t1 = 3.2e38 crossing a control point made
+    /// inv = (t1 − t0)/(s1 − s0) infinite and the crossing ∞·0 = NaN, and
+    /// `clamp` with a NaN bound panicked. The pieces are now in order, of
+    /// non-negative length, and none NaN.
+    #[test]
+    fn segments_spanning_most_of_f32_split_without_panicking() {
+        let point = |scalar, attenuation| ControlPoint {
+            scalar,
+            color: [1.0, 0.5, 0.25],
+            attenuation,
+        };
+        let tf =
+            TransferFunction::new(vec![point(0.0, 1.0), point(1.0, 2.0), point(2.0, 0.5)]).unwrap();
+        for (t0, t1, s0, s1) in [
+            (-3e38, 3.2e38, 1.0, 0.0),
+            (-3e38, 3.2e38, 0.5, 1.5),
+            (-3e38, 3.2e38, -0.5, 2.5),
+            (0.0, f32::MAX, 1.0, 2.0),
+            (1.0, 2.0, 0.0, 2.0),
+        ] {
+            let mut seg = SegBuf::default();
+            seg.push_split(&tf, t0, t1, s0, s1);
+            assert!(seg.n() >= 1, "{t0} {t1} {s0} {s1}");
+            for k in 0..seg.n() {
+                let s = seg.arrays.segment(k).unwrap();
+                assert!(s.length > 0.0, "{t0} {t1} {s0} {s1}: piece {k} is {s:?}");
+            }
+        }
+    }
 }
