@@ -21,8 +21,9 @@ FLOAT, with header variants (line orders, a moved data window, a long
 attribute name, two parts), a UINT-channel variant and a deep one. The VTK
 seeds are a five-tetrahedron cube in every layout VTK's writers offer
 (header and id types, byte order, compressors, appended data, legacy 4.2
-and 5.1), beside the data sets psi-render refuses, a two-piece file and
-legacy files with the data set's own field data.
+and 5.1), beside the data sets psi-render refuses, the cube near f32's
+limits, a two-piece file and legacy files with the data set's own field
+data.
 
 The output is the same bytes on every run; fuzz/corpus/<target>/seed-* are
 these files (the EXR ones in both `exr` and `table_bytes`).
@@ -230,6 +231,30 @@ def with_field_data(strings=False):
     return grid
 
 
+def extreme_grids():
+    """The cube at the ends of f32: near f32::MAX and near the subnormals in
+    size, and with scalars of ±3e38 (fuzzing found a panic with one point
+    near f32::MAX)."""
+    out = {}
+    for name, scale, lo, hi in (
+        ("huge", 1e38, 0.1, 0.8),
+        ("tiny", 1e-37, 0.1, 0.8),
+        ("huge-scalars", 1.0, -3e38, 3e38),
+    ):
+        grid = tet_grid()
+        pts = vtk.vtkPoints()
+        for k in range(8):
+            pts.InsertNextPoint(*[c * scale for c in grid.GetPoint(k)])
+        grid.SetPoints(pts)
+        a = vtk.vtkFloatArray()
+        a.SetName("density")
+        for i in range(8):
+            a.InsertNextValue(lo + (hi - lo) * i / 7)
+        grid.GetPointData().AddArray(a)
+        out[name] = grid
+    return out
+
+
 def grid_variants():
     """Unstructured grids that psi-render refuses for their data, not their syntax."""
     cell_scalar = tet_grid()
@@ -281,6 +306,7 @@ def vtk_seeds(out):
     written = []
     sets = dict(other_data_sets())
     sets.update(grid_variants())
+    sets.update(extreme_grids())
     for strings in (False, True):
         for binary in (False, True):
             name = f"field-data{'-strings' if strings else ''}-{'binary' if binary else 'ascii'}.vtk"

@@ -167,10 +167,25 @@ pub fn parse_size(s: &str) -> Result<(usize, usize), Error> {
 
 fn default_tf(range: (f64, f64), diag: f64) -> Result<TransferFunction, Error> {
     let (lo, mut hi) = range;
+    // A transfer function takes values up to 1e30 (tf.rs); meshes at the
+    // ends of f32 (seeds of fuzz/make_seeds.py) need one of their own.
+    if lo.abs() > 1e30 || hi.abs() > 1e30 {
+        return Err(Error::Usage(format!(
+            "the mesh's scalars run from {lo:e} to {hi:e}, beyond the ±1e30 a transfer \
+             function takes, so there is no default one: pass --tf (scalars beyond its \
+             points take the end values)"
+        )));
+    }
     if hi <= lo {
         hi = lo + 1.0;
     }
     let tau = 8.0 / diag.max(1e-30);
+    if 2.0 * tau > 1e30 {
+        return Err(Error::Usage(format!(
+            "the mesh is {diag:e} across, too small for the default transfer function \
+             (its attenuation, 16 over that, would exceed 1e30): pass --tf, or scale the mesh"
+        )));
+    }
     let at = |f: f64| lo + (hi - lo) * f;
     TransferFunction::new(vec![
         ControlPoint {

@@ -492,3 +492,83 @@ fn bad_transfer_functions_and_arguments_are_refused_cleanly() {
         assert!(!d.path("x.vtu").exists());
     }
 }
+
+/// Meshes at the ends of f32 (fuzz seeds from fuzz/make_seeds.py) render
+/// with a transfer function of their own; without one, the reason there is
+/// no default is said in one line.
+#[test]
+fn meshes_at_the_ends_of_f32_need_their_own_transfer_function() {
+    let d = Dir::new();
+    let seed = |name: &str| {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fuzz/corpus/vtk")
+            .join(name)
+    };
+    for (mesh, tf, needle) in [
+        (
+            "seed-huge-scalars-binary.vtk",
+            r#"{"points": [{"scalar": -1e30, "color": [0, 0, 1], "attenuation": 0},
+                           {"scalar": 1e30, "color": [1, 0.5, 0], "attenuation": 2}]}"#,
+            "no default one: pass --tf",
+        ),
+        (
+            "seed-tiny-binary.vtk",
+            r#"{"points": [{"scalar": 0, "color": [0, 0, 1], "attenuation": 0},
+                           {"scalar": 1, "color": [1, 0.5, 0], "attenuation": 1e30}]}"#,
+            "too small for the default transfer function",
+        ),
+    ] {
+        let out = d.path(&format!("{mesh}.png"));
+        let o = bin()
+            .args([
+                "render",
+                seed(mesh).to_str().unwrap(),
+                "--scalar",
+                "density",
+            ])
+            .args(["--size", "8x8", "-o", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && stderr.contains(needle),
+            "{mesh}: {stderr}"
+        );
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(!out.exists());
+        let tf_path = d.path(&format!("{mesh}.json"));
+        std::fs::write(&tf_path, tf).unwrap();
+        let o = bin()
+            .args([
+                "render",
+                seed(mesh).to_str().unwrap(),
+                "--scalar",
+                "density",
+            ])
+            .args(["--tf", tf_path.to_str().unwrap(), "--size", "8x8"])
+            .args(["-o", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{mesh}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.exists());
+    }
+    // And the cube near f32::MAX in size renders with the default.
+    let out = d.path("huge.png");
+    let o = bin()
+        .args(["render", seed("seed-huge-binary.vtk").to_str().unwrap()])
+        .args([
+            "--scalar",
+            "density",
+            "--size",
+            "8x8",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
