@@ -1037,11 +1037,11 @@ mod exr_format {
         assert_eq!(psi_exr::encode(&t), b);
     }
 
-    /// Found by fuzzing (target `table_bytes`): a tiled file whose chunk
-    /// names another level than the one read fails a `debug_assert` in the
-    /// `exr` crate's sample reader. The reader's `catch_unwind` makes it an
-    /// error; the forged DWA files (the crate allocated their stated sizes)
-    /// are refused from the header.
+    /// Found by fuzzing (targets `table_bytes`, `exr`): a tiled file whose
+    /// chunk names another level than the one read fails a `debug_assert`
+    /// in the `exr` crate's sample reader, which the reader's
+    /// `catch_unwind` makes an error; forged tile sizes and DWA section
+    /// sizes, which the crate would allocate, are refused from the header.
     #[test]
     fn exr_decoder_faults_are_errors() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions");
@@ -1054,6 +1054,14 @@ mod exr_format {
             Err(_) => {}
             Ok(t) => panic!("decoded a {}×{} table", t.width(), t.height()),
         }
+        // Tiles of 16 × 268,435,472 samples in a 1.8 kB file: the crate would reserve
+        // 1.6 GB for a chunk. Refused from the header.
+        let tiles = std::fs::read(dir.join("exr/oom-tile-size-df00041a")).unwrap();
+        assert!(
+            matches!(err(&tiles), TableError::BadHeader { field: "tiles", .. }),
+            "{:?}",
+            err(&tiles)
+        );
         for name in [
             "table_bytes/dwa-ac-size-alloc-4e053137.exr",
             "exr/dwa-ac-size-capacity-overflow-838b9634",

@@ -155,6 +155,20 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     }
     let size = header.layer_size;
     let (width, height) = check_dimensions(size.0 as u64, size.1 as u64)?;
+    // The `exr` crate reserves a whole tile for every chunk it reads, sized
+    // from the tile description whatever the file holds (found by fuzzing: a
+    // 1.8 kB file's 16 × 268,435,472 tiles asked for 1.6 GB, regression
+    // exr/oom-tile-size-df00041a). A tile may be no larger than a table.
+    if let exr::meta::BlockDescription::Tiles(tiles) = &header.blocks {
+        let (tw, th) = (tiles.tile_size.0 as u64, tiles.tile_size.1 as u64);
+        let (side, entries) = (crate::MAX_SIDE as u64, crate::MAX_ENTRIES as u64);
+        if tw > side || th > side || tw * th > entries {
+            return Err(TableError::header(
+                "tiles",
+                format!("{tw}×{th} tiles (at most {side} a side and {entries} samples)"),
+            ));
+        }
+    }
     if header.channels.list.len() != 1 {
         return Err(TableError::header(
             "channels",
