@@ -519,16 +519,20 @@ fn meshes_at_the_ends_of_f32_need_their_own_transfer_function() {
         ),
     ] {
         let out = d.path(&format!("{mesh}.png"));
-        let o = bin()
-            .args([
-                "render",
-                seed(mesh).to_str().unwrap(),
-                "--scalar",
-                "density",
-            ])
-            .args(["--size", "8x8", "-o", out.to_str().unwrap()])
-            .output()
-            .unwrap();
+        let render = |extra: &[&str]| {
+            bin()
+                .args([
+                    "render",
+                    seed(mesh).to_str().unwrap(),
+                    "--scalar",
+                    "density",
+                ])
+                .args(["--size", "8x8", "-o", out.to_str().unwrap()])
+                .args(extra)
+                .output()
+                .unwrap()
+        };
+        let o = render(&[]);
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(
             !o.status.success() && stderr.contains(needle),
@@ -538,17 +542,7 @@ fn meshes_at_the_ends_of_f32_need_their_own_transfer_function() {
         assert!(!out.exists());
         let tf_path = d.path(&format!("{mesh}.json"));
         std::fs::write(&tf_path, tf).unwrap();
-        let o = bin()
-            .args([
-                "render",
-                seed(mesh).to_str().unwrap(),
-                "--scalar",
-                "density",
-            ])
-            .args(["--tf", tf_path.to_str().unwrap(), "--size", "8x8"])
-            .args(["-o", out.to_str().unwrap()])
-            .output()
-            .unwrap();
+        let o = render(&["--tf", tf_path.to_str().unwrap()]);
         assert!(
             o.status.success(),
             "{mesh}: {}",
