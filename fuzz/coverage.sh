@@ -7,9 +7,10 @@
 # reader code. Needs a nightly toolchain with llvm-tools
 # (`rustup component add llvm-tools --toolchain nightly`): stable has no
 # llvm-cov that reads its profiles. Output: fuzz/coverage/report.txt,
-# fuzz/coverage/all.lcov. CORPUS_ROOT=DIR replays DIR/<t>/ instead of
-# corpus/<t>/ (an earlier corpus, to compare with coverage_report.py
-# --since). See docs/reliability.md, "Source coverage".
+# fuzz/coverage/all.lcov. CORPUS_ROOT=DIR and REGRESSIONS_ROOT=DIR replay
+# DIR/<t>/ instead of corpus/<t>/ and regressions/<t>/ (earlier ones, to
+# compare with coverage_report.py --since). See docs/reliability.md,
+# "Session 5".
 set -eu
 cd "$(dirname "$0")"
 TARGETS=("$@")
@@ -20,7 +21,8 @@ OBJECTS=()
 PROFILES=()
 for t in "${TARGETS[@]}"; do
   dirs=("${CORPUS_ROOT:-corpus}/$t")
-  [ -d "regressions/$t" ] && dirs+=("regressions/$t")
+  regressions="${REGRESSIONS_ROOT:-regressions}/$t"
+  [ -d "$regressions" ] && dirs+=("$regressions")
   nice -n 5 cargo +nightly fuzz coverage "$t" "${dirs[@]}" --target-dir "$TARGET_DIR" >/dev/null 2>&1
   OBJECTS+=(-object "$TARGET_DIR/x86_64-unknown-linux-gnu/release/$t")
   PROFILES+=("coverage/$t/coverage.profdata")
