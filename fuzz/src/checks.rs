@@ -58,6 +58,19 @@ pub fn init() {
 /// broke it by 1.7e-6 at Ψ(1e4, 0); these checks found it, 12195bd fixed it.)
 pub const KERNEL_TOLERANCE: f32 = 1e-6;
 
+/// Every fuzz target by name, for the harnesses that take the target as an
+/// argument (`fuzz/afl`) and the stable replay test.
+pub const TARGETS: [(&str, fn(&[u8])); 8] = [
+    ("table_bytes", table_bytes),
+    ("psit_header", psit_header),
+    ("psit_fixed", psit_fixed),
+    ("exr", exr),
+    ("vtu", vtu),
+    ("vtk", vtk),
+    ("tf", tf),
+    ("kernels", kernels),
+];
+
 /// Special f32 values every loaded table is probed with.
 const PROBES: [f32; 16] = [
     0.0,

@@ -11,19 +11,6 @@ mod checks;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-type Check = fn(&[u8]);
-
-const TARGETS: [(&str, Check); 8] = [
-    ("table_bytes", checks::table_bytes),
-    ("psit_header", checks::psit_header),
-    ("psit_fixed", checks::psit_fixed),
-    ("exr", checks::exr),
-    ("vtu", checks::vtu),
-    ("vtk", checks::vtk),
-    ("tf", checks::tf),
-    ("kernels", checks::kernels),
-];
-
 fn fuzz_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz")
 }
@@ -42,7 +29,7 @@ fn files(dir: &Path) -> Vec<PathBuf> {
 
 /// Run one check on every file of `dir`; every input must finish (no panic)
 /// within `limit` (a hang found by fuzzing stays fixed).
-fn replay(target: &str, check: Check, dir: &Path, limit: Duration) -> usize {
+fn replay(target: &str, check: fn(&[u8]), dir: &Path, limit: Duration) -> usize {
     let all = files(dir);
     for path in &all {
         // A running fuzzer may replace files of its corpus while this runs.
@@ -75,7 +62,7 @@ fn every_corpus_and_regression_input_passes_its_check() {
     // Debug builds are ~20× slower than the fuzzers' release builds.
     let limit = Duration::from_secs(if cfg!(debug_assertions) { 30 } else { 5 });
     let mut total = 0;
-    for (target, check) in TARGETS {
+    for (target, check) in checks::TARGETS {
         let corpus = replay(
             target,
             check,

@@ -1,0 +1,24 @@
+#!/bin/bash
+# AFL++ (through afl.rs) over the same checks as the libFuzzer targets, one
+# target after another at the lowest priority:
+#   fuzz/afl/run.sh vtu:3000 vtk:1800 ...   (seconds per target)
+# Needs `cargo install cargo-afl` (which builds AFL++ on first use). Starts
+# from the committed corpus fuzz/corpus/<target> with the target's
+# dictionary; AFL's state goes to fuzz/afl/out/<target>/ (queue, crashes,
+# hangs, plot_data, fuzzer_stats). New queue entries reach the libFuzzer
+# corpus by `<libfuzzer-binary> -merge=1 fuzz/corpus/<t> fuzz/afl/out/<t>/default/queue`.
+# AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES: containers pipe core dumps elsewhere.
+set -u
+cd "$(dirname "$0")"
+nice -n 19 cargo afl build --release || exit 1
+export AFL_SKIP_CPUFREQ=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1 AFL_NO_UI=1
+mkdir -p out
+for spec in "$@"; do
+  t=${spec%%:*}; secs=${spec##*:}
+  dict=()
+  [ -f "../dict/$t.dict" ] && dict=(-x "../dict/$t.dict")
+  echo "start $t $(date +%s)" >> out/times.log
+  nice -n 19 cargo afl fuzz -V "$secs" -i "../corpus/$t" -o "out/$t" ${dict[@]+"${dict[@]}"} \
+    -t 10000 -m none -- target/release/psi-afl "$t" > "out/$t.log" 2>&1
+  echo "end $t $(date +%s) rc=$?" >> out/times.log
+done
