@@ -8,9 +8,19 @@
 # hangs, plot_data, fuzzer_stats). New queue entries reach the libFuzzer
 # corpus by `<libfuzzer-binary> -merge=1 fuzz/corpus/<t> fuzz/afl/out/<t>/default/queue`.
 # AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES: containers pipe core dumps elsewhere.
+# cargo afl builds with debug assertions and overflow checks, as cargo fuzz
+# -a does; PSI_AFL_WRAPPING=1 builds without them (target/wrapping/), so
+# arithmetic wraps as in the release builds users run.
 set -u
 cd "$(dirname "$0")"
-nice -n 19 cargo afl build --release || exit 1
+BIN=target/release/psi-afl
+if [ -n "${PSI_AFL_WRAPPING:-}" ]; then
+  export RUSTFLAGS="-C debug-assertions=off -C overflow-checks=off"
+  nice -n 19 cargo afl build --release --target-dir target/wrapping || exit 1
+  BIN=target/wrapping/release/psi-afl
+else
+  nice -n 19 cargo afl build --release || exit 1
+fi
 export AFL_SKIP_CPUFREQ=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1 AFL_NO_UI=1
 mkdir -p out
 for spec in "$@"; do
@@ -19,6 +29,6 @@ for spec in "$@"; do
   [ -f "../dict/$t.dict" ] && dict=(-x "../dict/$t.dict")
   echo "start $t $(date +%s)" >> out/times.log
   nice -n 19 cargo afl fuzz -V "$secs" -i "../corpus/$t" -o "out/$t" ${dict[@]+"${dict[@]}"} \
-    -t 10000 -m none -- target/release/psi-afl "$t" > "out/$t.log" 2>&1
+    -t 10000 -m none -- "$BIN" "$t" > "out/$t.log" 2>&1
   echo "end $t $(date +%s) rc=$?" >> out/times.log
 done
