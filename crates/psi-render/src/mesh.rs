@@ -192,20 +192,29 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         path: path.to_path_buf(),
         message,
     };
-    let parsed = std::panic::catch_unwind(|| -> Result<Vtk, String> {
+    let parsed = std::panic::catch_unwind(|| -> Result<(Vtk, bool), String> {
         if !legacy {
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
+            check_utf8(data)?;
             check_compressed_sizes(data)?;
-            Vtk::parse_xml(data).map_err(|e| e.to_string())
+            let vtk = Vtk::parse_xml(data).map_err(|e| e.to_string())?;
+            // vtkio 0.7 drops a point-data array it cannot decode without a
+            // word (`filter_map(.ok())`); note whether the file declares the
+            // scalar, so that its absence is reported for what it is (the
+            // file is scanned only when some piece lacks the array).
+            let declared =
+                !every_piece_has_point_array(&vtk, scalar) && declares_point_array(data, scalar);
+            Ok((vtk, declared))
         } else {
             let stripped = strip_legacy_field_data(&bytes)?;
             let data = stripped.as_deref().unwrap_or(&bytes);
-            Vtk::parse_legacy_be(data).map_err(|e| e.to_string())
+            let vtk = Vtk::parse_legacy_be(data).map_err(|e| e.to_string())?;
+            Ok((vtk, false))
         }
     });
-    let vtk = match parsed {
-        Ok(Ok(vtk)) => vtk,
+    let (vtk, declared) = match parsed {
+        Ok(Ok(parsed)) => parsed,
         Ok(Err(message)) => return Err(parse_err(message)),
         Err(_) => {
             return Err(parse_err(
@@ -214,7 +223,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         }
     };
     drop(bytes);
-    let extracted = std::panic::catch_unwind(move || extract(vtk, scalar));
+    let extracted = std::panic::catch_unwind(move || extract(vtk, scalar, declared));
     match extracted {
         Ok(Ok((points, tets, scalars))) => {
             TetMesh::new(points, tets, scalars, scalar).map_err(|e| match e {
@@ -231,7 +240,9 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
 
 type Parts = (Vec<V3>, Vec<[u32; 4]>, Vec<f64>);
 
-fn extract(vtk: Vtk, scalar: &str) -> Result<Parts, String> {
+/// The mesh of `vtk`, with point array `scalar`; `declared`: the file
+/// declares that array (so that vtkio dropped it if it is missing).
+fn extract(vtk: Vtk, scalar: &str, declared: bool) -> Result<Parts, String> {
     let pieces = match vtk.data {
         DataSet::UnstructuredGrid { pieces, .. } => pieces,
         other => {
@@ -314,7 +325,7 @@ fn extract(vtk: Vtk, scalar: &str) -> Result<Parts, String> {
             Ok(())
         })?;
         cell_base += nc;
-        let values = find_scalar(&piece.data, scalar, np)?;
+        let values = find_scalar(&piece.data, scalar, np, declared)?;
         scalars.extend(values);
     }
     Ok((points, tets, scalars))
@@ -387,7 +398,12 @@ fn for_each_cell(
     Ok(())
 }
 
-fn find_scalar(data: &vtkio::model::Attributes, name: &str, np: usize) -> Result<Vec<f64>, String> {
+fn find_scalar(
+    data: &vtkio::model::Attributes,
+    name: &str,
+    np: usize,
+    declared: bool,
+) -> Result<Vec<f64>, String> {
     let mut available = Vec::new();
     for attr in &data.point {
         match attr {
@@ -416,7 +432,12 @@ fn find_scalar(data: &vtkio::model::Attributes, name: &str, np: usize) -> Result
             "\"{name}\" is cell data; psi-render needs a point-data scalar"
         ));
     }
-    Err(if available.is_empty() {
+    Err(if declared {
+        format!(
+            "the point-data array \"{name}\" could not be read: its data are corrupt or \
+             do not match the piece's NumberOfPoints"
+        )
+    } else if available.is_empty() {
         format!("no point-data array named \"{name}\" (the file has no point data)")
     } else {
         format!(
@@ -861,6 +882,83 @@ impl XmlArrays {
 /// A start tag's attributes by local name (as the deserializer matches
 /// them), each value both unescaped and as written when the two differ;
 /// attributes quick-xml cannot read are skipped.
+/// Refuse XML that is not UTF-8 unless its declaration names another
+/// encoding: VTK writes ASCII, and expat, VTK's XML parser, refuses bytes
+/// that are not of the document's encoding anywhere, while quick-xml passes
+/// them where it does not decode text (in comments, say). Raw appended data
+/// is base64 by the time this runs.
+fn check_utf8(xml: &[u8]) -> Result<(), String> {
+    let Err(e) = std::str::from_utf8(xml) else {
+        return Ok(());
+    };
+    let declaration = xml
+        .strip_prefix(b"<?xml")
+        .and_then(|rest| find(rest, b"?>").map(|end| &rest[..end]));
+    if let Some(declaration) = declaration {
+        let declaration = String::from_utf8_lossy(declaration).to_ascii_lowercase();
+        if let Some(at) = declaration.find("encoding") {
+            let value = declaration[at + "encoding".len()..]
+                .trim_start_matches([' ', '\t', '\r', '\n', '=', '"', '\'']);
+            if !value.starts_with("utf-8") && !value.starts_with("utf8") {
+                return Ok(());
+            }
+        }
+    }
+    Err(format!(
+        "the file is not UTF-8 text (byte {} is not), as VTK's XML files are",
+        e.valid_up_to()
+    ))
+}
+
+fn every_piece_has_point_array(vtk: &Vtk, name: &str) -> bool {
+    let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
+        return true; // refused for what it is
+    };
+    pieces.iter().all(|piece| match piece {
+        Piece::Inline(p) => p.data.point.iter().any(|a| match a {
+            Attribute::DataArray(d) => d.name == name,
+            Attribute::Field { data_array, .. } => data_array.iter().any(|f| f.name == name),
+        }),
+        _ => true,
+    })
+}
+
+/// Whether a `PointData` element of the XML file holds a `DataArray` named
+/// `name` (read with quick-xml, as [`XmlArrays::scan`] reads it).
+fn declares_point_array(xml: &[u8], name: &str) -> bool {
+    use quick_xml::events::Event;
+    if find(xml, name.as_bytes()).is_none() {
+        return false;
+    }
+    let mut reader = quick_xml::Reader::from_reader(xml);
+    // For every open element: is it PointData?
+    let mut open: Vec<bool> = Vec::new();
+    loop {
+        match reader.read_event() {
+            Err(_) | Ok(Event::Eof) => return false,
+            Ok(event @ (Event::Start(_) | Event::Empty(_))) => {
+                let (Event::Start(e) | Event::Empty(e)) = &event else {
+                    continue;
+                };
+                let local = e.local_name();
+                if local.as_ref() == b"DataArray"
+                    && open.contains(&true)
+                    && values(&attribute_values(e), "Name").contains(&name)
+                {
+                    return true;
+                }
+                if matches!(event, Event::Start(_)) {
+                    open.push(local.as_ref() == b"PointData");
+                }
+            }
+            Ok(Event::End(_)) => {
+                open.pop();
+            }
+            Ok(_) => {}
+        }
+    }
+}
+
 fn attribute_values(e: &quick_xml::events::BytesStart) -> Vec<(String, String)> {
     let mut out = Vec::new();
     for a in e.attributes().with_checks(false).flatten() {

@@ -150,3 +150,62 @@ fn the_second_piece_s_cells_refer_to_its_own_points() {
         assert_eq!(m.tets[c + 5], shifted, "cell {c}");
     }
 }
+
+fn two_arrays_ascii() -> String {
+    String::from_utf8(std::fs::read(seed("vtu", "two-arrays-ascii.vtu")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_point_array_vtkio_could_not_decode_is_reported_as_unreadable_not_absent() {
+    // vtkio 0.7 drops a data array it cannot decode and reads on; the file
+    // declares "density", so the message must not say there is none.
+    let text = two_arrays_ascii();
+    let corrupt = text.replacen("0.1 0.2 0.3", "0.1 zero.2 0.3", 1);
+    for (scalar, want) in [
+        (
+            "density",
+            "the point-data array \"density\" could not be read",
+        ),
+        // An array the file does not declare is still reported as absent.
+        (
+            "temperature",
+            "no point-data array named \"temperature\"; the file has: pressure",
+        ),
+    ] {
+        let err = mesh::from_bytes(corrupt.as_bytes(), false, scalar).unwrap_err();
+        assert!(err.to_string().contains(want), "{scalar}: {err}");
+    }
+    // The other array reads; so does the intact file.
+    assert!(mesh::from_bytes(corrupt.as_bytes(), false, "pressure").is_ok());
+    assert!(mesh::from_bytes(text.as_bytes(), false, "density").is_ok());
+}
+
+#[test]
+fn xml_that_is_not_utf8_is_refused_unless_it_declares_its_encoding() {
+    let text = two_arrays_ascii();
+    let mut latin1 = text
+        .replacen(
+            "<UnstructuredGrid>",
+            "<UnstructuredGrid><!-- r\u{e9}sum\u{e9} -->",
+            1,
+        )
+        .into_bytes();
+    // U+00E9 as Latin-1: one byte, 0xE9, which is not UTF-8 on its own.
+    let at = latin1.windows(2).position(|w| w == [0xC3, 0xA9]).unwrap();
+    latin1.splice(at..at + 2, [0xE9]);
+    let err = mesh::from_bytes(&latin1, false, "density").unwrap_err();
+    assert!(err.to_string().contains("not UTF-8 text"), "{err}");
+    let declared = [
+        b"<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>".as_slice(),
+        &latin1["<?xml version=\"1.0\"?>".len()..],
+    ]
+    .concat();
+    assert!(mesh::from_bytes(&declared, false, "density").is_ok());
+    let says_utf8 = [
+        b"<?xml version='1.0' encoding='UTF-8'?>".as_slice(),
+        &latin1["<?xml version=\"1.0\"?>".len()..],
+    ]
+    .concat();
+    let err = mesh::from_bytes(&says_utf8, false, "density").unwrap_err();
+    assert!(err.to_string().contains("not UTF-8 text"), "{err}");
+}
