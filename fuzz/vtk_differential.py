@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""Differential test of psi-render's mesh readers against VTK's own.
+
+For every file psi-render accepts (as `examples/mesh_json` prints it), read
+the same file with VTK (`vtkXMLUnstructuredGridReader` or
+`vtkUnstructuredGridReader`, in a worker process, so that a VTK crash is
+counted rather than fatal) and compare the meshes: point coordinates,
+tetrahedra (VTK must see only type-10 cells, with the same point indices)
+and the point-data scalar, all exactly. Prints one line per accepted file:
+
+    SAME      path
+    DIFF      path  what differs
+    VTKFAIL   path  VTK's first error line
+    VTKCRASH  path  the worker's exit status
+
+and a count of each at the end. A DIFF is psi-render reading a mesh other
+than the one VTK reads: a silent wrong answer, unless VTK's reading is the
+wrong one. VTKFAIL is psi-render accepting what VTK refuses.
+
+    cargo build --release -p psi-render --example mesh_json
+    pip install vtk
+    python3 fuzz/vtk_differential.py --dump target/release/examples/mesh_json \\
+        [--legacy] FILE_OR_DIR...
+
+`--legacy` reads every file as legacy `.vtk` (corpus files have no
+extension); otherwise names ending in `.vtk` are legacy, the rest VTK XML.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+
+def worker():
+    """Read (path, legacy) requests from stdin; answer one JSON line each."""
+    import vtk
+
+    window = vtk.vtkStringOutputWindow()
+    vtk.vtkOutputWindow.SetInstance(window)
+    for line in sys.stdin:
+        req = json.loads(line)
+        before = len(window.GetOutput())  # the log keeps earlier files'
+        reader = (
+            vtk.vtkUnstructuredGridReader()
+            if req["legacy"]
+            else vtk.vtkXMLUnstructuredGridReader()
+        )
+        reader.SetFileName(req["path"])
+        reader.Update()
+        log = window.GetOutput()[before:]
+        # VTK logs "ERROR: In FILE, line N" and the message on the next line.
+        lines = log.splitlines()
+        errors = [
+            " ".join(lines[i : i + 2]) for i, l in enumerate(lines) if l.startswith("ERROR")
+        ]
+        grid = reader.GetOutput()
+        res = {"errors": errors[:3]}
+        if grid is not None:
+            pts = grid.GetPoints()
+            res["points"] = (
+                [c for i in range(pts.GetNumberOfPoints()) for c in pts.GetPoint(i)]
+                if pts is not None
+                else []
+            )
+            types, tets = [], []
+            for c in range(grid.GetNumberOfCells()):
+                types.append(grid.GetCellType(c))
+                ids = grid.GetCell(c).GetPointIds()
+                tets.extend(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
+            res["types"] = sorted(set(types))
+            res["tets"] = tets
+            arr = grid.GetPointData().GetArray(req["scalar"])
+            res["scalars"] = (
+                None
+                if arr is None
+                else [
+                    arr.GetComponent(i, 0) for i in range(arr.GetNumberOfTuples())
+                ]
+            )
+            res["components"] = None if arr is None else arr.GetNumberOfComponents()
+        sys.stdout.write(json.dumps(res) + "\n")
+        sys.stdout.flush()
+
+
+class Vtk:
+    """A worker process, restarted after a crash."""
+
+    def __init__(self):
+        self.proc = None
+
+    def read(self, path, legacy, scalar):
+        if self.proc is None or self.proc.poll() is not None:
+            self.proc = subprocess.Popen(
+                [sys.executable, __file__, "--worker"],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
+            )
+        req = {"path": path, "legacy": legacy, "scalar": scalar}
+        try:
+            self.proc.stdin.write(json.dumps(req) + "\n")
+            self.proc.stdin.flush()
+            line = self.proc.stdout.readline()
+        except BrokenPipeError:
+            line = ""
+        if not line:
+            code = self.proc.wait()
+            self.proc = None
+            return None, code
+        return json.loads(line), None
+
+
+def compare(ours, theirs):
+    """What differs between psi-render's mesh and VTK's, or None."""
+    if theirs.get("types") != [10]:
+        return f"VTK cell types {theirs.get('types')}"
+    for key in ("points", "tets"):
+        a, b = ours[key], theirs[key]
+        if len(a) != len(b):
+            return f"{key}: {len(a) // (3 if key == 'points' else 4)} vs VTK's " \
+                f"{len(b) // (3 if key == 'points' else 4)}"
+        bad = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+        if bad:
+            i = bad[0]
+            return f"{key}: {len(bad)} numbers differ, first [{i}] {a[i]} vs {b[i]}"
+    s = theirs.get("scalars")
+    if s is None:
+        return "VTK has no such point array"
+    if theirs.get("components") != 1:
+        return f"VTK's array has {theirs.get('components')} components"
+    if len(s) != len(ours["scalars"]):
+        return f"scalars: {len(ours['scalars'])} vs VTK's {len(s)}"
+    bad = [i for i, (x, y) in enumerate(zip(ours["scalars"], s)) if x != y]
+    if bad:
+        i = bad[0]
+        return f"scalars: {len(bad)} differ, first [{i}] {ours['scalars'][i]} vs {s[i]}"
+    return None
+
+
+def main():
+    if sys.argv[1:] == ["--worker"]:
+        worker()
+        return
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dump", required=True, help="psi-render's mesh_json example")
+    ap.add_argument("--legacy", action="store_true")
+    ap.add_argument("--scalar", default="density")
+    ap.add_argument("paths", nargs="+")
+    args = ap.parse_args()
+    files = []
+    for p in args.paths:
+        if os.path.isdir(p):
+            files.extend(sorted(os.path.join(p, f) for f in os.listdir(p)))
+        else:
+            files.append(p)
+    counts = {"SAME": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
+    refused = 0
+    reader = Vtk()
+    batch = 200
+    for start in range(0, len(files), batch):
+        chunk = files[start : start + batch]
+        cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
+        out = subprocess.run(cmd + chunk, capture_output=True, text=True, check=True)
+        for line in out.stdout.splitlines():
+            ours = json.loads(line)
+            if not ours["ok"]:
+                refused += 1
+                continue
+            path = ours["path"]
+            legacy = args.legacy or path.lower().endswith(".vtk")
+            theirs, code = reader.read(path, legacy, args.scalar)
+            if theirs is None:
+                kind, what = "VTKCRASH", f"exit status {code}"
+            elif theirs["errors"]:
+                kind, what = "VTKFAIL", theirs["errors"][0].strip()[:200]
+            else:
+                what = compare(ours, theirs)
+                kind = "DIFF" if what else "SAME"
+            counts[kind] += 1
+            print(f"{kind:9} {path}" + (f"  {what}" if what else ""), flush=True)
+    total = sum(counts.values())
+    print(
+        f"{len(files)} files, {refused} refused by psi-render, {total} accepted: "
+        + ", ".join(f"{v} {k}" for k, v in counts.items())
+    )
+
+
+if __name__ == "__main__":
+    main()
