@@ -16,6 +16,9 @@ use std::io::Write as _;
 use std::path::Path;
 
 fn main() {
+    // vtkio panics on some malformed files; the reader contains that and
+    // returns an error, which is what this prints, not the panic message.
+    std::panic::set_hook(Box::new(|_| {}));
     let mut legacy = false;
     let mut scalar = "density".to_string();
     let mut files = Vec::new();

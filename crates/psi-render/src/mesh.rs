@@ -148,7 +148,9 @@ impl TetMesh {
 /// which panics on some truncated or inconsistent files, and runs under
 /// [`std::panic::catch_unwind`]. A program that embeds this reader and builds
 /// with `panic = "abort"` loses that containment (such a file would abort
-/// it); the `psi-render` binary builds with unwinding.
+/// it); the `psi-render` binary builds with unwinding. The panic hook still
+/// runs, so the default one prints vtkio's message to stderr; a program that
+/// wants quiet sets its own (`std::panic::set_hook`), as `psi-render` does.
 pub fn read(path: &Path, scalar: &str) -> Result<TetMesh, Error> {
     let mesh_err = |message: String| Error::Mesh {
         path: path.to_path_buf(),
