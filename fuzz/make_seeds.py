@@ -21,7 +21,8 @@ FLOAT, with header variants (line orders, a moved data window, a long
 attribute name, two parts), a UINT-channel variant and a deep one. The VTK
 seeds are a five-tetrahedron cube in every layout VTK's writers offer
 (header and id types, byte order, compressors, appended data, legacy 4.2
-and 5.1), beside the data sets psi-render refuses, the cube near f32's
+and 5.1; since session 7 also compressed in 32-byte blocks, which most of
+its arrays fill exactly), beside the data sets psi-render refuses, the cube near f32's
 limits, a two-piece file and legacy files with the data set's own field
 data.
 
@@ -340,6 +341,22 @@ def vtk_seeds(out):
                                            w.SetCompressorTypeToZLib()),
         "appended-raw-uint64-zlib": lambda w: (w.SetDataModeToAppended(), w.SetEncodeAppendedData(False),
                                                w.SetHeaderTypeToUInt64(), w.SetCompressorTypeToZLib()),
+        # Blocks of 32 bytes (session 7): most of the cube's arrays fill
+        # whole blocks, which VTK marks with a last-block size of 0 and
+        # vtkio 0.7 read as one block short.
+        **{
+            f"full-blocks-{name}": (lambda c: lambda w: (w.SetBlockSize(32), *c(w)))(configure)
+            for name, configure in {
+                "zlib": lambda w: (w.SetCompressorTypeToZLib(),),
+                "lz4": lambda w: (w.SetCompressorTypeToLZ4(),),
+                "uint64-header-zlib": lambda w: (w.SetHeaderTypeToUInt64(), w.SetCompressorTypeToZLib()),
+                "bigendian-lz4": lambda w: (w.SetByteOrderToBigEndian(), w.SetCompressorTypeToLZ4()),
+                "appended-raw-zlib": lambda w: (w.SetDataModeToAppended(), w.SetEncodeAppendedData(False),
+                                                w.SetCompressorTypeToZLib()),
+                "appended-base64-lz4": lambda w: (w.SetDataModeToAppended(), w.SetEncodeAppendedData(True),
+                                                  w.SetCompressorTypeToLZ4()),
+            }.items()
+        },
     }
     for name, configure in layouts.items():
         w = vtk.vtkXMLUnstructuredGridWriter()

@@ -10,7 +10,7 @@ and the point-data scalar, all exactly. Prints one line per accepted file:
 
     SAME      path
     DIFF      path  what differs
-    VTKFAIL   path  VTK's first error line
+    VTKFAIL   path  VTK's first error line [how what VTK read anyway compares]
     VTKCRASH  path  the worker's exit status
 
 and a count of each at the end. A DIFF is psi-render reading a mesh other
@@ -175,7 +175,12 @@ def main():
             if theirs is None:
                 kind, what = "VTKCRASH", f"exit status {code}"
             elif theirs["errors"]:
-                kind, what = "VTKFAIL", theirs["errors"][0].strip()[:200]
+                # What VTK read despite the error, compared all the same.
+                differs = compare(ours, theirs) if "points" in theirs else "no output"
+                kind = "VTKFAIL"
+                what = theirs["errors"][0].strip()[:200] + (
+                    f"  [what VTK read: {differs}]" if differs else "  [what VTK read: the same]"
+                )
             else:
                 what = compare(ours, theirs)
                 kind = "DIFF" if what else "SAME"

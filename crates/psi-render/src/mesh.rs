@@ -6,6 +6,8 @@
 //! point-data array for the scalar. Every other cell type is refused with a
 //! message naming the cell; tetrahedralize first.
 
+mod vtu_arrays;
+
 use crate::camera::{cross, dot, sub, V3};
 use crate::Error;
 use std::path::{Path, PathBuf};
@@ -199,14 +201,15 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
             check_utf8(data)?;
-            check_compressed_sizes(data)?;
+            let repaired = vtu_arrays::check_compressed_arrays(data)?;
+            let data = repaired.as_deref().unwrap_or(data);
             let vtk = Vtk::parse_xml(data).map_err(|e| e.to_string())?;
             // vtkio 0.7 drops a point-data array it cannot decode without a
             // word (`filter_map(.ok())`); note whether the file declares the
             // scalar, so that its absence is reported for what it is (the
             // file is scanned only when some piece lacks the array).
-            let declared =
-                !every_piece_has_point_array(&vtk, scalar) && declares_point_array(data, scalar);
+            let declared = !every_piece_has_point_array(&vtk, scalar)
+                && vtu_arrays::declares_point_array(data, scalar);
             Ok((vtk, declared))
         } else {
             let stripped = strip_legacy_field_data(&bytes)?;
@@ -607,283 +610,6 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     Ok(Some(out))
 }
 
-/// Largest ratio of decompressed to compressed size that zlib (1032:1) and
-/// LZ4 (255:1) can reach; a header that promises more is lying.
-const MAX_COMPRESSION_RATIO: u64 = 1032;
-
-/// Refuse, before vtkio allocates for it, a compressed data array whose
-/// header promises more bytes than the file can hold: vtkio allocates the
-/// `nu·(nb − 1) + np` bytes a block header claims up front (found by fuzzing:
-/// a 4 KiB file asked for 2⁶⁴ − 1 bytes, and the failed allocation aborts
-/// the process, which no `catch_unwind` can contain). The bound is the file's
-/// length times [`MAX_COMPRESSION_RATIO`]. An empty array (0 blocks of a
-/// non-zero block size, as VTK writes it) is refused too: vtkio computes
-/// `nu·(nb − 1)` with `nb − 1` wrapping.
-///
-/// The file is read with the XML tokenizer vtkio's deserializer uses
-/// (quick-xml, configured the same way), so that every array vtkio can
-/// decompress is seen as vtkio sees it: attribute values quoted either way
-/// and holding `>`, entity and character references, CDATA sections and
-/// comments inside the text, namespace prefixes (session 6: AFL++ found a
-/// `type="Float</CellData>64"` attribute that ended the tag for a byte
-/// search but not for the XML reader, and vtkio asked for 2.8·10¹⁴ bytes).
-/// Where the reading is ambiguous (a repeated attribute, text split by
-/// child elements) every reading is checked; a file a real writer produces
-/// has one. Arrays vtkio cannot read are left to vtkio, which refuses them.
-pub(crate) fn check_compressed_sizes(xml: &[u8]) -> Result<(), String> {
-    let Some(doc) = XmlArrays::scan(xml) else {
-        return Ok(());
-    };
-    let limit = (xml.len() as u64)
-        .saturating_mul(MAX_COMPRESSION_RATIO)
-        .saturating_add(1 << 16);
-    let mut heads: Vec<(&[u8], usize)> =
-        doc.inline.iter().map(|(h, n)| (h.as_slice(), *n)).collect();
-    for blob in &doc.appended {
-        for &off in &doc.offsets {
-            if let Some(h) = blob.get(off..) {
-                heads.push((h, h.len()));
-            }
-        }
-    }
-    for &layout in &doc.layouts {
-        for &(head, len) in &heads {
-            check_block_header(head, len, layout, limit, xml.len())?;
-        }
-    }
-    Ok(())
-}
-
-/// How vtkio 0.7 reads a compressed array's block header, from the root
-/// element's `header_type` and `byte_order`: numbers of `width` bytes
-/// (8 only for `UInt64`), `header_bytes` apart in its size arithmetic (the
-/// size of the `header_type`'s scalar; an unknown name is `Float64`).
-#[derive(Clone, Copy, PartialEq, Debug)]
-struct HeaderLayout {
-    width: usize,
-    header_bytes: usize,
-    big_endian: bool,
-}
-
-/// What [`check_compressed_sizes`] needs of a `.vtu`, read with vtkio's
-/// tokenizer.
-#[derive(Default)]
-struct XmlArrays {
-    /// Every header layout the root's attributes allow.
-    layouts: Vec<HeaderLayout>,
-    /// Trimmed text runs of `format="binary"` data arrays: their first
-    /// [`HEAD_CHARS`] characters and their length.
-    inline: Vec<(Vec<u8>, usize)>,
-    /// `offset`s of `format="appended"` data arrays (0 when absent).
-    offsets: Vec<usize>,
-    /// Trimmed text runs of `AppendedData`, past the leading `_`.
-    appended: Vec<Vec<u8>>,
-}
-
-/// Base64 characters of an inline array's text that a block header's first
-/// three numbers can take (three 8-byte numbers).
-const HEAD_CHARS: usize = 32;
-
-/// A text run as far as [`XmlArrays`] needs it, without its leading and
-/// trailing whitespace: all of it (`AppendedData`), or its first
-/// [`HEAD_CHARS`] characters and its length (an inline array).
-#[derive(Default)]
-struct Run {
-    text: Vec<u8>,
-    len: usize,
-    trailing_space: usize,
-}
-
-impl Run {
-    fn push(&mut self, chunk: &[u8], keep_all: bool) {
-        let chunk = if self.len == 0 {
-            chunk.trim_ascii_start()
-        } else {
-            chunk
-        };
-        if chunk.is_empty() {
-            return;
-        }
-        let keep = if keep_all {
-            chunk.len()
-        } else {
-            HEAD_CHARS.saturating_sub(self.text.len()).min(chunk.len())
-        };
-        self.text.extend_from_slice(&chunk[..keep]);
-        self.len += chunk.len();
-        let space = chunk.len() - chunk.trim_ascii_end().len();
-        self.trailing_space = if space == chunk.len() {
-            self.trailing_space + space
-        } else {
-            space
-        };
-    }
-
-    /// The trimmed text kept, and the trimmed run's length.
-    fn finish(mut self) -> (Vec<u8>, usize) {
-        let len = self.len - self.trailing_space;
-        self.text.truncate(len);
-        (self.text, len)
-    }
-}
-
-/// Which text of an element [`XmlArrays`] keeps.
-#[derive(Clone, Copy, PartialEq)]
-enum TextOf {
-    InlineArray,
-    AppendedData,
-    Nothing,
-}
-
-impl XmlArrays {
-    /// `None` when the root names no compressor vtkio decompresses (it
-    /// reads any other name as none): then vtkio allocates nothing a header
-    /// claims.
-    fn scan(xml: &[u8]) -> Option<XmlArrays> {
-        use quick_xml::events::Event;
-        let mut reader = quick_xml::Reader::from_reader(xml);
-        // As vtkio's deserializer (`quick_xml::de::Deserializer::from_reader`).
-        reader.config_mut().expand_empty_elements = true;
-        let mut doc = XmlArrays::default();
-        let mut root_seen = false;
-        let mut open: Vec<TextOf> = Vec::new();
-        let mut run = Run::default();
-        loop {
-            // Borrowing from `xml`; the same tokenizer as the buffered
-            // reading vtkio does, without a copy of every event.
-            let event = reader.read_event();
-            // The deserializer joins text and CDATA across comments and
-            // processing instructions; anything else ends a run.
-            let in_run = matches!(
-                event,
-                Ok(Event::Text(_) | Event::CData(_) | Event::Comment(_) | Event::PI(_))
-            );
-            if !in_run && run.len > 0 {
-                doc.keep(open.last().copied(), std::mem::take(&mut run).finish());
-            }
-            let holder = open.last().copied().unwrap_or(TextOf::Nothing);
-            match event {
-                // The deserializer stops at the same error.
-                Err(_) | Ok(Event::Eof) => break,
-                Ok(Event::Start(e)) => {
-                    let attrs = attribute_values(&e);
-                    if !root_seen {
-                        // vtkio's deserializer takes the root's attributes
-                        // as `VTKFile`'s, whatever the root is named.
-                        root_seen = true;
-                        if !doc.encoding(&attrs) {
-                            return None;
-                        }
-                        open.push(TextOf::Nothing);
-                    } else {
-                        open.push(doc.open(e.local_name().as_ref(), &attrs));
-                    }
-                }
-                Ok(Event::End(_)) => {
-                    open.pop();
-                }
-                Ok(Event::Text(t)) if holder != TextOf::Nothing => match t.unescape() {
-                    Ok(text) => run.push(text.as_bytes(), holder == TextOf::AppendedData),
-                    Err(_) => run.push(&t, holder == TextOf::AppendedData),
-                },
-                Ok(Event::CData(c)) if holder != TextOf::Nothing => {
-                    run.push(&c, holder == TextOf::AppendedData)
-                }
-                Ok(_) => {}
-            }
-        }
-        root_seen.then_some(doc)
-    }
-
-    /// Note a start tag below the root; what of its text to keep.
-    fn open(&mut self, name: &[u8], attrs: &[(String, String)]) -> TextOf {
-        match name {
-            b"DataArray" => {
-                let format = values(attrs, "format");
-                if format.contains(&"appended") {
-                    let offsets = values(attrs, "offset");
-                    if offsets.is_empty() {
-                        self.offsets.push(0);
-                    }
-                    self.offsets.extend(
-                        offsets
-                            .iter()
-                            .filter_map(|v| v.trim().parse::<u32>().ok())
-                            .map(|v| v as usize),
-                    );
-                }
-                if format.contains(&"binary") {
-                    TextOf::InlineArray
-                } else {
-                    TextOf::Nothing
-                }
-            }
-            b"AppendedData" => TextOf::AppendedData,
-            _ => TextOf::Nothing,
-        }
-    }
-
-    fn keep(&mut self, of: Option<TextOf>, (text, len): (Vec<u8>, usize)) {
-        match of {
-            Some(TextOf::InlineArray) => self.inline.push((text, len)),
-            Some(TextOf::AppendedData) => {
-                if let Some(blob) = text.strip_prefix(b"_") {
-                    self.appended.push(blob.to_vec());
-                }
-            }
-            _ => {}
-        }
-    }
-
-    /// The root's `compressor`, `header_type` and `byte_order`, as vtkio's
-    /// `Compressor` (any other name is none), `ScalarType` (any other name
-    /// is `Float64`) and `ByteOrder` read them; false if no compressor.
-    fn encoding(&mut self, root: &[(String, String)]) -> bool {
-        let compressed = values(root, "compressor").iter().any(|v| {
-            matches!(
-                *v,
-                "vtkZLibDataCompressor" | "vtkLZ4DataCompressor" | "vtkLZMADataCompressor"
-            )
-        });
-        if !compressed {
-            return false;
-        }
-        let mut types: Vec<Option<&str>> =
-            values(root, "header_type").into_iter().map(Some).collect();
-        if types.is_empty() {
-            types.push(None); // vtkio's default, UInt32
-        }
-        let mut orders: Vec<bool> = values(root, "byte_order")
-            .iter()
-            .map(|o| *o == "BigEndian")
-            .collect();
-        if orders.is_empty() {
-            orders.push(false);
-        }
-        for &t in &types {
-            for &big_endian in &orders {
-                let layout = HeaderLayout {
-                    width: if t == Some("UInt64") { 8 } else { 4 },
-                    header_bytes: match t {
-                        None | Some("Int32" | "UInt32" | "Float32") => 4,
-                        Some("Int8" | "UInt8") => 1,
-                        Some("Int16" | "UInt16") => 2,
-                        Some(_) => 8,
-                    },
-                    big_endian,
-                };
-                if !self.layouts.contains(&layout) {
-                    self.layouts.push(layout);
-                }
-            }
-        }
-        true
-    }
-}
-
-/// A start tag's attributes by local name (as the deserializer matches
-/// them), each value both unescaped and as written when the two differ;
-/// attributes quick-xml cannot read are skipped.
 /// Refuse XML that is not UTF-8 unless its declaration names another
 /// encoding: VTK writes ASCII, and expat, VTK's XML parser, refuses bytes
 /// that are not of the document's encoding anywhere, while quick-xml passes
@@ -923,132 +649,6 @@ fn every_piece_has_point_array(vtk: &Vtk, name: &str) -> bool {
         }),
         _ => true,
     })
-}
-
-/// Whether a `PointData` element of the XML file holds a `DataArray` named
-/// `name` (read with quick-xml, as [`XmlArrays::scan`] reads it).
-fn declares_point_array(xml: &[u8], name: &str) -> bool {
-    use quick_xml::events::Event;
-    if find(xml, name.as_bytes()).is_none() {
-        return false;
-    }
-    let mut reader = quick_xml::Reader::from_reader(xml);
-    // For every open element: is it PointData?
-    let mut open: Vec<bool> = Vec::new();
-    loop {
-        match reader.read_event() {
-            Err(_) | Ok(Event::Eof) => return false,
-            Ok(event @ (Event::Start(_) | Event::Empty(_))) => {
-                let (Event::Start(e) | Event::Empty(e)) = &event else {
-                    continue;
-                };
-                let local = e.local_name();
-                if local.as_ref() == b"DataArray"
-                    && open.contains(&true)
-                    && values(&attribute_values(e), "Name").contains(&name)
-                {
-                    return true;
-                }
-                if matches!(event, Event::Start(_)) {
-                    open.push(local.as_ref() == b"PointData");
-                }
-            }
-            Ok(Event::End(_)) => {
-                open.pop();
-            }
-            Ok(_) => {}
-        }
-    }
-}
-
-fn attribute_values(e: &quick_xml::events::BytesStart) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    for a in e.attributes().with_checks(false).flatten() {
-        let key = String::from_utf8_lossy(a.key.local_name().as_ref()).into_owned();
-        let raw = String::from_utf8_lossy(&a.value).into_owned();
-        if let Ok(v) = a.unescape_value() {
-            if *v != *raw {
-                out.push((key.clone(), v.into_owned()));
-            }
-        }
-        out.push((key, raw));
-    }
-    out
-}
-
-fn values<'a>(attrs: &'a [(String, String)], name: &str) -> Vec<&'a str> {
-    attrs
-        .iter()
-        .filter(|(k, _)| k == name)
-        .map(|(_, v)| v.as_str())
-        .collect()
-}
-
-/// Refuse one compressed array's block header (`[nb][nu][np][nc_1…nc_nb]`,
-/// base64) if it claims more than `limit` bytes, with vtkio's arithmetic
-/// (`decode_and_decompress`, `decompress`) done without wrapping. `head`
-/// holds at least the array's first [`HEAD_CHARS`] characters (all of
-/// them if fewer), `len` is the length of its text.
-fn check_block_header(
-    head: &[u8],
-    len: usize,
-    layout: HeaderLayout,
-    limit: u64,
-    file_len: usize,
-) -> Result<(), String> {
-    use base64::Engine as _;
-    let b64_len = |bytes: usize| bytes.div_ceil(3).saturating_mul(4);
-    let HeaderLayout {
-        width,
-        header_bytes,
-        big_endian,
-    } = layout;
-    let Some(first) = head.get(..b64_len(3 * width)) else {
-        return Ok(());
-    };
-    let Ok(decoded) = base64::engine::general_purpose::STANDARD.decode(first) else {
-        return Ok(());
-    };
-    if decoded.len() < 3 * width {
-        return Ok(());
-    }
-    let num = |k: usize| -> u64 {
-        let b = &decoded[k * width..(k + 1) * width];
-        let fold = |v: u64, byte: &u8| (v << 8) | u64::from(*byte);
-        if big_endian {
-            b.iter().fold(0, fold)
-        } else {
-            b.iter().rev().fold(0, fold)
-        }
-    };
-    let (nb, nu, np) = (num(0), num(1), num(2));
-    if nb == 0 && nu != 0 {
-        // How VTK writes an empty array: 0 blocks of its block size.
-        // vtkio's nu·(nb − 1) wraps to nearly 2⁶⁴ on it and aborts.
-        return Err(format!(
-            "an empty compressed data array (0 blocks of {nu} bytes), which the \
-             VTK XML reader used here (vtkio 0.7) cannot read; write the file \
-             uncompressed or without empty arrays"
-        ));
-    }
-    let claimed = if nb == 0 {
-        Some(np)
-    } else {
-        nu.checked_mul(nb - 1).and_then(|v| v.checked_add(np))
-    };
-    // The block-size list that follows must be in the file too (vtkio
-    // collects nb offsets, its size arithmetic wrapping in release builds).
-    let header_fits = usize::try_from(nb)
-        .ok()
-        .and_then(|nb| nb.checked_add(3)?.checked_mul(header_bytes))
-        .is_some_and(|bytes| b64_len(bytes) <= len);
-    match claimed {
-        Some(c) if c <= limit && header_fits => Ok(()),
-        _ => Err(format!(
-            "a compressed data array claims {nb} blocks of {nu} bytes (last {np}): \
-             more than a {file_len}-byte file can hold"
-        )),
-    }
 }
 
 /// A legacy file without the data set's own field data, or `None` if it has
@@ -1316,7 +916,7 @@ mod tests {
         let bytes = include_bytes!("../../../fuzz/regressions/vtu/oom-compressed-header-c13a7e2d");
         let converted = super::raw_appended_to_base64(bytes).unwrap();
         let data = converted.as_deref().unwrap_or(bytes);
-        let err = super::check_compressed_sizes(data).unwrap_err();
+        let err = super::vtu_arrays::check_compressed_arrays(data).unwrap_err();
         assert!(err.contains("claims"), "{err}");
     }
 
@@ -1330,7 +930,7 @@ mod tests {
             include_bytes!("../../../fuzz/regressions/vtu/afl-oom-gt-in-attribute-92d16e94");
         let converted = super::raw_appended_to_base64(bytes).unwrap();
         let data = converted.as_deref().unwrap_or(bytes);
-        let err = super::check_compressed_sizes(data).unwrap_err();
+        let err = super::vtu_arrays::check_compressed_arrays(data).unwrap_err();
         assert!(err.contains("claims"), "{err}");
     }
 
@@ -1387,7 +987,7 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_eq!(mesh.scalars, plain.scalars, "{what}");
             let lying = disguise(&honest.replacen(header, &forged, 1), &forged);
-            let err = super::check_compressed_sizes(lying.as_bytes()).expect_err(what);
+            let err = super::vtu_arrays::check_compressed_arrays(lying.as_bytes()).expect_err(what);
             assert!(
                 err.contains("claims 1 blocks of 32768 bytes (last 1073741824)"),
                 "{what}: {err}"

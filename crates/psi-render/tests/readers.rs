@@ -118,6 +118,15 @@ fn every_layout_vtk_writes_loads_the_same_mesh() {
         "appended-raw",
         "appended-base64-zlib",
         "appended-raw-uint64-zlib",
+        // In 32-byte blocks, which most arrays fill exactly: VTK then
+        // writes a last-block size of 0, meaning a full block, which vtkio
+        // 0.7 alone read as one block short (session 7).
+        "full-blocks-zlib",
+        "full-blocks-lz4",
+        "full-blocks-uint64-header-zlib",
+        "full-blocks-bigendian-lz4",
+        "full-blocks-appended-raw-zlib",
+        "full-blocks-appended-base64-lz4",
     ] {
         names.push(("vtu", format!("two-arrays-{layout}.vtu")));
     }
@@ -208,4 +217,68 @@ fn xml_that_is_not_utf8_is_refused_unless_it_declares_its_encoding() {
     .concat();
     let err = mesh::from_bytes(&says_utf8, false, "density").unwrap_err();
     assert!(err.to_string().contains("not UTF-8 text"), "{err}");
+}
+
+#[test]
+fn meshes_psi_render_writes_load_when_their_arrays_fill_whole_blocks() {
+    // vtkio's writer marks a full last block differently from VTK's: an
+    // extra empty block with a last-block size of 0. 6·8³ = 3,072
+    // tetrahedra have a connectivity of 3 × 32 KiB exactly (in 64-bit ids).
+    let mesh = psi_render::generate::generate("marschner-lobb", 8).unwrap();
+    assert_eq!(mesh.tets.len() * 4 * 8 % 32768, 0);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("full.vtu");
+    mesh::write(&mesh, &path, mesh::Encoding::Zlib).unwrap();
+    let back = mesh::read(&path, "density").unwrap();
+    assert_eq!(back.tets, mesh.tets);
+    assert_eq!(back.scalars, mesh.scalars);
+}
+
+#[test]
+fn every_single_bit_flip_in_a_zlib_block_is_refused() {
+    // vtkio reads a zlib block only as far as it expects and never reaches
+    // the checksum: before session 7, 8 of these 924 flips loaded with
+    // other densities, and 3 loaded unchanged. VTK refuses all of them.
+    use base64::Engine as _;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vtk-binary-zlib.vtu");
+    let text = String::from_utf8(std::fs::read(path).unwrap()).unwrap();
+    let good = mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+    // density's header (1 block of 320 bytes, 308 compressed) and data.
+    let header = "AQAAAACAAABAAQAANAEAAA==";
+    let start = text.find(header).unwrap() + header.len();
+    let len = text[start..]
+        .find(|c: char| c.is_ascii_whitespace())
+        .unwrap();
+    let block = b64.decode(&text[start..start + len]).unwrap();
+    assert_eq!(block.len(), 308);
+    let mut flips = 0;
+    for i in 0..block.len() {
+        for bit in [0, 3, 6] {
+            let mut bad = block.clone();
+            bad[i] ^= 1 << bit;
+            let file = format!(
+                "{}{}{}",
+                &text[..start],
+                b64.encode(&bad),
+                &text[start + len..]
+            );
+            match mesh::from_bytes(file.as_bytes(), false, "density") {
+                Ok(m) => panic!(
+                    "byte {i} bit {bit}: loaded, densities {}",
+                    if m.scalars == good.scalars {
+                        "unchanged"
+                    } else {
+                        "changed"
+                    }
+                ),
+                Err(e) => assert!(
+                    e.to_string().contains("not a readable VTK file"),
+                    "byte {i} bit {bit}: {e}"
+                ),
+            }
+            flips += 1;
+        }
+    }
+    assert_eq!(flips, 924);
 }

@@ -1,0 +1,706 @@
+//! What psi-render reads of a `.vtu`'s compressed data arrays itself,
+//! before vtkio 0.7 reads them: the block headers (which vtkio trusts), and
+//! for zlib the blocks themselves (which vtkio does not check).
+//!
+//! A compressed array is base64 text (inline, or at its `offset` in the
+//! appended data): a header `[nb][nu][np][nc_1]…[nc_nb]` of `header_type`
+//! numbers, base64-encoded on its own, then the `nb` compressed blocks,
+//! base64-encoded together. Block `i` holds `nu` bytes before compression,
+//! the last one `np`, or `nu` when `np` is 0 (VTK's `vtkXMLDataParser`;
+//! <https://vtk.org/Wiki/VTK_XML_Formats>). The file is read with the XML
+//! tokenizer vtkio's deserializer uses (quick-xml, configured the same way),
+//! so that every array vtkio can decompress is seen as vtkio sees it:
+//! attribute values quoted either way and holding `>`, entity and character
+//! references, CDATA sections and comments inside the text, namespace
+//! prefixes (session 6: AFL++ found a `type="Float</CellData>64"` attribute
+//! that ended the tag for a byte search but not for the XML reader, and
+//! vtkio asked for 2.8·10¹⁴ bytes). Where the reading is ambiguous (a
+//! repeated attribute, text split by child elements) every reading is
+//! checked for sizes, and nothing is repaired or verified; a file a real
+//! writer produces has one reading. Arrays vtkio cannot read are left to
+//! vtkio, which refuses them.
+
+use base64::Engine as _;
+use rayon::prelude::*;
+
+/// Largest ratio of decompressed to compressed size that zlib (1032:1) and
+/// LZ4 (255:1) can reach; a header that promises more is lying.
+const MAX_COMPRESSION_RATIO: u64 = 1032;
+
+/// Check a VTK XML file's compressed data arrays before vtkio reads them,
+/// and return the file repaired where vtkio would misread it (`None` when
+/// nothing needs repairing). Three things:
+///
+/// 1. **Sizes.** Refuse an array whose header promises more bytes than the
+///    file can hold: vtkio allocates the `nu·(nb − 1) + np` bytes a header
+///    claims up front (found by fuzzing: a 4 KiB file asked for 2⁶⁴ − 1
+///    bytes, and the failed allocation aborts the process, which no
+///    `catch_unwind` can contain). The bound is the file's length times
+///    [`MAX_COMPRESSION_RATIO`]. An empty array (0 blocks of a non-zero
+///    block size, as VTK writes it) is refused too: vtkio computes
+///    `nu·(nb − 1)` with `nb − 1` wrapping.
+/// 2. **A full last block.** VTK writes `np` = 0 when an array's size is a
+///    multiple of the block size (32 KiB: a mesh of 1,024·k tetrahedra has
+///    such a connectivity array), meaning the last block is full; vtkio
+///    0.7 reads it as empty and drops the last block, so such files, which
+///    VTK and ParaView read, failed with "DataArraySizeMismatch". (vtkio's
+///    own writer adds an empty block in that case, which both read.) When
+///    the last block is a full one, the header is rewritten with `np` =
+///    `nu`, which vtkio reads as VTK means it.
+/// 3. **zlib integrity.** Every zlib block must inflate completely, pass its
+///    Adler-32 check and give exactly its size. vtkio reads only as many
+///    bytes as it expects and never reaches the checksum, so a bit flipped
+///    in a compressed block could give wrong numbers without a word (8 of
+///    924 single-bit flips of one array did); VTK refuses such files, and
+///    so does this. LZ4 blocks carry no checksum; lz4_flex's own checks
+///    apply.
+pub(crate) fn check_compressed_arrays(xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
+    let Some(doc) = XmlArrays::scan(xml) else {
+        return Ok(None);
+    };
+    let limit = (xml.len() as u64)
+        .saturating_mul(MAX_COMPRESSION_RATIO)
+        .saturating_add(1 << 16);
+    let mut arrays: Vec<Array> = doc.inline.iter().map(Array::clone_ref).collect();
+    for blob in &doc.appended {
+        for (off, name) in &doc.offsets {
+            if let Some(text) = blob.text.get(*off..) {
+                arrays.push(Array {
+                    name,
+                    text,
+                    at: blob.at.map(|a| a + off),
+                });
+            }
+        }
+    }
+    for &layout in &doc.layouts {
+        for array in &arrays {
+            check_block_header(array.text, layout, limit, xml.len())?;
+        }
+    }
+    // One reading only, from here on.
+    let ([layout], [compressor]) = (doc.layouts.as_slice(), doc.compressors.as_slice()) else {
+        return Ok(None);
+    };
+    let mut patches: Vec<(usize, String)> = Vec::new();
+    for array in &arrays {
+        let Some(header) = BlockHeader::read(array.text, *layout) else {
+            continue;
+        };
+        // With np = 0, is the last block a full one (VTK's writer) or an
+        // empty one (vtkio's writer, which adds an empty block when the
+        // size is a multiple of the block size, and reads np = 0 as that)?
+        let last_is_full = match compressor {
+            Compressor::Zlib => verify_zlib_blocks(array, &header)?,
+            // Without inflating: could its compressed size hold a block?
+            Compressor::Lz4 | Compressor::Lzma => header.sizes.last().is_some_and(|&n| {
+                (n as u64).saturating_mul(MAX_COMPRESSION_RATIO) >= header.nu as u64
+            }),
+        };
+        if header.nb > 0 && header.np == 0 && last_is_full {
+            if let Some(at) = array.at {
+                patches.push((at, header.with_full_last_block(*layout)));
+            }
+        }
+    }
+    if patches.is_empty() {
+        return Ok(None);
+    }
+    let mut repaired = xml.to_vec();
+    for (at, header) in patches {
+        // Same length: the same number of header bytes, base64-encoded.
+        if let Some(dst) = repaired.get_mut(at..at + header.len()) {
+            dst.copy_from_slice(header.as_bytes());
+        }
+    }
+    Ok(Some(repaired))
+}
+
+/// One compressed array's text as vtkio reads it: trimmed, and for an
+/// appended array everything from its offset on.
+struct Array<'a> {
+    name: &'a str,
+    text: &'a [u8],
+    /// Where `text` starts in the file, when it is the file's own bytes
+    /// (one text event without references): only such text is repaired.
+    at: Option<usize>,
+}
+
+impl Array<'_> {
+    fn clone_ref(run: &KeptRun) -> Array<'_> {
+        Array {
+            name: &run.name,
+            text: &run.text,
+            at: run.at,
+        }
+    }
+}
+
+/// A decoded block header, read as vtkio reads it.
+struct BlockHeader {
+    nb: usize,
+    nu: usize,
+    np: usize,
+    /// Compressed size of each block.
+    sizes: Vec<usize>,
+    /// The header's decoded bytes and the base64 characters they take.
+    bytes: Vec<u8>,
+    chars: usize,
+}
+
+fn b64_len(bytes: usize) -> usize {
+    bytes.div_ceil(3).saturating_mul(4)
+}
+
+impl BlockHeader {
+    /// `None` unless the header's numbers are as wide as vtkio's size
+    /// arithmetic takes them (`UInt32`, `Int32`, `UInt64`, …: not a header
+    /// type whose numbers vtkio reads at another width), it decodes, and it
+    /// lies within the text (vtkio refuses what does not).
+    fn read(text: &[u8], layout: HeaderLayout) -> Option<BlockHeader> {
+        let HeaderLayout {
+            width,
+            header_bytes,
+            big_endian,
+        } = layout;
+        if width != header_bytes {
+            return None;
+        }
+        let decode = |chars: usize| -> Option<Vec<u8>> {
+            let b64 = text.get(..chars)?;
+            base64::engine::general_purpose::STANDARD.decode(b64).ok()
+        };
+        let num = |bytes: &[u8], k: usize| -> Option<usize> {
+            let b = bytes.get(k * width..(k + 1) * width)?;
+            let fold = |v: u64, byte: &u8| (v << 8) | u64::from(*byte);
+            let v = if big_endian {
+                b.iter().fold(0, fold)
+            } else {
+                b.iter().rev().fold(0, fold)
+            };
+            usize::try_from(v).ok()
+        };
+        let nb = num(&decode(b64_len(width))?, 0)?;
+        let chars = b64_len(nb.checked_add(3)?.checked_mul(width)?);
+        if chars > text.len() {
+            return None;
+        }
+        let bytes = decode(chars)?;
+        let sizes = (0..nb)
+            .map(|i| num(&bytes, 3 + i))
+            .collect::<Option<Vec<usize>>>()?;
+        Some(BlockHeader {
+            nb,
+            nu: num(&bytes, 1)?,
+            np: num(&bytes, 2)?,
+            sizes,
+            bytes,
+            chars,
+        })
+    }
+
+    /// Size of block `i` before compression, as VTK reads it.
+    fn block_size(&self, i: usize) -> usize {
+        if i + 1 == self.nb && self.np != 0 {
+            self.np
+        } else {
+            self.nu
+        }
+    }
+
+    /// The header in base64 with `np` = `nu`: VTK's meaning of `np` = 0.
+    fn with_full_last_block(&self, layout: HeaderLayout) -> String {
+        let mut bytes = self.bytes.clone();
+        let w = layout.width;
+        let nu = bytes[w..2 * w].to_vec();
+        bytes[2 * w..3 * w].copy_from_slice(&nu);
+        base64::engine::general_purpose::STANDARD.encode(bytes)
+    }
+}
+
+/// Inflate every zlib block of an array (into a scratch buffer: nothing is
+/// kept) and refuse the file if one is corrupt: not a zlib stream, a
+/// failed Adler-32 check, a stream that ends early, or a size other than
+/// the header's. Returns whether the last block holds `nu` bytes, which
+/// with `np` = 0 either writer's meaning allows (VTK's full block, or
+/// vtkio's empty one). Blocks vtkio could not even slice are left to it.
+fn verify_zlib_blocks(array: &Array, header: &BlockHeader) -> Result<bool, String> {
+    let Some(total) = header
+        .sizes
+        .iter()
+        .try_fold(0usize, |a, &n| a.checked_add(n))
+    else {
+        return Ok(false);
+    };
+    let Some(b64) = array
+        .text
+        .get(header.chars..header.chars.saturating_add(b64_len(total)))
+    else {
+        return Ok(false);
+    };
+    let Ok(data) = base64::engine::general_purpose::STANDARD.decode(b64) else {
+        return Ok(false);
+    };
+    // Where each block starts; vtkio leaves blocks it cannot slice to its
+    // own checks, and so does this.
+    let mut starts = Vec::with_capacity(header.nb + 1);
+    starts.push(0usize);
+    for &n in &header.sizes {
+        let end = starts[starts.len() - 1] + n; // ≤ total, which did not overflow
+        starts.push(end);
+    }
+    if starts[header.nb] > data.len() {
+        return Ok(false);
+    }
+    // The blocks are independent: inflate them on rayon's threads, and
+    // report the first corrupt one (the same one at any thread count).
+    let inflated: Vec<Result<usize, String>> = (0..header.nb)
+        .into_par_iter()
+        .map_init(
+            || vec![0u8; 1 << 15],
+            |scratch, i| {
+                let want = header.block_size(i);
+                let block = &data[starts[i]..starts[i + 1]];
+                match inflate(block, want, scratch) {
+                    Ok(size) if size == want => Ok(size),
+                    // vtkio's writer: an empty last block when np = 0.
+                    Ok(0) if i + 1 == header.nb && header.np == 0 => Ok(0),
+                    Ok(size) => Err(format!("it inflates to {size} bytes, not {want}")),
+                    Err(why) => Err(why),
+                }
+            },
+        )
+        .collect();
+    if let Some((i, Err(why))) = inflated.iter().enumerate().find(|(_, r)| r.is_err()) {
+        return Err(format!(
+            "the zlib-compressed data of array \"{}\" are corrupt (block {} of {}: {why}); \
+             VTK refuses such files too",
+            array.name,
+            i + 1,
+            header.nb
+        ));
+    }
+    Ok(inflated.last() == Some(&Ok(header.nu)))
+}
+
+/// Inflate one zlib stream to its end, checking its Adler-32 checksum, and
+/// return its size; an error if it is corrupt, ends early, or holds more
+/// than `max` bytes.
+fn inflate(block: &[u8], max: usize, scratch: &mut [u8]) -> Result<usize, String> {
+    use flate2::{Decompress, FlushDecompress, Status};
+    let mut z = Decompress::new(true);
+    loop {
+        let (in_before, out_before) = (z.total_in(), z.total_out());
+        let input = block.get(in_before as usize..).unwrap_or_default();
+        let status = z
+            .decompress(input, scratch, FlushDecompress::None)
+            .map_err(|_| "not a valid zlib stream, or its checksum fails".to_string())?;
+        if z.total_out() > max as u64 {
+            return Err(format!("it inflates to more than {max} bytes"));
+        }
+        match status {
+            Status::StreamEnd => return Ok(z.total_out() as usize),
+            _ if z.total_in() == in_before && z.total_out() == out_before => {
+                return Err(format!(
+                    "the stream ends early, after {} bytes",
+                    z.total_out()
+                ))
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Refuse one compressed array's block header (`[nb][nu][np][nc_1…nc_nb]`,
+/// base64) if it claims more than `limit` bytes, with vtkio's arithmetic
+/// (`decode_and_decompress`, `decompress`) done without wrapping. `head`
+/// is the array's text.
+fn check_block_header(
+    head: &[u8],
+    layout: HeaderLayout,
+    limit: u64,
+    file_len: usize,
+) -> Result<(), String> {
+    let HeaderLayout {
+        width,
+        header_bytes,
+        big_endian,
+    } = layout;
+    let Some(first) = head.get(..b64_len(3 * width)) else {
+        return Ok(());
+    };
+    let Ok(decoded) = base64::engine::general_purpose::STANDARD.decode(first) else {
+        return Ok(());
+    };
+    if decoded.len() < 3 * width {
+        return Ok(());
+    }
+    let num = |k: usize| -> u64 {
+        let b = &decoded[k * width..(k + 1) * width];
+        let fold = |v: u64, byte: &u8| (v << 8) | u64::from(*byte);
+        if big_endian {
+            b.iter().fold(0, fold)
+        } else {
+            b.iter().rev().fold(0, fold)
+        }
+    };
+    let (nb, nu, np) = (num(0), num(1), num(2));
+    if nb == 0 && nu != 0 {
+        // How VTK writes an empty array: 0 blocks of its block size.
+        // vtkio's nu·(nb − 1) wraps to nearly 2⁶⁴ on it and aborts.
+        return Err(format!(
+            "an empty compressed data array (0 blocks of {nu} bytes), which the \
+             VTK XML reader used here (vtkio 0.7) cannot read; write the file \
+             uncompressed or without empty arrays"
+        ));
+    }
+    let claimed = if nb == 0 {
+        Some(np)
+    } else {
+        nu.checked_mul(nb - 1).and_then(|v| v.checked_add(np))
+    };
+    // The block-size list that follows must be in the file too (vtkio
+    // collects nb offsets, its size arithmetic wrapping in release builds).
+    let header_fits = usize::try_from(nb)
+        .ok()
+        .and_then(|nb| nb.checked_add(3)?.checked_mul(header_bytes))
+        .is_some_and(|bytes| b64_len(bytes) <= head.len());
+    match claimed {
+        Some(c) if c <= limit && header_fits => Ok(()),
+        _ => Err(format!(
+            "a compressed data array claims {nb} blocks of {nu} bytes (last {np}): \
+             more than a {file_len}-byte file can hold"
+        )),
+    }
+}
+
+/// How vtkio 0.7 reads a compressed array's block header, from the root
+/// element's `header_type` and `byte_order`: numbers of `width` bytes
+/// (8 only for `UInt64`), `header_bytes` apart in its size arithmetic (the
+/// size of the `header_type`'s scalar; an unknown name is `Float64`).
+#[derive(Clone, Copy, PartialEq, Debug)]
+struct HeaderLayout {
+    width: usize,
+    header_bytes: usize,
+    big_endian: bool,
+}
+
+/// The compressors vtkio decompresses, by the root's `compressor` name.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Compressor {
+    Zlib,
+    Lz4,
+    Lzma,
+}
+
+/// What [`check_compressed_arrays`] needs of a `.vtu`, read with vtkio's
+/// tokenizer.
+#[derive(Default)]
+struct XmlArrays {
+    /// Every header layout the root's attributes allow.
+    layouts: Vec<HeaderLayout>,
+    /// Every compressor the root names.
+    compressors: Vec<Compressor>,
+    /// Trimmed text runs of `format="binary"` data arrays.
+    inline: Vec<KeptRun>,
+    /// `offset`s of `format="appended"` data arrays (0 when absent), with
+    /// the arrays' names.
+    offsets: Vec<(usize, String)>,
+    /// Trimmed text runs of `AppendedData`, past the leading `_`.
+    appended: Vec<KeptRun>,
+}
+
+/// A text run of an array or of the appended data, trimmed.
+struct KeptRun {
+    /// The array's `Name` (empty for the appended data).
+    name: String,
+    text: Vec<u8>,
+    /// Where `text` starts in the file, if it is one text event whose
+    /// bytes are the file's (no references).
+    at: Option<usize>,
+}
+
+/// A text run being collected: text and CDATA joined across comments and
+/// processing instructions, as vtkio's deserializer joins them.
+#[derive(Default)]
+struct Run {
+    text: Vec<u8>,
+    /// Chunks with something other than whitespace pushed so far.
+    chunks: usize,
+    /// Where the first such chunk's text starts in the file, if known.
+    at: Option<usize>,
+}
+
+impl Run {
+    /// Add a chunk; `at`: where it starts in the file, if its bytes are the
+    /// file's.
+    fn push(&mut self, chunk: &[u8], at: Option<usize>) {
+        let (chunk, at) = if self.text.is_empty() {
+            let trimmed = chunk.trim_ascii_start();
+            (trimmed, at.map(|a| a + chunk.len() - trimmed.len()))
+        } else {
+            (chunk, at)
+        };
+        if chunk.is_empty() {
+            return;
+        }
+        if chunk.trim_ascii().is_empty() {
+            // Whitespace between chunks: part of the text, not a new chunk.
+            self.text.extend_from_slice(chunk);
+            return;
+        }
+        if self.chunks == 0 {
+            self.at = at;
+        }
+        self.chunks += 1;
+        self.text.extend_from_slice(chunk);
+    }
+
+    /// The trimmed text, and where it starts in the file if it is one chunk
+    /// of the file's own bytes.
+    fn finish(mut self, name: String) -> KeptRun {
+        let len = self.text.trim_ascii_end().len();
+        self.text.truncate(len);
+        KeptRun {
+            name,
+            text: self.text,
+            at: if self.chunks == 1 { self.at } else { None },
+        }
+    }
+}
+
+/// Which text of an element [`XmlArrays`] keeps.
+#[derive(Clone, PartialEq)]
+enum TextOf {
+    /// A `format="binary"` array, with its name.
+    InlineArray(String),
+    AppendedData,
+    Nothing,
+}
+
+impl XmlArrays {
+    /// `None` when the root names no compressor vtkio decompresses (it
+    /// reads any other name as none): then vtkio allocates nothing a header
+    /// claims.
+    fn scan(xml: &[u8]) -> Option<XmlArrays> {
+        use quick_xml::events::Event;
+        let mut reader = quick_xml::Reader::from_reader(xml);
+        // As vtkio's deserializer (`quick_xml::de::Deserializer::from_reader`).
+        reader.config_mut().expand_empty_elements = true;
+        let mut doc = XmlArrays::default();
+        let mut root_seen = false;
+        let mut open: Vec<TextOf> = Vec::new();
+        let mut run = Run::default();
+        loop {
+            // Borrowing from `xml`; the same tokenizer as the buffered
+            // reading vtkio does, without a copy of every event.
+            let event = reader.read_event();
+            let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+            // The deserializer joins text and CDATA across comments and
+            // processing instructions; anything else ends a run.
+            let in_run = matches!(
+                event,
+                Ok(Event::Text(_) | Event::CData(_) | Event::Comment(_) | Event::PI(_))
+            );
+            if !in_run && !run.text.is_empty() {
+                doc.keep(open.last(), std::mem::take(&mut run));
+            }
+            let keeping = !matches!(open.last(), None | Some(TextOf::Nothing));
+            match event {
+                // The deserializer stops at the same error.
+                Err(_) | Ok(Event::Eof) => break,
+                Ok(Event::Start(e)) => {
+                    let attrs = attribute_values(&e);
+                    if !root_seen {
+                        // vtkio's deserializer takes the root's attributes
+                        // as `VTKFile`'s, whatever the root is named.
+                        root_seen = true;
+                        if !doc.encoding(&attrs) {
+                            return None;
+                        }
+                        open.push(TextOf::Nothing);
+                    } else {
+                        open.push(doc.open(e.local_name().as_ref(), &attrs));
+                    }
+                }
+                Ok(Event::End(_)) => {
+                    open.pop();
+                }
+                Ok(Event::Text(t)) if keeping => {
+                    let raw: &[u8] = &t;
+                    let at = end.checked_sub(raw.len());
+                    match t.unescape() {
+                        Ok(text) if text.as_bytes() == raw => run.push(raw, at),
+                        Ok(text) => run.push(text.as_bytes(), None),
+                        Err(_) => run.push(raw, None),
+                    }
+                }
+                Ok(Event::CData(c)) if keeping => run.push(&c, None),
+                Ok(_) => {}
+            }
+        }
+        root_seen.then_some(doc)
+    }
+
+    /// Note a start tag below the root; what of its text to keep.
+    fn open(&mut self, name: &[u8], attrs: &[(String, String)]) -> TextOf {
+        match name {
+            b"DataArray" => {
+                let array = values(attrs, "Name")
+                    .first()
+                    .copied()
+                    .unwrap_or("")
+                    .to_string();
+                let format = values(attrs, "format");
+                if format.contains(&"appended") {
+                    let offsets = values(attrs, "offset");
+                    if offsets.is_empty() {
+                        self.offsets.push((0, array.clone()));
+                    }
+                    self.offsets.extend(
+                        offsets
+                            .iter()
+                            .filter_map(|v| v.trim().parse::<u32>().ok())
+                            .map(|v| (v as usize, array.clone())),
+                    );
+                }
+                if format.contains(&"binary") {
+                    TextOf::InlineArray(array)
+                } else {
+                    TextOf::Nothing
+                }
+            }
+            b"AppendedData" => TextOf::AppendedData,
+            _ => TextOf::Nothing,
+        }
+    }
+
+    fn keep(&mut self, of: Option<&TextOf>, run: Run) {
+        match of {
+            Some(TextOf::InlineArray(name)) => self.inline.push(run.finish(name.clone())),
+            Some(TextOf::AppendedData) => {
+                let kept = run.finish(String::new());
+                if let Some(blob) = kept.text.strip_prefix(b"_") {
+                    self.appended.push(KeptRun {
+                        name: String::new(),
+                        text: blob.to_vec(),
+                        at: kept.at.map(|a| a + 1),
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The root's `compressor`, `header_type` and `byte_order`, as vtkio's
+    /// `Compressor` (any other name is none), `ScalarType` (any other name
+    /// is `Float64`) and `ByteOrder` read them; false if no compressor.
+    fn encoding(&mut self, root: &[(String, String)]) -> bool {
+        for v in values(root, "compressor") {
+            let c = match v {
+                "vtkZLibDataCompressor" => Compressor::Zlib,
+                "vtkLZ4DataCompressor" => Compressor::Lz4,
+                "vtkLZMADataCompressor" => Compressor::Lzma,
+                _ => continue,
+            };
+            if !self.compressors.contains(&c) {
+                self.compressors.push(c);
+            }
+        }
+        if self.compressors.is_empty() {
+            return false;
+        }
+        let mut types: Vec<Option<&str>> =
+            values(root, "header_type").into_iter().map(Some).collect();
+        if types.is_empty() {
+            types.push(None); // vtkio's default, UInt32
+        }
+        let mut orders: Vec<bool> = values(root, "byte_order")
+            .iter()
+            .map(|o| *o == "BigEndian")
+            .collect();
+        if orders.is_empty() {
+            orders.push(false);
+        }
+        for &t in &types {
+            for &big_endian in &orders {
+                let layout = HeaderLayout {
+                    width: if t == Some("UInt64") { 8 } else { 4 },
+                    header_bytes: match t {
+                        None | Some("Int32" | "UInt32" | "Float32") => 4,
+                        Some("Int8" | "UInt8") => 1,
+                        Some("Int16" | "UInt16") => 2,
+                        Some(_) => 8,
+                    },
+                    big_endian,
+                };
+                if !self.layouts.contains(&layout) {
+                    self.layouts.push(layout);
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Whether a `PointData` element of the XML file holds a `DataArray` named
+/// `name` (read with quick-xml, as [`XmlArrays::scan`] reads it).
+pub(crate) fn declares_point_array(xml: &[u8], name: &str) -> bool {
+    use quick_xml::events::Event;
+    if super::find(xml, name.as_bytes()).is_none() {
+        return false;
+    }
+    let mut reader = quick_xml::Reader::from_reader(xml);
+    // For every open element: is it PointData?
+    let mut open: Vec<bool> = Vec::new();
+    loop {
+        match reader.read_event() {
+            Err(_) | Ok(Event::Eof) => return false,
+            Ok(event @ (Event::Start(_) | Event::Empty(_))) => {
+                let (Event::Start(e) | Event::Empty(e)) = &event else {
+                    continue;
+                };
+                let local = e.local_name();
+                if local.as_ref() == b"DataArray"
+                    && open.contains(&true)
+                    && values(&attribute_values(e), "Name").contains(&name)
+                {
+                    return true;
+                }
+                if matches!(event, Event::Start(_)) {
+                    open.push(local.as_ref() == b"PointData");
+                }
+            }
+            Ok(Event::End(_)) => {
+                open.pop();
+            }
+            Ok(_) => {}
+        }
+    }
+}
+
+/// A start tag's attributes by local name (as the deserializer matches
+/// them), each value both unescaped and as written when the two differ;
+/// attributes quick-xml cannot read are skipped.
+fn attribute_values(e: &quick_xml::events::BytesStart) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for a in e.attributes().with_checks(false).flatten() {
+        let key = String::from_utf8_lossy(a.key.local_name().as_ref()).into_owned();
+        let raw = String::from_utf8_lossy(&a.value).into_owned();
+        if let Ok(v) = a.unescape_value() {
+            if *v != *raw {
+                out.push((key.clone(), v.into_owned()));
+            }
+        }
+        out.push((key, raw));
+    }
+    out
+}
+
+fn values<'a>(attrs: &'a [(String, String)], name: &str) -> Vec<&'a str> {
+    attrs
+        .iter()
+        .filter(|(k, _)| k == name)
+        .map(|(_, v)| v.as_str())
+        .collect()
+}
