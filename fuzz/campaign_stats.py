@@ -99,6 +99,7 @@ def main():
             print(f"{path}: no coverage lines")
             continue
         secs, execs, points, extra = got
+        secs = max(secs, points[-1][0])  # AFL++'s plot clock runs a little ahead
         start, end, half, quarter, last = summarize(points, secs)
         print(
             f"{path}: {secs / 60:.0f} min, {execs:,} executions, "
