@@ -257,7 +257,8 @@ def extreme_grids():
 
 
 def grid_variants():
-    """Unstructured grids that psi-render refuses for their data, not their syntax."""
+    """Unstructured grids that psi-render refuses for their data, not their syntax,
+    and two it reads: "two-arrays" and "color-scalars"."""
     cell_scalar = tet_grid()
     cell_scalar.GetCellData().AddArray(density(5))
     field = tet_grid()  # "density" only as field data of the data set
@@ -268,7 +269,16 @@ def grid_variants():
     ok.GetPointData().AddArray(density(8))
     ok.GetPointData().AddArray(density(8, "pressure"))
     ok.GetCellData().AddArray(density(5, "quality"))
-    return {"cell-scalar": cell_scalar, "field": field, "other-name": other_name, "two-arrays": ok}
+    # Unsigned-char active scalars, which the legacy writer stores as
+    # COLOR_SCALARS: floats c/255 in ASCII, bytes in binary (session 7).
+    color = tet_grid()
+    bytes_ = vtk.vtkUnsignedCharArray()
+    bytes_.SetName("density")
+    for i in range(8):
+        bytes_.InsertNextValue(30 * i + 7)
+    color.GetPointData().SetScalars(bytes_)
+    return {"cell-scalar": cell_scalar, "field": field, "other-name": other_name, "two-arrays": ok,
+            "color-scalars": color}
 
 
 def legacy(path, data, binary):

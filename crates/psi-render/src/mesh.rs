@@ -214,7 +214,8 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         } else {
             let stripped = strip_legacy_field_data(&bytes)?;
             let data = stripped.as_deref().unwrap_or(&bytes);
-            let vtk = Vtk::parse_legacy_be(data).map_err(|e| e.to_string())?;
+            let vtk = Vtk::parse_legacy_be(data)
+                .map_err(|e| legacy_unsupported_type(data).unwrap_or_else(|| e.to_string()))?;
             Ok((vtk, false))
         }
     });
@@ -412,9 +413,19 @@ fn find_scalar(
     let mut available = Vec::new();
     for attr in &data.point {
         match attr {
-            Attribute::DataArray(DataArray { name: n, data, .. }) => {
+            Attribute::DataArray(DataArray {
+                name: n,
+                data,
+                elem,
+            }) => {
                 if n == name {
-                    return scalar_values(data, name, np);
+                    let values = scalar_values(data, name, np)?;
+                    return Ok(match (elem, data) {
+                        (ElementType::ColorScalars(_), IOBuffer::F32(_)) => {
+                            values.into_iter().map(color_byte).collect()
+                        }
+                        _ => values,
+                    });
                 }
                 available.push(n.clone());
             }
@@ -450,6 +461,20 @@ fn find_scalar(
             available.join(", ")
         )
     })
+}
+
+/// A legacy ASCII file's `COLOR_SCALARS` value (a float in [0, 1]) as the
+/// byte VTK reads it as, and as a binary file stores it: `c·255 + 0.5`,
+/// truncated (`vtkDataReader`; 0.380392 is 97, 0.5 is 128). Values
+/// outside [0, 1], which VTK's writer never writes, are clamped to [0, 255]
+/// (VTK's cast wraps them). vtkio 0.7 keeps the float, so the same mesh had
+/// scalars 255 times smaller in ASCII than in binary (found by comparing
+/// with VTK 9.7.2).
+fn color_byte(c: f64) -> f64 {
+    if c.is_nan() {
+        return c; // refused as non-finite, as before
+    }
+    (c * 255.0 + 0.5).clamp(0.0, 255.0).trunc()
 }
 
 fn scalar_values(data: &IOBuffer, name: &str, np: usize) -> Result<Vec<f64>, String> {
@@ -608,6 +633,53 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     out.extend_from_slice(out_blob.as_bytes());
     out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
     Ok(Some(out))
+}
+
+/// Why vtkio's legacy parser refused a file, when the reason is an array
+/// type it does not know: VTK writes `vtktypeint64`, `vtktypeuint64`,
+/// `unsigned_short`, `signed_char` and `string` arrays (IDs, CT volumes,
+/// labels), and vtkio 0.7 fails on them with "Parse error: Tag" wherever
+/// they are. Read off the array header lines (`SCALARS`/`VECTORS`/
+/// `NORMALS`/`TENSORS name type`, `TEXTURE_COORDINATES name dim type`,
+/// `POINTS n type`, a field array's `name components tuples type`); only
+/// used for the message, after vtkio has refused the file.
+fn legacy_unsupported_type(bytes: &[u8]) -> Option<String> {
+    const UNKNOWN: [&str; 7] = [
+        "vtktypeint64",
+        "vtktypeuint64",
+        "unsigned_short",
+        "signed_char",
+        "string",
+        "utf8_string",
+        "variant",
+    ];
+    for line in bytes.split(|&b| b == b'\n') {
+        let Ok(line) = std::str::from_utf8(line) else {
+            continue;
+        };
+        let t: Vec<&str> = line.split_ascii_whitespace().collect();
+        let is_count = |s: &str| s.parse::<u64>().is_ok();
+        let (name, ty) = match t.as_slice() {
+            [kw, name, ty, ..]
+                if ["SCALARS", "VECTORS", "NORMALS", "TENSORS"]
+                    .iter()
+                    .any(|k| kw.eq_ignore_ascii_case(k)) =>
+            {
+                (*name, *ty)
+            }
+            [kw, name, _, ty] if kw.eq_ignore_ascii_case("TEXTURE_COORDINATES") => (*name, *ty),
+            [kw, _, ty] if kw.eq_ignore_ascii_case("POINTS") => ("points", *ty),
+            [name, c, n, ty] if is_count(c) && is_count(n) => (*name, *ty),
+            _ => continue,
+        };
+        if let Some(ty) = UNKNOWN.iter().find(|u| ty.eq_ignore_ascii_case(u)) {
+            return Some(format!(
+                "its array \"{name}\" has type {ty}, which the legacy VTK reader used here \
+                 (vtkio 0.7) cannot read; save the mesh as .vtu (VTK XML) instead"
+            ));
+        }
+    }
+    None
 }
 
 /// Refuse XML that is not UTF-8 unless its declaration names another

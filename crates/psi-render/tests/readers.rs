@@ -282,3 +282,45 @@ fn every_single_bit_flip_in_a_zlib_block_is_refused() {
     }
     assert_eq!(flips, 924);
 }
+
+#[test]
+fn unsigned_char_scalars_read_the_same_in_every_encoding() {
+    // VTK's legacy writer stores unsigned-char active scalars as
+    // COLOR_SCALARS, floats c/255 in ASCII files and bytes in binary ones;
+    // VTK reads both as the bytes. vtkio 0.7 kept the ASCII floats.
+    let want: Vec<f64> = (0..8).map(|i| f64::from(30 * i + 7)).collect();
+    for (target, name) in [
+        ("vtk", "color-scalars-ascii.vtk"),
+        ("vtk", "color-scalars-binary.vtk"),
+        ("vtu", "color-scalars-ascii.vtu"),
+        ("vtu", "color-scalars-binary.vtu"),
+        ("vtu", "color-scalars-zlib.vtu"),
+    ] {
+        let m = load(target, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.scalars, want, "{name}");
+    }
+}
+
+#[test]
+fn legacy_array_types_vtkio_cannot_read_are_named() {
+    // VTK writes these types (IDs, CT volumes, labels); vtkio 0.7's legacy
+    // parser fails on them with "Parse error: Tag", wherever they are.
+    let text =
+        String::from_utf8(std::fs::read(seed("vtk", "two-arrays-ascii.vtk")).unwrap()).unwrap();
+    assert!(text.contains("pressure 1 8 float"));
+    for ty in [
+        "vtktypeint64",
+        "vtktypeuint64",
+        "unsigned_short",
+        "signed_char",
+    ] {
+        let file = text.replacen("pressure 1 8 float", &format!("pressure 1 8 {ty}"), 1);
+        let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
+        let want = format!("its array \"pressure\" has type {ty}, which the legacy VTK reader");
+        assert!(err.to_string().contains(&want), "{ty}: {err}");
+    }
+    // Other parse errors keep vtkio's message.
+    let file = text.replacen("pressure 1 8 float", "pressure 1 8 quaternion", 1);
+    let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
+    assert!(!err.to_string().contains("has type"), "{err}");
+}
