@@ -201,15 +201,20 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
             check_utf8(data)?;
-            let repaired = vtu_arrays::check_compressed_arrays(data)?;
+            let doc = vtu_arrays::XmlArrays::scan(data);
+            let repaired = match &doc {
+                Some(doc) => {
+                    doc.check_scalar_type(scalar)?;
+                    doc.check_compressed(data)?
+                }
+                None => None,
+            };
             let data = repaired.as_deref().unwrap_or(data);
             let vtk = Vtk::parse_xml(data).map_err(|e| e.to_string())?;
             // vtkio 0.7 drops a point-data array it cannot decode without a
             // word (`filter_map(.ok())`); note whether the file declares the
-            // scalar, so that its absence is reported for what it is (the
-            // file is scanned only when some piece lacks the array).
-            let declared = !every_piece_has_point_array(&vtk, scalar)
-                && vtu_arrays::declares_point_array(data, scalar);
+            // scalar, so that its absence is reported for what it is.
+            let declared = doc.is_some_and(|d| d.declares_point_array(scalar));
             Ok((vtk, declared))
         } else {
             let stripped = strip_legacy_field_data(&bytes)?;
@@ -708,19 +713,6 @@ fn check_utf8(xml: &[u8]) -> Result<(), String> {
         "the file is not UTF-8 text (byte {} is not), as VTK's XML files are",
         e.valid_up_to()
     ))
-}
-
-fn every_piece_has_point_array(vtk: &Vtk, name: &str) -> bool {
-    let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
-        return true; // refused for what it is
-    };
-    pieces.iter().all(|piece| match piece {
-        Piece::Inline(p) => p.data.point.iter().any(|a| match a {
-            Attribute::DataArray(d) => d.name == name,
-            Attribute::Field { data_array, .. } => data_array.iter().any(|f| f.name == name),
-        }),
-        _ => true,
-    })
 }
 
 /// A legacy file without the data set's own field data, or `None` if it has

@@ -324,3 +324,30 @@ fn legacy_array_types_vtkio_cannot_read_are_named() {
     let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
     assert!(!err.to_string().contains("has type"), "{err}");
 }
+
+#[test]
+fn a_scalar_of_a_type_vtk_does_not_know_is_refused_not_read_as_float64() {
+    // vtkio 0.7 reads any type name it does not know as Float64.
+    let text = two_arrays_ascii();
+    let tag = r#"<DataArray type="Float32" Name="density""#;
+    assert!(text.contains(tag));
+    for (ty, want) in [
+        (
+            "Float20",
+            "has type \"Float20\", which is not a VTK data type",
+        ),
+        (
+            "String",
+            "is a String array; psi-render needs a numeric scalar",
+        ),
+    ] {
+        let file = text.replacen(tag, &tag.replace("Float32", ty), 1);
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{ty}: {err}");
+        // Only the scalar's type matters.
+        assert!(
+            mesh::from_bytes(file.as_bytes(), false, "pressure").is_ok(),
+            "{ty}"
+        );
+    }
+}

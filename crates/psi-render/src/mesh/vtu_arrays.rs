@@ -27,93 +27,105 @@ use rayon::prelude::*;
 /// LZ4 (255:1) can reach; a header that promises more is lying.
 const MAX_COMPRESSION_RATIO: u64 = 1032;
 
-/// Check a VTK XML file's compressed data arrays before vtkio reads them,
-/// and return the file repaired where vtkio would misread it (`None` when
-/// nothing needs repairing). Three things:
-///
-/// 1. **Sizes.** Refuse an array whose header promises more bytes than the
-///    file can hold: vtkio allocates the `nu·(nb − 1) + np` bytes a header
-///    claims up front (found by fuzzing: a 4 KiB file asked for 2⁶⁴ − 1
-///    bytes, and the failed allocation aborts the process, which no
-///    `catch_unwind` can contain). The bound is the file's length times
-///    [`MAX_COMPRESSION_RATIO`]. An empty array (0 blocks of a non-zero
-///    block size, as VTK writes it) is refused too: vtkio computes
-///    `nu·(nb − 1)` with `nb − 1` wrapping.
-/// 2. **A full last block.** VTK writes `np` = 0 when an array's size is a
-///    multiple of the block size (32 KiB: a mesh of 1,024·k tetrahedra has
-///    such a connectivity array), meaning the last block is full; vtkio
-///    0.7 reads it as empty and drops the last block, so such files, which
-///    VTK and ParaView read, failed with "DataArraySizeMismatch". (vtkio's
-///    own writer adds an empty block in that case, which both read.) When
-///    the last block is a full one, the header is rewritten with `np` =
-///    `nu`, which vtkio reads as VTK means it.
-/// 3. **zlib integrity.** Every zlib block must inflate completely, pass its
-///    Adler-32 check and give exactly its size. vtkio reads only as many
-///    bytes as it expects and never reaches the checksum, so a bit flipped
-///    in a compressed block could give wrong numbers without a word (8 of
-///    924 single-bit flips of one array did); VTK refuses such files, and
-///    so does this. LZ4 blocks carry no checksum; lz4_flex's own checks
-///    apply.
+/// [`XmlArrays::check_compressed`] of a file, scanned here.
+#[cfg(test)]
 pub(crate) fn check_compressed_arrays(xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
-    let Some(doc) = XmlArrays::scan(xml) else {
-        return Ok(None);
-    };
-    let limit = (xml.len() as u64)
-        .saturating_mul(MAX_COMPRESSION_RATIO)
-        .saturating_add(1 << 16);
-    let mut arrays: Vec<Array> = doc.inline.iter().map(Array::clone_ref).collect();
-    for blob in &doc.appended {
-        for (off, name) in &doc.offsets {
-            if let Some(text) = blob.text.get(*off..) {
-                arrays.push(Array {
-                    name,
-                    text,
-                    at: blob.at.map(|a| a + off),
-                });
+    match XmlArrays::scan(xml) {
+        Some(doc) => doc.check_compressed(xml),
+        None => Ok(None),
+    }
+}
+
+impl XmlArrays {
+    /// Check a VTK XML file's compressed data arrays before vtkio reads them,
+    /// and return the file repaired where vtkio would misread it (`None` when
+    /// nothing needs repairing). Three things:
+    ///
+    /// 1. **Sizes.** Refuse an array whose header promises more bytes than the
+    ///    file can hold: vtkio allocates the `nu·(nb − 1) + np` bytes a header
+    ///    claims up front (found by fuzzing: a 4 KiB file asked for 2⁶⁴ − 1
+    ///    bytes, and the failed allocation aborts the process, which no
+    ///    `catch_unwind` can contain). The bound is the file's length times
+    ///    [`MAX_COMPRESSION_RATIO`]. An empty array (0 blocks of a non-zero
+    ///    block size, as VTK writes it) is refused too: vtkio computes
+    ///    `nu·(nb − 1)` with `nb − 1` wrapping.
+    /// 2. **A full last block.** VTK writes `np` = 0 when an array's size is a
+    ///    multiple of the block size (32 KiB: a mesh of 1,024·k tetrahedra has
+    ///    such a connectivity array), meaning the last block is full; vtkio
+    ///    0.7 reads it as empty and drops the last block, so such files, which
+    ///    VTK and ParaView read, failed with "DataArraySizeMismatch". (vtkio's
+    ///    own writer adds an empty block in that case, which both read.) When
+    ///    the last block is a full one, the header is rewritten with `np` =
+    ///    `nu`, which vtkio reads as VTK means it.
+    /// 3. **zlib integrity.** Every zlib block must inflate completely, pass its
+    ///    Adler-32 check and give exactly its size. vtkio reads only as many
+    ///    bytes as it expects and never reaches the checksum, so a bit flipped
+    ///    in a compressed block could give wrong numbers without a word (8 of
+    ///    924 single-bit flips of one array did); VTK refuses such files, and
+    ///    so does this. LZ4 blocks carry no checksum; lz4_flex's own checks
+    ///    apply.
+    pub(crate) fn check_compressed(&self, xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
+        let doc = self;
+        if doc.compressors.is_empty() {
+            return Ok(None);
+        }
+        let limit = (xml.len() as u64)
+            .saturating_mul(MAX_COMPRESSION_RATIO)
+            .saturating_add(1 << 16);
+        let mut arrays: Vec<Array> = doc.inline.iter().map(Array::clone_ref).collect();
+        for blob in &doc.appended {
+            for (off, name) in &doc.offsets {
+                if let Some(text) = blob.text.get(*off..) {
+                    arrays.push(Array {
+                        name,
+                        text,
+                        at: blob.at.map(|a| a + off),
+                    });
+                }
             }
         }
-    }
-    for &layout in &doc.layouts {
+        for &layout in &doc.layouts {
+            for array in &arrays {
+                check_block_header(array.text, layout, limit, xml.len())?;
+            }
+        }
+        // One reading only, from here on.
+        let ([layout], [compressor]) = (doc.layouts.as_slice(), doc.compressors.as_slice()) else {
+            return Ok(None);
+        };
+        let mut patches: Vec<(usize, String)> = Vec::new();
         for array in &arrays {
-            check_block_header(array.text, layout, limit, xml.len())?;
-        }
-    }
-    // One reading only, from here on.
-    let ([layout], [compressor]) = (doc.layouts.as_slice(), doc.compressors.as_slice()) else {
-        return Ok(None);
-    };
-    let mut patches: Vec<(usize, String)> = Vec::new();
-    for array in &arrays {
-        let Some(header) = BlockHeader::read(array.text, *layout) else {
-            continue;
-        };
-        // With np = 0, is the last block a full one (VTK's writer) or an
-        // empty one (vtkio's writer, which adds an empty block when the
-        // size is a multiple of the block size, and reads np = 0 as that)?
-        let last_is_full = match compressor {
-            Compressor::Zlib => verify_zlib_blocks(array, &header)?,
-            // Without inflating: could its compressed size hold a block?
-            Compressor::Lz4 | Compressor::Lzma => header.sizes.last().is_some_and(|&n| {
-                (n as u64).saturating_mul(MAX_COMPRESSION_RATIO) >= header.nu as u64
-            }),
-        };
-        if header.nb > 0 && header.np == 0 && last_is_full {
-            if let Some(at) = array.at {
-                patches.push((at, header.with_full_last_block(*layout)));
+            let Some(header) = BlockHeader::read(array.text, *layout) else {
+                continue;
+            };
+            // With np = 0, is the last block a full one (VTK's writer) or an
+            // empty one (vtkio's writer, which adds an empty block when the
+            // size is a multiple of the block size, and reads np = 0 as that)?
+            let last_is_full = match compressor {
+                Compressor::Zlib => verify_zlib_blocks(array, &header)?,
+                // Without inflating: could its compressed size hold a block?
+                Compressor::Lz4 | Compressor::Lzma => header.sizes.last().is_some_and(|&n| {
+                    (n as u64).saturating_mul(MAX_COMPRESSION_RATIO) >= header.nu as u64
+                }),
+            };
+            if header.nb > 0 && header.np == 0 && last_is_full {
+                if let Some(at) = array.at {
+                    patches.push((at, header.with_full_last_block(*layout)));
+                }
             }
         }
-    }
-    if patches.is_empty() {
-        return Ok(None);
-    }
-    let mut repaired = xml.to_vec();
-    for (at, header) in patches {
-        // Same length: the same number of header bytes, base64-encoded.
-        if let Some(dst) = repaired.get_mut(at..at + header.len()) {
-            dst.copy_from_slice(header.as_bytes());
+        if patches.is_empty() {
+            return Ok(None);
         }
+        let mut repaired = xml.to_vec();
+        for (at, header) in patches {
+            // Same length: the same number of header bytes, base64-encoded.
+            if let Some(dst) = repaired.get_mut(at..at + header.len()) {
+                dst.copy_from_slice(header.as_bytes());
+            }
+        }
+        Ok(Some(repaired))
     }
-    Ok(Some(repaired))
 }
 
 /// One compressed array's text as vtkio reads it: trimmed, and for an
@@ -393,10 +405,13 @@ enum Compressor {
     Lzma,
 }
 
-/// What [`check_compressed_arrays`] needs of a `.vtu`, read with vtkio's
+/// What psi-render needs of a `.vtu` before vtkio reads it, read with vtkio's
 /// tokenizer.
 #[derive(Default)]
-struct XmlArrays {
+pub(crate) struct XmlArrays {
+    /// The `Name` and `type` values of every `DataArray` inside a
+    /// `PointData` element.
+    point_arrays: Vec<(Vec<String>, Vec<String>)>,
     /// Every header layout the root's attributes allow.
     layouts: Vec<HeaderLayout>,
     /// Every compressor the root names.
@@ -479,10 +494,11 @@ enum TextOf {
 }
 
 impl XmlArrays {
-    /// `None` when the root names no compressor vtkio decompresses (it
-    /// reads any other name as none): then vtkio allocates nothing a header
-    /// claims.
-    fn scan(xml: &[u8]) -> Option<XmlArrays> {
+    /// Read the file as vtkio's deserializer does; `None` if it has no root
+    /// element. The text of compressed arrays is kept only when the root
+    /// names a compressor vtkio decompresses (it reads any other name as
+    /// none, and then allocates nothing a header claims).
+    pub(crate) fn scan(xml: &[u8]) -> Option<XmlArrays> {
         use quick_xml::events::Event;
         let mut reader = quick_xml::Reader::from_reader(xml);
         // As vtkio's deserializer (`quick_xml::de::Deserializer::from_reader`).
@@ -490,6 +506,8 @@ impl XmlArrays {
         let mut doc = XmlArrays::default();
         let mut root_seen = false;
         let mut open: Vec<TextOf> = Vec::new();
+        // For every open element: is it PointData?
+        let mut point_data: Vec<bool> = Vec::new();
         let mut run = Run::default();
         loop {
             // Borrowing from `xml`; the same tokenizer as the buffered
@@ -515,16 +533,23 @@ impl XmlArrays {
                         // vtkio's deserializer takes the root's attributes
                         // as `VTKFile`'s, whatever the root is named.
                         root_seen = true;
-                        if !doc.encoding(&attrs) {
-                            return None;
-                        }
+                        doc.encoding(&attrs);
                         open.push(TextOf::Nothing);
+                        point_data.push(false);
                     } else {
-                        open.push(doc.open(e.local_name().as_ref(), &attrs));
+                        let local = e.local_name();
+                        if local.as_ref() == b"DataArray" && point_data.contains(&true) {
+                            let owned =
+                                |k| values(&attrs, k).iter().map(|v| v.to_string()).collect();
+                            doc.point_arrays.push((owned("Name"), owned("type")));
+                        }
+                        open.push(doc.open(local.as_ref(), &attrs));
+                        point_data.push(local.as_ref() == b"PointData");
                     }
                 }
                 Ok(Event::End(_)) => {
                     open.pop();
+                    point_data.pop();
                 }
                 Ok(Event::Text(t)) if keeping => {
                     let raw: &[u8] = &t;
@@ -544,6 +569,9 @@ impl XmlArrays {
 
     /// Note a start tag below the root; what of its text to keep.
     fn open(&mut self, name: &[u8], attrs: &[(String, String)]) -> TextOf {
+        if self.compressors.is_empty() {
+            return TextOf::Nothing;
+        }
         match name {
             b"DataArray" => {
                 let array = values(attrs, "Name")
@@ -594,8 +622,8 @@ impl XmlArrays {
 
     /// The root's `compressor`, `header_type` and `byte_order`, as vtkio's
     /// `Compressor` (any other name is none), `ScalarType` (any other name
-    /// is `Float64`) and `ByteOrder` read them; false if no compressor.
-    fn encoding(&mut self, root: &[(String, String)]) -> bool {
+    /// is `Float64`) and `ByteOrder` read them; nothing if no compressor.
+    fn encoding(&mut self, root: &[(String, String)]) {
         for v in values(root, "compressor") {
             let c = match v {
                 "vtkZLibDataCompressor" => Compressor::Zlib,
@@ -608,7 +636,7 @@ impl XmlArrays {
             }
         }
         if self.compressors.is_empty() {
-            return false;
+            return;
         }
         let mut types: Vec<Option<&str>> =
             values(root, "header_type").into_iter().map(Some).collect();
@@ -639,43 +667,42 @@ impl XmlArrays {
                 }
             }
         }
-        true
     }
-}
 
-/// Whether a `PointData` element of the XML file holds a `DataArray` named
-/// `name` (read with quick-xml, as [`XmlArrays::scan`] reads it).
-pub(crate) fn declares_point_array(xml: &[u8], name: &str) -> bool {
-    use quick_xml::events::Event;
-    if super::find(xml, name.as_bytes()).is_none() {
-        return false;
+    /// Whether a `PointData` element holds a `DataArray` named `name`.
+    pub(crate) fn declares_point_array(&self, name: &str) -> bool {
+        self.point_arrays
+            .iter()
+            .any(|(names, _)| names.iter().any(|n| n == name))
     }
-    let mut reader = quick_xml::Reader::from_reader(xml);
-    // For every open element: is it PointData?
-    let mut open: Vec<bool> = Vec::new();
-    loop {
-        match reader.read_event() {
-            Err(_) | Ok(Event::Eof) => return false,
-            Ok(event @ (Event::Start(_) | Event::Empty(_))) => {
-                let (Event::Start(e) | Event::Empty(e)) = &event else {
-                    continue;
-                };
-                let local = e.local_name();
-                if local.as_ref() == b"DataArray"
-                    && open.contains(&true)
-                    && values(&attribute_values(e), "Name").contains(&name)
-                {
-                    return true;
-                }
-                if matches!(event, Event::Start(_)) {
-                    open.push(local.as_ref() == b"PointData");
-                }
+
+    /// Refuse the file if the point array `name` has a `type` that is not a
+    /// numeric VTK type (vtkio 0.7 reads any type name it does not know,
+    /// `String` or a misspelling alike, as `Float64`, and would give
+    /// numbers that are not in the file).
+    pub(crate) fn check_scalar_type(&self, name: &str) -> Result<(), String> {
+        const NUMERIC: [&str; 10] = [
+            "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Float32",
+            "Float64",
+        ];
+        for (names, types) in &self.point_arrays {
+            if !names.iter().any(|n| n == name)
+                || types.iter().any(|t| NUMERIC.contains(&t.as_str()))
+            {
+                continue;
             }
-            Ok(Event::End(_)) => {
-                open.pop();
-            }
-            Ok(_) => {}
+            let ty = types.first().map_or("", String::as_str);
+            return Err(match ty {
+                "String" | "Bit" => format!(
+                    "point array \"{name}\" is a {ty} array; psi-render needs a numeric scalar"
+                ),
+                _ => format!(
+                    "point array \"{name}\" has type \"{ty}\", which is not a VTK data type \
+                     (VTK refuses the file)"
+                ),
+            });
         }
+        Ok(())
     }
 }
 
