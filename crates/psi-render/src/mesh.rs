@@ -978,9 +978,7 @@ mod tests {
     #[test]
     fn compressed_headers_claiming_too_much_are_refused() {
         let bytes = include_bytes!("../../../fuzz/regressions/vtu/oom-compressed-header-c13a7e2d");
-        let converted = super::raw_appended_to_base64(bytes).unwrap();
-        let data = converted.as_deref().unwrap_or(bytes);
-        let err = super::vtu_arrays::check_compressed_arrays(data).unwrap_err();
+        let err = compressed_arrays_error(bytes);
         assert!(err.contains("claims"), "{err}");
     }
 
@@ -992,10 +990,16 @@ mod tests {
     fn a_greater_than_sign_in_an_attribute_does_not_hide_an_array() {
         let bytes =
             include_bytes!("../../../fuzz/regressions/vtu/afl-oom-gt-in-attribute-92d16e94");
+        let err = compressed_arrays_error(bytes);
+        assert!(err.contains("claims"), "{err}");
+    }
+
+    /// Why the compressed-array checks refuse a `.vtu` (after the raw
+    /// appended data is re-encoded, as the reader does).
+    fn compressed_arrays_error(bytes: &[u8]) -> String {
         let converted = super::raw_appended_to_base64(bytes).unwrap();
         let data = converted.as_deref().unwrap_or(bytes);
-        let err = super::vtu_arrays::check_compressed_arrays(data).unwrap_err();
-        assert!(err.contains("claims"), "{err}");
+        super::vtu_arrays::check_compressed_arrays(data).unwrap_err()
     }
 
     /// Every way of writing a data array that vtkio reads as the plain one
