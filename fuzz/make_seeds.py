@@ -258,7 +258,7 @@ def extreme_grids():
 
 def grid_variants():
     """Unstructured grids that psi-render refuses for their data, not their syntax,
-    and two it reads: "two-arrays" and "color-scalars"."""
+    and three it reads: "two-arrays", "color-scalars" and "wide-types"."""
     cell_scalar = tet_grid()
     cell_scalar.GetCellData().AddArray(density(5))
     field = tet_grid()  # "density" only as field data of the data set
@@ -277,8 +277,22 @@ def grid_variants():
     for i in range(8):
         bytes_.InsertNextValue(30 * i + 7)
     color.GetPointData().SetScalars(bytes_)
+    # Legacy types vtkio 0.7 has no name for (session 7): an unsigned short
+    # scalar past 32767, with 64-bit and signed-char arrays beside it.
+    wide = tet_grid()
+    u16 = vtk.vtkUnsignedShortArray()
+    u16.SetName("density")
+    for i in range(8):
+        u16.InsertNextValue(65535 - 5000 * i)
+    wide.GetPointData().AddArray(u16)
+    for array, name in ((vtk.vtkTypeInt64Array(), "GlobalIds"), (vtk.vtkTypeUInt64Array(), "Keys"),
+                        (vtk.vtkSignedCharArray(), "Labels")):
+        array.SetName(name)
+        for i in range(8):
+            array.InsertNextValue(i - 3 if name == "Labels" else 2**40 + i)
+        wide.GetPointData().AddArray(array)
     return {"cell-scalar": cell_scalar, "field": field, "other-name": other_name, "two-arrays": ok,
-            "color-scalars": color}
+            "color-scalars": color, "wide-types": wide}
 
 
 def legacy(path, data, binary):

@@ -6,6 +6,7 @@
 //! point-data array for the scalar. Every other cell type is refused with a
 //! message naming the cell; tetrahedralize first.
 
+mod legacy_types;
 mod vtu_arrays;
 
 use crate::camera::{cross, dot, sub, V3};
@@ -196,7 +197,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         path: path.to_path_buf(),
         message,
     };
-    let parsed = std::panic::catch_unwind(|| -> Result<(Vtk, bool), String> {
+    let parsed = std::panic::catch_unwind(|| -> Result<(Vtk, ReadNotes), String> {
         if !legacy {
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
@@ -214,17 +215,28 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // vtkio 0.7 drops a point-data array it cannot decode without a
             // word (`filter_map(.ok())`); note whether the file declares the
             // scalar, so that its absence is reported for what it is.
-            let declared = doc.is_some_and(|d| d.declares_point_array(scalar));
-            Ok((vtk, declared))
+            let notes = ReadNotes {
+                declared: doc.is_some_and(|d| d.declares_point_array(scalar)),
+                unsigned_short: false,
+            };
+            Ok((vtk, notes))
         } else {
             let stripped = strip_legacy_field_data(&bytes)?;
             let data = stripped.as_deref().unwrap_or(&bytes);
-            let vtk = Vtk::parse_legacy_be(data)
-                .map_err(|e| legacy_unsupported_type(data).unwrap_or_else(|| e.to_string()))?;
-            Ok((vtk, false))
+            let aliased = legacy_types::alias_types(data);
+            let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
+            let vtk = Vtk::parse_legacy_be(data).map_err(|e| {
+                legacy_types::unsupported_type(data).unwrap_or_else(|| e.to_string())
+            })?;
+            let notes = ReadNotes {
+                declared: false,
+                unsigned_short: aliased
+                    .is_some_and(|a| a.unsigned_short.iter().any(|n| n == scalar)),
+            };
+            Ok((vtk, notes))
         }
     });
-    let (vtk, declared) = match parsed {
+    let (vtk, notes) = match parsed {
         Ok(Ok(parsed)) => parsed,
         Ok(Err(message)) => return Err(parse_err(message)),
         Err(_) => {
@@ -234,7 +246,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         }
     };
     drop(bytes);
-    let extracted = std::panic::catch_unwind(move || extract(vtk, scalar, declared));
+    let extracted = std::panic::catch_unwind(move || extract(vtk, scalar, notes));
     match extracted {
         Ok(Ok((points, tets, scalars))) => {
             TetMesh::new(points, tets, scalars, scalar).map_err(|e| match e {
@@ -251,9 +263,18 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
 
 type Parts = (Vec<V3>, Vec<[u32; 4]>, Vec<f64>);
 
-/// The mesh of `vtk`, with point array `scalar`; `declared`: the file
-/// declares that array (so that vtkio dropped it if it is missing).
-fn extract(vtk: Vtk, scalar: &str, declared: bool) -> Result<Parts, String> {
+/// What the reading noted about the scalar that vtkio's model does not say.
+#[derive(Clone, Copy)]
+struct ReadNotes {
+    /// The file declares the scalar array (so vtkio dropped it if missing).
+    declared: bool,
+    /// Its legacy type `unsigned_short` was read as `short` (vtkio 0.7 has
+    /// no `unsigned_short`): its values are put back.
+    unsigned_short: bool,
+}
+
+/// The mesh of `vtk`, with point array `scalar`.
+fn extract(vtk: Vtk, scalar: &str, notes: ReadNotes) -> Result<Parts, String> {
     let pieces = match vtk.data {
         DataSet::UnstructuredGrid { pieces, .. } => pieces,
         other => {
@@ -336,7 +357,7 @@ fn extract(vtk: Vtk, scalar: &str, declared: bool) -> Result<Parts, String> {
             Ok(())
         })?;
         cell_base += nc;
-        let values = find_scalar(&piece.data, scalar, np, declared)?;
+        let values = find_scalar(&piece.data, scalar, np, notes)?;
         scalars.extend(values);
     }
     Ok((points, tets, scalars))
@@ -410,6 +431,24 @@ fn for_each_cell(
 }
 
 fn find_scalar(
+    data: &vtkio::model::Attributes,
+    name: &str,
+    np: usize,
+    notes: ReadNotes,
+) -> Result<Vec<f64>, String> {
+    let values = find_scalar_as_read(data, name, np, notes.declared)?;
+    Ok(if notes.unsigned_short {
+        // Read as i16: the bits are the u16's.
+        values
+            .into_iter()
+            .map(|v| if v < 0.0 { v + 65536.0 } else { v })
+            .collect()
+    } else {
+        values
+    })
+}
+
+fn find_scalar_as_read(
     data: &vtkio::model::Attributes,
     name: &str,
     np: usize,
@@ -640,53 +679,6 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     Ok(Some(out))
 }
 
-/// Why vtkio's legacy parser refused a file, when the reason is an array
-/// type it does not know: VTK writes `vtktypeint64`, `vtktypeuint64`,
-/// `unsigned_short`, `signed_char` and `string` arrays (IDs, CT volumes,
-/// labels), and vtkio 0.7 fails on them with "Parse error: Tag" wherever
-/// they are. Read off the array header lines (`SCALARS`/`VECTORS`/
-/// `NORMALS`/`TENSORS name type`, `TEXTURE_COORDINATES name dim type`,
-/// `POINTS n type`, a field array's `name components tuples type`); only
-/// used for the message, after vtkio has refused the file.
-fn legacy_unsupported_type(bytes: &[u8]) -> Option<String> {
-    const UNKNOWN: [&str; 7] = [
-        "vtktypeint64",
-        "vtktypeuint64",
-        "unsigned_short",
-        "signed_char",
-        "string",
-        "utf8_string",
-        "variant",
-    ];
-    for line in bytes.split(|&b| b == b'\n') {
-        let Ok(line) = std::str::from_utf8(line) else {
-            continue;
-        };
-        let t: Vec<&str> = line.split_ascii_whitespace().collect();
-        let is_count = |s: &str| s.parse::<u64>().is_ok();
-        let (name, ty) = match t.as_slice() {
-            [kw, name, ty, ..]
-                if ["SCALARS", "VECTORS", "NORMALS", "TENSORS"]
-                    .iter()
-                    .any(|k| kw.eq_ignore_ascii_case(k)) =>
-            {
-                (*name, *ty)
-            }
-            [kw, name, _, ty] if kw.eq_ignore_ascii_case("TEXTURE_COORDINATES") => (*name, *ty),
-            [kw, _, ty] if kw.eq_ignore_ascii_case("POINTS") => ("points", *ty),
-            [name, c, n, ty] if is_count(c) && is_count(n) => (*name, *ty),
-            _ => continue,
-        };
-        if let Some(ty) = UNKNOWN.iter().find(|u| ty.eq_ignore_ascii_case(u)) {
-            return Some(format!(
-                "its array \"{name}\" has type {ty}, which the legacy VTK reader used here \
-                 (vtkio 0.7) cannot read; save the mesh as .vtu (VTK XML) instead"
-            ));
-        }
-    }
-    None
-}
-
 /// Refuse XML that is not UTF-8 unless its declaration names another
 /// encoding: VTK writes ASCII, and expat, VTK's XML parser, refuses bytes
 /// that are not of the document's encoding anywhere, while quick-xml passes
@@ -789,7 +781,7 @@ fn strip_field(bytes: &[u8], unskippable: &mut Option<String>) -> Option<Vec<u8>
         let values = number(components)?.checked_mul(number(tuples)?)?;
         if binary {
             let size: usize = match &ty.to_ascii_lowercase()[..] {
-                b"unsigned_char" | b"char" => 1,
+                b"unsigned_char" | b"char" | b"signed_char" => 1,
                 b"unsigned_short" | b"short" => 2,
                 b"unsigned_int" | b"int" | b"float" => 4,
                 b"unsigned_long" | b"long" | b"double" | b"vtktypeint64" | b"vtktypeuint64" => 8,
@@ -857,11 +849,11 @@ fn skip_blank_lines(bytes: &[u8], mut pos: usize) -> usize {
 }
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
-    hay.windows(needle.len()).position(|w| w == needle)
+    memchr::memmem::find(hay, needle)
 }
 
 fn rfind(hay: &[u8], needle: &[u8]) -> Option<usize> {
-    hay.windows(needle.len()).rposition(|w| w == needle)
+    memchr::memmem::rfind(hay, needle)
 }
 
 /// How [`write`](fn@write) encodes a mesh.

@@ -302,23 +302,28 @@ fn unsigned_char_scalars_read_the_same_in_every_encoding() {
 }
 
 #[test]
-fn legacy_array_types_vtkio_cannot_read_are_named() {
-    // VTK writes these types (IDs, CT volumes, labels); vtkio 0.7's legacy
-    // parser fails on them with "Parse error: Tag", wherever they are.
+fn legacy_array_types_vtkio_has_no_name_for_are_read() {
+    // VTK writes these (IDs, CT volumes, labels); vtkio 0.7's legacy
+    // parser failed on them with "Parse error: Tag", wherever they were.
+    let want: Vec<f64> = (0..8).map(|i| f64::from(65535 - 5000 * i)).collect();
+    for (target, name) in [
+        ("vtk", "wide-types-ascii.vtk"),
+        ("vtk", "wide-types-binary.vtk"),
+        ("vtu", "wide-types-ascii.vtu"),
+        ("vtu", "wide-types-binary.vtu"),
+        ("vtu", "wide-types-zlib.vtu"),
+    ] {
+        let m = load(target, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.scalars, want, "{name}");
+    }
+    // A string array cannot be: named in the message.
     let text =
         String::from_utf8(std::fs::read(seed("vtk", "two-arrays-ascii.vtk")).unwrap()).unwrap();
     assert!(text.contains("pressure 1 8 float"));
-    for ty in [
-        "vtktypeint64",
-        "vtktypeuint64",
-        "unsigned_short",
-        "signed_char",
-    ] {
-        let file = text.replacen("pressure 1 8 float", &format!("pressure 1 8 {ty}"), 1);
-        let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
-        let want = format!("its array \"pressure\" has type {ty}, which the legacy VTK reader");
-        assert!(err.to_string().contains(&want), "{ty}: {err}");
-    }
+    let file = text.replacen("pressure 1 8 float", "pressure 1 8 string", 1);
+    let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
+    let want = "its array \"pressure\" has type string, which the legacy VTK reader";
+    assert!(err.to_string().contains(want), "{err}");
     // Other parse errors keep vtkio's message.
     let file = text.replacen("pressure 1 8 float", "pressure 1 8 quaternion", 1);
     let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
