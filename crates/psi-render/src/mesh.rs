@@ -436,24 +436,17 @@ fn find_scalar(
     np: usize,
     notes: ReadNotes,
 ) -> Result<Vec<f64>, String> {
-    let values = find_scalar_as_read(data, name, np, notes.declared)?;
-    Ok(if notes.unsigned_short {
-        // Read as i16: the bits are the u16's.
-        values
-            .into_iter()
-            .map(|v| if v < 0.0 { v + 65536.0 } else { v })
-            .collect()
-    } else {
-        values
-    })
-}
-
-fn find_scalar_as_read(
-    data: &vtkio::model::Attributes,
-    name: &str,
-    np: usize,
-    declared: bool,
-) -> Result<Vec<f64>, String> {
+    // An `unsigned_short` array read as `short`: the bits are the u16's.
+    let values = |buffer: &IOBuffer| -> Result<Vec<f64>, String> {
+        let values = scalar_values(buffer, name, np)?;
+        Ok(match buffer {
+            IOBuffer::I16(_) if notes.unsigned_short => values
+                .into_iter()
+                .map(|v| if v < 0.0 { v + 65536.0 } else { v })
+                .collect(),
+            _ => values,
+        })
+    };
     let mut available = Vec::new();
     for attr in &data.point {
         match attr {
@@ -463,7 +456,7 @@ fn find_scalar_as_read(
                 elem,
             }) => {
                 if n == name {
-                    let values = scalar_values(data, name, np)?;
+                    let values = values(data)?;
                     return Ok(match (elem, data) {
                         (ElementType::ColorScalars(_), IOBuffer::F32(_)) => {
                             values.into_iter().map(color_byte).collect()
@@ -476,7 +469,7 @@ fn find_scalar_as_read(
             Attribute::Field { data_array, .. } => {
                 for fa in data_array {
                     if fa.name == name {
-                        return scalar_values(&fa.data, name, np);
+                        return values(&fa.data);
                     }
                     available.push(fa.name.clone());
                 }
@@ -492,7 +485,7 @@ fn find_scalar_as_read(
             "\"{name}\" is cell data; psi-render needs a point-data scalar"
         ));
     }
-    Err(if declared {
+    Err(if notes.declared {
         format!(
             "the point-data array \"{name}\" could not be read: its data are corrupt or \
              do not match the piece's NumberOfPoints"

@@ -222,6 +222,7 @@ impl BlockHeader {
 
     /// The header in base64 with `np` = `nu`: VTK's meaning of `np` = 0.
     fn with_full_last_block(&self, layout: HeaderLayout) -> String {
+        // `read` took nu and np from these bytes: they hold 3·width.
         let mut bytes = self.bytes.clone();
         let w = layout.width;
         let nu = bytes[w..2 * w].to_vec();
