@@ -205,7 +205,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let doc = vtu_arrays::XmlArrays::scan(data);
             let repaired = match &doc {
                 Some(doc) => {
-                    doc.check_scalar_type(scalar)?;
+                    doc.check_arrays(scalar)?;
                     doc.check_compressed(data)?
                 }
                 None => None,
@@ -1008,7 +1008,7 @@ mod tests {
             base64::engine::general_purpose::STANDARD.encode(words([1, 32768, 1 << 30, 308]));
         let tag = r#"<DataArray type="Float64" Name="density" format="binary""#;
         type Disguise = fn(&str, &str) -> String;
-        let disguises: [(&str, Disguise); 7] = [
+        let disguises: [(&str, Disguise); 8] = [
             ("plain", |f, _| f.to_string()),
             ("single quotes", |f, _| {
                 f.replacen(r#"format="binary""#, "format='binary'", 1)
@@ -1031,6 +1031,12 @@ mod tests {
             }),
             ("'>' in an attribute", |f, _| {
                 f.replacen(r#"Name="density""#, r#"Name="density" note="a>b""#, 1)
+            }),
+            // "AA==" as "AP==": the same byte, with the 4 bits a strict
+            // decoder refuses and vtkio's ignores.
+            ("non-zero trailing bits", |f, h| {
+                let trailing = format!("{}P==", &h[..h.len() - 3]);
+                f.replacen(h, &trailing, 1)
             }),
         ];
         let plain = super::from_bytes(honest.as_bytes(), false, "density").unwrap();

@@ -336,23 +336,65 @@ fn a_scalar_of_a_type_vtk_does_not_know_is_refused_not_read_as_float64() {
     let text = two_arrays_ascii();
     let tag = r#"<DataArray type="Float32" Name="density""#;
     assert!(text.contains(tag));
-    for (ty, want) in [
+    for (ty, want, refused_whole) in [
         (
             "Float20",
             "has type \"Float20\", which is not a VTK data type",
+            true,
         ),
         (
             "String",
             "is a String array; psi-render needs a numeric scalar",
+            false,
         ),
     ] {
         let file = text.replacen(tag, &tag.replace("Float32", ty), 1);
         let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
         assert!(err.to_string().contains(want), "{ty}: {err}");
-        // Only the scalar's type matters.
-        assert!(
-            mesh::from_bytes(file.as_bytes(), false, "pressure").is_ok(),
-            "{ty}"
-        );
+        // VTK refuses a file with an unknown type; a String array is one
+        // VTK reads, only not as a scalar.
+        let other = mesh::from_bytes(file.as_bytes(), false, "pressure");
+        assert_eq!(other.is_err(), refused_whole, "{ty}");
     }
+}
+
+#[test]
+fn arrays_vtk_and_vtkio_would_read_differently_are_refused() {
+    // Found by comparing with VTK: of two "offsets" arrays VTK reads the
+    // first and vtkio 0.7 another, so each reads another mesh.
+    let text = two_arrays_ascii();
+    let twice = |start: &str| -> String {
+        let at = text.find(start).unwrap();
+        let end = at + text[at..].find("</DataArray>").unwrap() + "</DataArray>".len();
+        format!("{}{}", &text[..end], &text[at..])
+    };
+    let file = twice(r#"<DataArray type="Int64" Name="offsets""#);
+    let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string().contains("two arrays named \"offsets\""),
+        "{err}"
+    );
+    // Two point arrays of the scalar's name: refused for that scalar only.
+    let file = twice(r#"<DataArray type="Float32" Name="density""#);
+    let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string().contains("two arrays named \"density\""),
+        "{err}"
+    );
+    assert!(mesh::from_bytes(file.as_bytes(), false, "pressure").is_ok());
+}
+
+#[test]
+fn compressed_arrays_are_decoded_as_leniently_as_vtkio_decodes_them() {
+    // vtkio's base64 for compressed arrays allows non-zero trailing bits;
+    // the checks before it must read such text too, or a full last block
+    // (here: density, 32 bytes in one 32-byte block) goes unrepaired.
+    let path = seed("vtu", "two-arrays-full-blocks-zlib.vtu");
+    let text = String::from_utf8(std::fs::read(path).unwrap()).unwrap();
+    let header = "AQAAACAAAAAAAAAAKAAAAA=="; // 1 block of 32, last 0, 40 compressed
+    assert!(text.contains(header));
+    let trailing = text.replacen(header, "AQAAACAAAAAAAAAAKAAAAP==", 1);
+    let plain = load("vtu", "two-arrays-full-blocks-zlib.vtu").unwrap();
+    let m = mesh::from_bytes(trailing.as_bytes(), false, "density").unwrap();
+    assert_eq!(m.scalars, plain.scalars);
 }

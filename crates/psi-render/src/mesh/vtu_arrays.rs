@@ -23,6 +23,15 @@
 use base64::Engine as _;
 use rayon::prelude::*;
 
+/// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
+/// trailing bits allowed): what it decodes, this reads too. (A strict
+/// decoder would skip, say, a block header with non-zero trailing bits
+/// that vtkio then trusts.)
+const BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
+    &base64::alphabet::STANDARD,
+    base64::engine::general_purpose::PAD.with_decode_allow_trailing_bits(true),
+);
+
 /// Largest ratio of decompressed to compressed size that zlib (1032:1) and
 /// LZ4 (255:1) can reach; a header that promises more is lying.
 const MAX_COMPRESSION_RATIO: u64 = 1032;
@@ -57,13 +66,14 @@ impl XmlArrays {
     ///    own writer adds an empty block in that case, which both read.) When
     ///    the last block is a full one, the header is rewritten with `np` =
     ///    `nu`, which vtkio reads as VTK means it.
-    /// 3. **zlib integrity.** Every zlib block must inflate completely, pass its
+    /// 3. **Integrity.** Every zlib block must inflate completely, pass its
     ///    Adler-32 check and give exactly its size. vtkio reads only as many
     ///    bytes as it expects and never reaches the checksum, so a bit flipped
     ///    in a compressed block could give wrong numbers without a word (8 of
     ///    924 single-bit flips of one array did); VTK refuses such files, and
-    ///    so does this. LZ4 blocks carry no checksum; lz4_flex's own checks
-    ///    apply.
+    ///    so does this. LZ4 blocks carry no checksum; each is walked as the
+    ///    reference decoder walks it, which refuses blocks that lz4_flex,
+    ///    vtkio's, reads as other numbers.
     pub(crate) fn check_compressed(&self, xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
         let doc = self;
         if doc.compressors.is_empty() {
@@ -102,11 +112,9 @@ impl XmlArrays {
             // empty one (vtkio's writer, which adds an empty block when the
             // size is a multiple of the block size, and reads np = 0 as that)?
             let last_is_full = match compressor {
-                Compressor::Zlib => verify_zlib_blocks(array, &header)?,
-                // Without inflating: could its compressed size hold a block?
-                Compressor::Lz4 | Compressor::Lzma => header.sizes.last().is_some_and(|&n| {
-                    (n as u64).saturating_mul(MAX_COMPRESSION_RATIO) >= header.nu as u64
-                }),
+                Compressor::Zlib | Compressor::Lz4 => verify_blocks(array, &header, *compressor)?,
+                // Not read here (vtkio is built without LZMA).
+                Compressor::Lzma => false,
             };
             if header.nb > 0 && header.np == 0 && last_is_full {
                 if let Some(at) = array.at {
@@ -180,7 +188,7 @@ impl BlockHeader {
         }
         let decode = |chars: usize| -> Option<Vec<u8>> {
             let b64 = text.get(..chars)?;
-            base64::engine::general_purpose::STANDARD.decode(b64).ok()
+            BASE64.decode(b64).ok()
         };
         let num = |bytes: &[u8], k: usize| -> Option<usize> {
             let b = bytes.get(k * width..(k + 1) * width)?;
@@ -231,13 +239,15 @@ impl BlockHeader {
     }
 }
 
-/// Inflate every zlib block of an array (into a scratch buffer: nothing is
-/// kept) and refuse the file if one is corrupt: not a zlib stream, a
-/// failed Adler-32 check, a stream that ends early, or a size other than
-/// the header's. Returns whether the last block holds `nu` bytes, which
-/// with `np` = 0 either writer's meaning allows (VTK's full block, or
-/// vtkio's empty one). Blocks vtkio could not even slice are left to it.
-fn verify_zlib_blocks(array: &Array, header: &BlockHeader) -> Result<bool, String> {
+/// Decode every block of an array (zlib: inflated into a scratch buffer;
+/// LZ4: its sequences walked; nothing is kept) and refuse the file if one
+/// is corrupt: for zlib not a zlib stream, a failed Adler-32 check, a
+/// stream that ends early; for LZ4 what the reference decoder refuses
+/// ([`lz4_block_size`]); for both a size other than the header's. Returns
+/// whether the last block holds `nu` bytes, which with `np` = 0 either
+/// writer's meaning allows (VTK's full block, or vtkio's empty one).
+/// Blocks vtkio could not even slice are left to it.
+fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Result<bool, String> {
     let Some(total) = header
         .sizes
         .iter()
@@ -251,7 +261,7 @@ fn verify_zlib_blocks(array: &Array, header: &BlockHeader) -> Result<bool, Strin
     else {
         return Ok(false);
     };
-    let Ok(data) = base64::engine::general_purpose::STANDARD.decode(b64) else {
+    let Ok(data) = BASE64.decode(b64) else {
         return Ok(false);
     };
     // Where each block starts; vtkio leaves blocks it cannot slice to its
@@ -274,7 +284,11 @@ fn verify_zlib_blocks(array: &Array, header: &BlockHeader) -> Result<bool, Strin
             |scratch, i| {
                 let want = header.block_size(i);
                 let block = &data[starts[i]..starts[i + 1]];
-                match inflate(block, want, scratch) {
+                let decoded = match codec {
+                    Compressor::Lz4 => lz4_block_size(block, want),
+                    _ => inflate(block, want, scratch),
+                };
+                match decoded {
                     Ok(size) if size == want => Ok(size),
                     // vtkio's writer: an empty last block when np = 0.
                     Ok(0) if i + 1 == header.nb && header.np == 0 => Ok(0),
@@ -286,14 +300,93 @@ fn verify_zlib_blocks(array: &Array, header: &BlockHeader) -> Result<bool, Strin
         .collect();
     if let Some((i, Err(why))) = inflated.iter().enumerate().find(|(_, r)| r.is_err()) {
         return Err(format!(
-            "the zlib-compressed data of array \"{}\" are corrupt (block {} of {}: {why}); \
+            "the {}-compressed data of array \"{}\" are corrupt (block {} of {}: {why}); \
              VTK refuses such files too",
+            if codec == Compressor::Lz4 {
+                "LZ4"
+            } else {
+                "zlib"
+            },
             array.name,
             i + 1,
             header.nb
         ));
     }
     Ok(inflated.last() == Some(&Ok(header.nu)))
+}
+
+/// The size an LZ4 block decodes to, walking its sequences as the
+/// reference decoder (liblz4's `LZ4_decompress_safe`, which VTK calls)
+/// checks them, without writing the output: every length within the input,
+/// every match offset within what is decoded so far, no more than `max`
+/// bytes, the last 5 bytes literals and no match starting in the last 12
+/// (`LASTLITERALS`, `MFLIMIT`), the input consumed exactly. lz4_flex, which
+/// vtkio uses, is more lenient: of 14 fuzzed `.vtu` files VTK refused for
+/// their LZ4 data, lz4_flex read 6 as other points than the file's.
+/// (LZ4 Block Format, <https://github.com/lz4/lz4/blob/dev/doc/lz4_Block_format.md>.)
+fn lz4_block_size(src: &[u8], max: usize) -> Result<usize, String> {
+    const LASTLITERALS: usize = 5;
+    const MFLIMIT: usize = 12;
+    let bad = |what: &str| Err(format!("not a valid LZ4 block ({what})"));
+    let mut ip = 0usize;
+    let mut op = 0usize;
+    // A length continued by 255-bytes.
+    let more = |ip: &mut usize, mut n: usize| -> Option<usize> {
+        loop {
+            let b = *src.get(*ip)?;
+            *ip += 1;
+            n = n.checked_add(usize::from(b))?;
+            if b != 255 {
+                return Some(n);
+            }
+        }
+    };
+    loop {
+        let Some(&token) = src.get(ip) else {
+            return bad("it ends without a last literal run");
+        };
+        ip += 1;
+        let mut literals = usize::from(token >> 4);
+        if literals == 15 {
+            let Some(n) = more(&mut ip, literals) else {
+                return bad("a literal length runs past its end");
+            };
+            literals = n;
+        }
+        let (Some(lit_end), Some(out_end)) = (ip.checked_add(literals), op.checked_add(literals))
+        else {
+            return bad("a literal length overflows");
+        };
+        if lit_end > src.len() || out_end > max {
+            return bad("a literal run runs past its end");
+        }
+        // The last sequence: literals only, ending the input exactly.
+        if out_end > max.saturating_sub(MFLIMIT) || lit_end + 2 + 1 + LASTLITERALS > src.len() {
+            if lit_end != src.len() {
+                return bad("a match in its last bytes");
+            }
+            return Ok(out_end);
+        }
+        ip = lit_end;
+        op = out_end;
+        // In bounds: at least 2 + 1 + LASTLITERALS bytes follow (above).
+        let offset = usize::from(u16::from_le_bytes([src[ip], src[ip + 1]]));
+        ip += 2;
+        if offset == 0 || offset > op {
+            return bad("a match before its start");
+        }
+        let mut length = usize::from(token & 15);
+        if length == 15 {
+            let Some(n) = more(&mut ip, length) else {
+                return bad("a match length runs past its end");
+            };
+            length = n;
+        }
+        match length.checked_add(4).and_then(|n| op.checked_add(n)) {
+            Some(end) if end <= max.saturating_sub(LASTLITERALS) => op = end,
+            _ => return bad("a match over its last 5 bytes"),
+        }
+    }
 }
 
 /// Inflate one zlib stream to its end, checking its Adler-32 checksum, and
@@ -342,7 +435,7 @@ fn check_block_header(
     let Some(first) = head.get(..b64_len(3 * width)) else {
         return Ok(());
     };
-    let Ok(decoded) = base64::engine::general_purpose::STANDARD.decode(first) else {
+    let Ok(decoded) = BASE64.decode(first) else {
         return Ok(());
     };
     if decoded.len() < 3 * width {
@@ -413,6 +506,11 @@ pub(crate) struct XmlArrays {
     /// The `Name` and `type` values of every `DataArray` inside a
     /// `PointData` element.
     point_arrays: Vec<(Vec<String>, Vec<String>)>,
+    /// Names of point arrays a `PointData` element holds twice.
+    twice_in_point_data: Vec<String>,
+    /// The first thing about the file's arrays that VTK refuses and vtkio
+    /// would read some way of its own.
+    refusal: Option<String>,
     /// Every header layout the root's attributes allow.
     layouts: Vec<HeaderLayout>,
     /// Every compressor the root names.
@@ -485,6 +583,22 @@ impl Run {
     }
 }
 
+/// The type names VTK's XML readers know (`vtkXMLDataElement`): the ten
+/// numeric ones first, then `String` and `Bit`.
+const VTK_TYPES: [&str; 12] = [
+    "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Float32", "Float64",
+    "String", "Bit",
+];
+
+/// The elements whose data arrays [`XmlArrays`] counts.
+#[derive(Clone, Copy, PartialEq)]
+enum Holder {
+    PointData,
+    Points,
+    Cells,
+    Other,
+}
+
 /// Which text of an element [`XmlArrays`] keeps.
 #[derive(Clone, PartialEq)]
 enum TextOf {
@@ -507,8 +621,9 @@ impl XmlArrays {
         let mut doc = XmlArrays::default();
         let mut root_seen = false;
         let mut open: Vec<TextOf> = Vec::new();
-        // For every open element: is it PointData?
-        let mut point_data: Vec<bool> = Vec::new();
+        // For every open element: which it is, and the names of the data
+        // arrays it holds so far.
+        let mut frames: Vec<(Holder, Vec<String>)> = Vec::new();
         let mut run = Run::default();
         loop {
             // Borrowing from `xml`; the same tokenizer as the buffered
@@ -536,21 +651,25 @@ impl XmlArrays {
                         root_seen = true;
                         doc.encoding(&attrs);
                         open.push(TextOf::Nothing);
-                        point_data.push(false);
+                        frames.push((Holder::Other, Vec::new()));
                     } else {
                         let local = e.local_name();
-                        if local.as_ref() == b"DataArray" && point_data.contains(&true) {
-                            let owned =
-                                |k| values(&attrs, k).iter().map(|v| v.to_string()).collect();
-                            doc.point_arrays.push((owned("Name"), owned("type")));
+                        if local.as_ref() == b"DataArray" {
+                            doc.data_array(&attrs, &mut frames);
                         }
                         open.push(doc.open(local.as_ref(), &attrs));
-                        point_data.push(local.as_ref() == b"PointData");
+                        let holder = match local.as_ref() {
+                            b"PointData" => Holder::PointData,
+                            b"Points" => Holder::Points,
+                            b"Cells" => Holder::Cells,
+                            _ => Holder::Other,
+                        };
+                        frames.push((holder, Vec::new()));
                     }
                 }
                 Ok(Event::End(_)) => {
                     open.pop();
-                    point_data.pop();
+                    frames.pop();
                 }
                 Ok(Event::Text(t)) if keeping => {
                     let raw: &[u8] = &t;
@@ -566,6 +685,47 @@ impl XmlArrays {
             }
         }
         root_seen.then_some(doc)
+    }
+
+    /// Note a `DataArray` start tag: its type, and where it is.
+    fn data_array(&mut self, attrs: &[(String, String)], frames: &mut [(Holder, Vec<String>)]) {
+        let owned = |k| -> Vec<String> { values(attrs, k).iter().map(|v| v.to_string()).collect() };
+        let (names, types) = (owned("Name"), owned("type"));
+        let name = names.first().cloned().unwrap_or_default();
+        if frames.iter().any(|(h, _)| *h == Holder::PointData) {
+            self.point_arrays.push((names.clone(), types.clone()));
+        }
+        let ty = types.first().map_or("", String::as_str);
+        let refusal = if !types.iter().any(|t| VTK_TYPES.contains(&t.as_str())) {
+            Some(format!(
+                "array \"{name}\" has type \"{ty}\", which is not a VTK data type \
+                 (VTK refuses the file; vtkio 0.7 would read it as Float64)"
+            ))
+        } else {
+            None
+        };
+        if let Some((holder, held)) = frames.last_mut() {
+            let twice = held.contains(&name);
+            let refusal = match holder {
+                Holder::Points if !held.is_empty() => Some(
+                    "the Points element holds more than one data array (VTK reads the \
+                     first, vtkio 0.7 another)"
+                        .to_string(),
+                ),
+                Holder::Cells if twice => Some(format!(
+                    "the Cells element holds two arrays named \"{name}\" (VTK reads the \
+                     first, vtkio 0.7 another)"
+                )),
+                Holder::PointData if twice => {
+                    self.twice_in_point_data.push(name.clone());
+                    None
+                }
+                _ => None,
+            };
+            self.refusal = self.refusal.take().or(refusal);
+            held.push(name);
+        }
+        self.refusal = self.refusal.take().or(refusal);
     }
 
     /// Note a start tag below the root; what of its text to keep.
@@ -677,31 +837,32 @@ impl XmlArrays {
             .any(|(names, _)| names.iter().any(|n| n == name))
     }
 
-    /// Refuse the file if the point array `name` has a `type` that is not a
-    /// numeric VTK type (vtkio 0.7 reads any type name it does not know,
-    /// `String` or a misspelling alike, as `Float64`, and would give
-    /// numbers that are not in the file).
-    pub(crate) fn check_scalar_type(&self, name: &str) -> Result<(), String> {
-        const NUMERIC: [&str; 10] = [
-            "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Float32",
-            "Float64",
-        ];
+    /// Refuse what VTK refuses and vtkio would read some way of its own: a
+    /// data array of a type VTK does not know (vtkio 0.7 reads any name it
+    /// does not know, a misspelling alike, as `Float64`, and would give
+    /// numbers that are not in the file), a second data array in `Points`
+    /// or of one name in `Cells` (VTK reads the first, vtkio another); and
+    /// a scalar `name` that is not numeric, or held twice by a `PointData`.
+    pub(crate) fn check_arrays(&self, name: &str) -> Result<(), String> {
+        if let Some(refusal) = &self.refusal {
+            return Err(refusal.clone());
+        }
+        if self.twice_in_point_data.iter().any(|n| n == name) {
+            return Err(format!(
+                "a point-data element holds two arrays named \"{name}\"; name the scalar \
+                 uniquely"
+            ));
+        }
         for (names, types) in &self.point_arrays {
             if !names.iter().any(|n| n == name)
-                || types.iter().any(|t| NUMERIC.contains(&t.as_str()))
+                || types.iter().any(|t| VTK_TYPES[..10].contains(&t.as_str()))
             {
                 continue;
             }
             let ty = types.first().map_or("", String::as_str);
-            return Err(match ty {
-                "String" | "Bit" => format!(
-                    "point array \"{name}\" is a {ty} array; psi-render needs a numeric scalar"
-                ),
-                _ => format!(
-                    "point array \"{name}\" has type \"{ty}\", which is not a VTK data type \
-                     (VTK refuses the file)"
-                ),
-            });
+            return Err(format!(
+                "point array \"{name}\" is a {ty} array; psi-render needs a numeric scalar"
+            ));
         }
         Ok(())
     }
