@@ -289,14 +289,21 @@ fn unsigned_char_scalars_read_the_same_in_every_encoding() {
     // COLOR_SCALARS, floats c/255 in ASCII files and bytes in binary ones;
     // VTK reads both as the bytes. vtkio 0.7 kept the ASCII floats.
     let want: Vec<f64> = (0..8).map(|i| f64::from(30 * i + 7)).collect();
-    for (target, name) in [
-        ("vtk", "color-scalars-ascii.vtk"),
-        ("vtk", "color-scalars-binary.vtk"),
-        ("vtu", "color-scalars-ascii.vtu"),
-        ("vtu", "color-scalars-binary.vtu"),
-        ("vtu", "color-scalars-zlib.vtu"),
+    every_encoding_reads("color-scalars", &want);
+}
+
+/// The seeds `<stem>-{ascii,binary}.vtk` and `<stem>-{ascii,binary,zlib}.vtu`
+/// (fuzz/make_seeds.py) all read with the scalars `want`.
+fn every_encoding_reads(stem: &str, want: &[f64]) {
+    for (target, encoding) in [
+        ("vtk", "ascii"),
+        ("vtk", "binary"),
+        ("vtu", "ascii"),
+        ("vtu", "binary"),
+        ("vtu", "zlib"),
     ] {
-        let m = load(target, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let name = format!("{stem}-{encoding}.{target}");
+        let m = load(target, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(m.scalars, want, "{name}");
     }
 }
@@ -306,16 +313,7 @@ fn legacy_array_types_vtkio_has_no_name_for_are_read() {
     // VTK writes these (IDs, CT volumes, labels); vtkio 0.7's legacy
     // parser failed on them with "Parse error: Tag", wherever they were.
     let want: Vec<f64> = (0..8).map(|i| f64::from(65535 - 5000 * i)).collect();
-    for (target, name) in [
-        ("vtk", "wide-types-ascii.vtk"),
-        ("vtk", "wide-types-binary.vtk"),
-        ("vtu", "wide-types-ascii.vtu"),
-        ("vtu", "wide-types-binary.vtu"),
-        ("vtu", "wide-types-zlib.vtu"),
-    ] {
-        let m = load(target, name).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(m.scalars, want, "{name}");
-    }
+    every_encoding_reads("wide-types", &want);
     // A string array cannot be: named in the message.
     let text =
         String::from_utf8(std::fs::read(seed("vtk", "two-arrays-ascii.vtk")).unwrap()).unwrap();
