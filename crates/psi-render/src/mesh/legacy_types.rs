@@ -46,14 +46,8 @@ pub(crate) fn alias_types(bytes: &[u8]) -> Option<Aliased> {
     for (vtk_name, in_ascii, in_binary) in ALIASES {
         let vtkio_name = if binary { in_binary } else { in_ascii };
         for at in memchr::memmem::find_iter(bytes, vtk_name.as_bytes()) {
-            let start = bytes[..at]
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |p| p + 1);
-            let end = bytes[at..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(bytes.len(), |p| at + p);
+            let start = memchr::memrchr(b'\n', &bytes[..at]).map_or(0, |p| p + 1);
+            let end = memchr::memchr(b'\n', &bytes[at..]).map_or(bytes.len(), |p| at + p);
             let Ok(line) = std::str::from_utf8(&bytes[start..end]) else {
                 continue;
             };

@@ -75,16 +75,15 @@ impl XmlArrays {
     ///    reference decoder walks it, which refuses blocks that lz4_flex,
     ///    vtkio's, reads as other numbers.
     pub(crate) fn check_compressed(&self, xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
-        let doc = self;
-        if doc.compressors.is_empty() {
+        if self.compressors.is_empty() {
             return Ok(None);
         }
         let limit = (xml.len() as u64)
             .saturating_mul(MAX_COMPRESSION_RATIO)
             .saturating_add(1 << 16);
-        let mut arrays: Vec<Array> = doc.inline.iter().map(Array::clone_ref).collect();
-        for blob in &doc.appended {
-            for (off, name) in &doc.offsets {
+        let mut arrays: Vec<Array> = self.inline.iter().map(Array::from).collect();
+        for blob in &self.appended {
+            for (off, name) in &self.offsets {
                 if let Some(text) = blob.text.get(*off..) {
                     arrays.push(Array {
                         name,
@@ -94,13 +93,14 @@ impl XmlArrays {
                 }
             }
         }
-        for &layout in &doc.layouts {
+        for &layout in &self.layouts {
             for array in &arrays {
                 check_block_header(array.text, layout, limit, xml.len())?;
             }
         }
         // One reading only, from here on.
-        let ([layout], [compressor]) = (doc.layouts.as_slice(), doc.compressors.as_slice()) else {
+        let ([layout], [compressor]) = (self.layouts.as_slice(), self.compressors.as_slice())
+        else {
             return Ok(None);
         };
         let mut patches: Vec<(usize, String)> = Vec::new();
@@ -146,8 +146,8 @@ struct Array<'a> {
     at: Option<usize>,
 }
 
-impl Array<'_> {
-    fn clone_ref(run: &KeptRun) -> Array<'_> {
+impl<'a> From<&'a KeptRun> for Array<'a> {
+    fn from(run: &'a KeptRun) -> Array<'a> {
         Array {
             name: &run.name,
             text: &run.text,
