@@ -6,6 +6,7 @@
 //! point-data array for the scalar. Every other cell type is refused with a
 //! message naming the cell; tetrahedralize first.
 
+mod legacy_layout;
 mod legacy_types;
 mod vtu_arrays;
 
@@ -228,6 +229,8 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let vtk = Vtk::parse_legacy_be(data).map_err(|e| {
                 legacy_types::unsupported_type(data).unwrap_or_else(|| e.to_string())
             })?;
+            // vtkio read it; VTK must read it the same way.
+            legacy_layout::check(&bytes)?;
             let notes = ReadNotes {
                 declared: false,
                 unsigned_short: aliased
@@ -458,9 +461,10 @@ fn find_scalar(
                 if n == name {
                     let values = values(data)?;
                     return Ok(match (elem, data) {
-                        (ElementType::ColorScalars(_), IOBuffer::F32(_)) => {
-                            values.into_iter().map(color_byte).collect()
-                        }
+                        (ElementType::ColorScalars(_), IOBuffer::F32(_)) => values
+                            .into_iter()
+                            .map(color_byte)
+                            .collect::<Result<_, _>>()?,
                         _ => values,
                     });
                 }
@@ -502,16 +506,25 @@ fn find_scalar(
 
 /// A legacy ASCII file's `COLOR_SCALARS` value (a float in [0, 1]) as the
 /// byte VTK reads it as, and as a binary file stores it: `c·255 + 0.5`,
-/// truncated (`vtkDataReader`; 0.380392 is 97, 0.5 is 128). Values
-/// outside [0, 1], which VTK's writer never writes, are clamped to [0, 255]
-/// (VTK's cast wraps them). vtkio 0.7 keeps the float, so the same mesh had
-/// scalars 255 times smaller in ASCII than in binary (found by comparing
-/// with VTK 9.7.2).
-fn color_byte(c: f64) -> f64 {
+/// truncated (`vtkDataReader`; 0.380392 is 97, 0.5 is 128). vtkio 0.7
+/// keeps the float, so the same mesh had scalars 255 times smaller in
+/// ASCII than in binary (found by comparing with VTK 9.7.2). A value whose
+/// byte would lie outside 0..=255 is refused: VTK's writer never writes
+/// one, and VTK's cast of it to a byte is undefined in C++ (on x86 it
+/// wraps: 1.128 reads as 32).
+fn color_byte(c: f64) -> Result<f64, String> {
     if c.is_nan() {
-        return c; // refused as non-finite, as before
+        return Ok(c); // refused as non-finite when the mesh is checked
     }
-    (c * 255.0 + 0.5).clamp(0.0, 255.0).trunc()
+    let byte = (c * 255.0 + 0.5).trunc();
+    if (0.0..=255.0).contains(&byte) {
+        Ok(byte + 0.0) // -0.0 (from c in (-1/510, 0)) is the byte 0
+    } else {
+        Err(format!(
+            "COLOR_SCALARS value {} is outside [0, 1] (it has no byte value)",
+            c as f32 // read as f32
+        ))
+    }
 }
 
 fn scalar_values(data: &IOBuffer, name: &str, np: usize) -> Result<Vec<f64>, String> {

@@ -396,3 +396,39 @@ fn compressed_arrays_are_decoded_as_leniently_as_vtkio_decodes_them() {
     let m = mesh::from_bytes(trailing.as_bytes(), false, "density").unwrap();
     assert_eq!(m.scalars, plain.scalars);
 }
+
+#[test]
+fn legacy_files_vtk_reads_otherwise_or_not_at_all_are_refused() {
+    // Fuzzed files psi-render read before the layout check (mesh/
+    // legacy_layout.rs) and VTK 9.7.2 read otherwise or refused:
+    // fuzz/vtk_differential.py on the fuzzed corpora, session 8.
+    let regression = |name: &str| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fuzz/regressions/vtk")
+            .join(name);
+        std::fs::read(path).unwrap()
+    };
+    for (name, needle) in [
+        // `LOOKUP_TABLE dIELD   efault`: vtkio read the line as values.
+        (
+            "diff-lookup-table-line-misaligns-binary-13f655ad.vtk",
+            "words after its last one",
+        ),
+        (
+            "diff-scalars-without-lookup-table-13e96d14.vtk",
+            "LOOKUP_TABLE line",
+        ),
+        ("diff-color-scalars-above-one-afl2885.vtk", "outside [0, 1]"),
+        (
+            "vtkfail-offsets-in-version-2-00c03c76.vtk",
+            "version 5 or later",
+        ),
+        (
+            "vtkfail-values-after-array-011d6714.vtk",
+            "where an attribute keyword belongs",
+        ),
+    ] {
+        let err = mesh::from_bytes(&regression(name), true, "density").unwrap_err();
+        assert!(err.to_string().contains(needle), "{name}: {err}");
+    }
+}

@@ -1,0 +1,754 @@
+//! The layout of a legacy `.vtk` unstructured grid, walked as VTK 9's
+//! `vtkUnstructuredGridReader` and `vtkDataReader` walk it, so that a file
+//! VTK would refuse, or read other numbers from, is refused.
+//!
+//! vtkio 0.7's legacy parser reads some files VTK does not (found by the
+//! differential check against VTK 9.7.2, `fuzz/vtk_differential.py`):
+//! - a binary array whose header line has words after its last one
+//!   (`LOOKUP_TABLE dIELD   efault`): VTK reads the first word and skips
+//!   the rest of the line; vtkio's optional `LOOKUP_TABLE` line fails to
+//!   parse and it reads the line's own bytes as the first values (28
+//!   doubles of 28 wrong, finding 18);
+//! - `SCALARS` without its `LOOKUP_TABLE` line, which VTK requires;
+//! - more values than a section declares ("Unsupported point attribute
+//!   type: 0.143" in VTK, which keeps what it read before);
+//! - cells in the layout of a file version other than the header's (VTK
+//!   reads `OFFSETS`/`CONNECTIVITY` only from version 5 on).
+//!
+//! The walk reads no values for the mesh; it checks the file's words. A
+//! word is what C++'s `>>` reads: bytes between ASCII white space (VTK
+//! reads at most 255 bytes at once, so a longer word is refused). Header
+//! words are compared case-insensitively and exactly (VTK compares
+//! prefixes: `scalarsX` is `scalars` to it). ASCII values must be numbers
+//! of their array's type as `>>` reads them whole (no `nan`, `inf`, hex
+//! or trailing bytes; integers within the type's range). Binary values
+//! start after the header's line, which must end at its last word (VTK
+//! skips up to 255 bytes there), and must lie inside the file.
+//!
+//! After each array a `METADATA` block may follow (VTK 8+ writes one); it
+//! ends at an empty line, as vtkio and VTK's writer have it (VTK's reader
+//! also skips empty lines inside `INFORMATION` keys; its writer writes
+//! none).
+
+/// C's `isspace` in the "C" locale, which `>>` skips.
+fn is_space(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
+}
+
+/// The longest word VTK's `ReadString` reads in one piece.
+const MAX_WORD: usize = 255;
+
+/// How an array's values are stored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    /// Bits, packed in binary files, integers in ASCII ones.
+    Bit,
+    /// An integer of `bytes` bytes in binary files and the range
+    /// `min..=max` in ASCII ones.
+    Int { bytes: usize, min: i128, max: i128 },
+    /// A float of `bytes` bytes (4 or 8).
+    Float { bytes: usize },
+    /// Strings: in ASCII files one line each, after the header's line (in
+    /// binary files length-prefixed, which psi-render does not read).
+    Text,
+}
+
+/// The array type named `word` (VTK's names, `vtkDataReader::ReadArray`).
+fn kind(word: &[u8]) -> Result<Kind, String> {
+    let int = |bytes: usize, signed: bool| {
+        let bits = 8 * bytes as u32;
+        let (min, max) = if signed {
+            (-(1i128 << (bits - 1)), (1i128 << (bits - 1)) - 1)
+        } else {
+            (0, (1i128 << bits) - 1)
+        };
+        Kind::Int { bytes, min, max }
+    };
+    Ok(match &word.to_ascii_lowercase()[..] {
+        b"bit" => Kind::Bit,
+        b"char" | b"signed_char" => int(1, true),
+        b"unsigned_char" => int(1, false),
+        b"short" => int(2, true),
+        b"unsigned_short" => int(2, false),
+        // VTK writes vtkIdType arrays as 32-bit integers.
+        b"int" | b"vtkidtype" => int(4, true),
+        b"unsigned_int" => int(4, false),
+        b"long" | b"vtktypeint64" => int(8, true),
+        b"unsigned_long" | b"vtktypeuint64" => int(8, false),
+        b"float" => Kind::Float { bytes: 4 },
+        b"double" => Kind::Float { bytes: 8 },
+        b"string" | b"utf8_string" => Kind::Text,
+        _ => {
+            return Err(format!(
+                "array type \"{}\" is not one psi-render reads",
+                String::from_utf8_lossy(word)
+            ))
+        }
+    })
+}
+
+/// Check that `bytes`, a legacy VTK file, is laid out as VTK reads it.
+pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
+    let mut w = Walker {
+        b: bytes,
+        pos: 0,
+        binary: false,
+    };
+    w.walk()
+}
+
+struct Walker<'a> {
+    b: &'a [u8],
+    pos: usize,
+    binary: bool,
+}
+
+/// Which attribute section is being walked.
+#[derive(Clone, Copy, PartialEq)]
+enum Section {
+    Point,
+    Cell,
+}
+
+impl<'a> Walker<'a> {
+    fn walk(&mut self) -> Result<(), String> {
+        // `vtkDataReader::ReadHeader`: version line, title line, file type.
+        let first = self.line().ok_or("the file is empty")?;
+        let version = first
+            .strip_prefix(b"# vtk DataFile Version")
+            .ok_or("the first line is not \"# vtk DataFile Version x.y\"")?;
+        // `sscanf("%d.%d")`; a version it cannot read counts as 0.0.
+        let major = leading_int(version.trim_ascii_start()).unwrap_or(0);
+        self.line().ok_or("the file ends after its first line")?;
+        let ty = self.word().ok_or("the file ends before ASCII or BINARY")?;
+        self.binary = match &ty.to_ascii_lowercase()[..] {
+            b"ascii" => false,
+            b"binary" => true,
+            _ => return Err(self.at("the file type is neither ASCII nor BINARY")),
+        };
+        self.keyword("DATASET")?;
+        match self.word() {
+            Some(w) if w.eq_ignore_ascii_case(b"UNSTRUCTURED_GRID") => {}
+            // Other data sets are refused by name when the mesh is taken.
+            Some(_) => return Ok(()),
+            None => return Err(self.at("the file ends before its data set type")),
+        }
+        let mut points = None;
+        let mut cells = None;
+        // `vtkUnstructuredGridReader::ReadMeshSimple`.
+        while let Some(word) = self.word() {
+            match &word.to_ascii_lowercase()[..] {
+                b"field" => self.field()?,
+                b"points" => {
+                    let n = self.count("POINTS")?;
+                    let ty = self.header_word("POINTS")?;
+                    self.array(ty, n, 3)?;
+                    points = Some(n);
+                }
+                b"cells" => {
+                    let n = self.count("CELLS")?;
+                    let size = self.count("CELLS")?;
+                    if major >= 5 {
+                        self.cells(n, size)?;
+                    } else {
+                        self.legacy_cells(n, size, major)?;
+                    }
+                }
+                b"cell_types" => {
+                    let n = self.count("CELL_TYPES")?;
+                    // Read as 32-bit integers, without a METADATA block.
+                    self.values(kind(b"int")?, n)?;
+                    cells = Some(n);
+                }
+                b"cell_data" => return self.attributes(Section::Cell, points, cells),
+                b"point_data" => return self.attributes(Section::Point, points, cells),
+                _ => return Err(self.unexpected(word, "a section keyword")),
+            }
+        }
+        Ok(())
+    }
+
+    /// `vtkDataReader::ReadPointData` and `ReadCellData`, which continue
+    /// into each other.
+    fn attributes(
+        &mut self,
+        mut section: Section,
+        points: Option<usize>,
+        cells: Option<usize>,
+    ) -> Result<(), String> {
+        let mut n = self.section_count(section, points, cells)?;
+        while let Some(word) = self.word() {
+            match &word.to_ascii_lowercase()[..] {
+                b"scalars" => {
+                    self.header_word("SCALARS")?;
+                    let ty = self.header_word("SCALARS")?;
+                    let mut key = self.header_word("SCALARS")?;
+                    let mut components = 1;
+                    if !key.eq_ignore_ascii_case(b"lookup_table") {
+                        components = self.number_word(
+                            key,
+                            "SCALARS' component count or its LOOKUP_TABLE line",
+                        )?;
+                        if components == 0 {
+                            return Err(self.at("SCALARS has 0 components"));
+                        }
+                        key = self.header_word("SCALARS")?;
+                    }
+                    if !key.eq_ignore_ascii_case(b"lookup_table") {
+                        return Err(self.unexpected(key, "LOOKUP_TABLE after SCALARS"));
+                    }
+                    self.header_word("LOOKUP_TABLE")?;
+                    self.array(ty, n, components)?;
+                }
+                b"vectors" | b"normals" => {
+                    self.header_word("VECTORS/NORMALS")?;
+                    let ty = self.header_word("VECTORS/NORMALS")?;
+                    self.array(ty, n, 3)?;
+                }
+                b"tensors" | b"tensors6" => {
+                    let components = if word.len() == 8 { 6 } else { 9 };
+                    self.header_word("TENSORS")?;
+                    let ty = self.header_word("TENSORS")?;
+                    self.array(ty, n, components)?;
+                }
+                b"texture_coordinates" => {
+                    self.header_word("TEXTURE_COORDINATES")?;
+                    let dim = self.count("TEXTURE_COORDINATES")?;
+                    if !(1..=3).contains(&dim) {
+                        return Err(self.at("TEXTURE_COORDINATES dimension is not 1, 2 or 3"));
+                    }
+                    let ty = self.header_word("TEXTURE_COORDINATES")?;
+                    self.array(ty, n, dim)?;
+                }
+                b"global_ids" | b"pedigree_ids" => {
+                    self.header_word("GLOBAL_IDS/PEDIGREE_IDS")?;
+                    let ty = self.header_word("GLOBAL_IDS/PEDIGREE_IDS")?;
+                    self.array(ty, n, 1)?;
+                }
+                b"edge_flags" if section == Section::Point => {
+                    self.header_word("EDGE_FLAGS")?;
+                    let ty = self.header_word("EDGE_FLAGS")?;
+                    self.array(ty, n, 1)?;
+                }
+                b"color_scalars" => {
+                    self.header_word("COLOR_SCALARS")?;
+                    let components = self.count("COLOR_SCALARS")?;
+                    // Bytes in binary files, floats in ASCII ones.
+                    let ty: &[u8] = if self.binary {
+                        b"unsigned_char"
+                    } else {
+                        b"float"
+                    };
+                    self.array(ty, n, components)?;
+                }
+                b"lookup_table" => {
+                    self.header_word("LOOKUP_TABLE")?;
+                    let size = self.count("LOOKUP_TABLE")?;
+                    let ty = kind(if self.binary {
+                        b"unsigned_char"
+                    } else {
+                        b"float"
+                    })?;
+                    // RGBA; no METADATA block after it.
+                    let values = size
+                        .checked_mul(4)
+                        .ok_or_else(|| self.at("too many values"))?;
+                    self.values(ty, values)?;
+                }
+                b"field" => self.field()?,
+                b"point_data" | b"cell_data" => {
+                    section = if word.len() == 10 {
+                        Section::Point
+                    } else {
+                        Section::Cell
+                    };
+                    n = self.section_count(section, points, cells)?;
+                }
+                _ => return Err(self.unexpected(word, "an attribute keyword")),
+            }
+        }
+        Ok(())
+    }
+
+    /// The count after `POINT_DATA`/`CELL_DATA`, which must be the mesh's.
+    fn section_count(
+        &mut self,
+        section: Section,
+        points: Option<usize>,
+        cells: Option<usize>,
+    ) -> Result<usize, String> {
+        let (name, mesh) = match section {
+            Section::Point => ("POINT_DATA", points),
+            Section::Cell => ("CELL_DATA", cells),
+        };
+        let n = self.count(name)?;
+        match mesh {
+            Some(m) if m != n => Err(self.at(&format!(
+                "{name} {n} does not match the mesh's {m} {}",
+                if section == Section::Point {
+                    "points"
+                } else {
+                    "cells"
+                }
+            ))),
+            _ => Ok(n),
+        }
+    }
+
+    /// `FIELD name arrays`, then per array `name components tuples type`
+    /// and its values, or `NULL_ARRAY`.
+    fn field(&mut self) -> Result<(), String> {
+        self.header_word("FIELD")?;
+        let arrays = self.count("FIELD")?;
+        for _ in 0..arrays {
+            let name = self.header_word("a FIELD array")?;
+            if name == b"NULL_ARRAY" {
+                continue;
+            }
+            let components = self.count("a FIELD array")?;
+            let tuples = self.count("a FIELD array")?;
+            let ty = self.header_word("a FIELD array")?;
+            self.array(ty, tuples, components)?;
+        }
+        Ok(())
+    }
+
+    /// Version 5 cells: `OFFSETS type` and `CONNECTIVITY type` arrays
+    /// (`vtkDataReader::ReadCells`; none when there are no offsets).
+    fn cells(&mut self, offsets: usize, connectivity: usize) -> Result<(), String> {
+        if offsets == 0 {
+            return Ok(());
+        }
+        self.keyword("OFFSETS")?;
+        let ty = self.header_word("OFFSETS")?;
+        self.array(ty, offsets, 1)?;
+        self.keyword("CONNECTIVITY")?;
+        let ty = self.header_word("CONNECTIVITY")?;
+        self.array(ty, connectivity, 1)
+    }
+
+    /// Cells before version 5: `size` 32-bit integers, each cell its point
+    /// count and then its points. VTK reads an ASCII file's `n` cells by
+    /// their counts, a binary file's `size` integers: they must agree.
+    fn legacy_cells(&mut self, n: usize, size: usize, major: u32) -> Result<(), String> {
+        let int = kind(b"int")?;
+        if self.binary {
+            return self.values(int, size);
+        }
+        let mut read = 0usize;
+        for _ in 0..n {
+            let word = self
+                .word()
+                .ok_or_else(|| self.at("the file ends inside CELLS"))?;
+            if word.eq_ignore_ascii_case(b"OFFSETS") {
+                return Err(self.at(&format!(
+                    "CELLS in OFFSETS/CONNECTIVITY form need file version 5 or later; \
+                     the header says version {major}"
+                )));
+            }
+            let count = self.number_word(word, "a cell's point count")?;
+            self.values(int, count)?;
+            read = read
+                .checked_add(count)
+                .and_then(|r| r.checked_add(1))
+                .ok_or_else(|| self.at("too many values"))?;
+        }
+        if read != size {
+            return Err(self.at(&format!(
+                "CELLS declares {size} values but its {n} cells have {read}"
+            )));
+        }
+        Ok(())
+    }
+
+    /// An array (`vtkDataReader::ReadArray`): its values, then any
+    /// `METADATA` block.
+    fn array(&mut self, ty: &[u8], tuples: usize, components: usize) -> Result<(), String> {
+        let kind = kind(ty).map_err(|e| self.at(&e))?;
+        let values = tuples
+            .checked_mul(components)
+            .ok_or_else(|| self.at("too many values"))?;
+        self.values(kind, values)?;
+        self.metadata();
+        Ok(())
+    }
+
+    /// `values` values of `kind`.
+    fn values(&mut self, kind: Kind, values: usize) -> Result<(), String> {
+        if values == 0 {
+            return Ok(()); // VTK reads nothing, not even the line's end
+        }
+        if kind == Kind::Text {
+            if self.binary {
+                return Err(self.at("binary string arrays are not read by psi-render"));
+            }
+            for _ in 0..=values {
+                self.line()
+                    .ok_or_else(|| self.at("the file ends inside a string array"))?;
+            }
+            return Ok(());
+        }
+        if self.binary {
+            // The header's line ends at its last word.
+            while self.pos < self.b.len() && matches!(self.b[self.pos], b' ' | b'\t' | b'\r') {
+                self.pos += 1;
+            }
+            if self.b.get(self.pos) != Some(&b'\n') {
+                return Err(
+                    self.at("binary values must start on the line after their header, \
+                     which has words after its last one"),
+                );
+            }
+            self.pos += 1;
+            let len = match kind {
+                Kind::Bit => Some(values.div_ceil(8)),
+                Kind::Int { bytes, .. } | Kind::Float { bytes } => values.checked_mul(bytes),
+                Kind::Text => None,
+            };
+            let end = len
+                .and_then(|l| self.pos.checked_add(l))
+                .filter(|&e| e <= self.b.len())
+                .ok_or_else(|| self.at("the file ends inside an array's values"))?;
+            self.pos = end;
+            return Ok(());
+        }
+        for _ in 0..values {
+            let word = self
+                .word()
+                .ok_or_else(|| self.at("the file ends inside an array's values"))?;
+            let fine = match kind {
+                Kind::Bit => integer(word).is_some(),
+                Kind::Int { min, max, .. } => {
+                    integer(word).is_some_and(|v| (min..=max).contains(&v))
+                }
+                Kind::Float { bytes } => decimal(word).is_some_and(|v| {
+                    if bytes == 4 {
+                        (v as f32).is_finite()
+                    } else {
+                        v.is_finite()
+                    }
+                }),
+                Kind::Text => true,
+            };
+            if !fine {
+                return Err(self.unexpected(word, "a number of the array's type"));
+            }
+        }
+        Ok(())
+    }
+
+    /// After an array, VTK pops blank lines and reads a `METADATA` block
+    /// if one follows: lines up to an empty one.
+    fn metadata(&mut self) {
+        let mut at = self.pos;
+        while at < self.b.len() && matches!(self.b[at], b' ' | b'\r' | b'\n') {
+            at += 1;
+        }
+        let Some(next) = self.b.get(at..at + 8) else {
+            return;
+        };
+        if !next.eq_ignore_ascii_case(b"metadata") {
+            return;
+        }
+        self.pos = at;
+        self.line(); // METADATA
+        while let Some(line) = self.line() {
+            if line.strip_suffix(b"\r").unwrap_or(line).is_empty() {
+                break;
+            }
+        }
+    }
+
+    /// The rest of the current line, without its `\n`.
+    fn line(&mut self) -> Option<&'a [u8]> {
+        let rest = self.b.get(self.pos..).filter(|r| !r.is_empty())?;
+        let (line, used) = match memchr::memchr(b'\n', rest) {
+            Some(n) => (&rest[..n], n + 1),
+            None => (rest, rest.len()),
+        };
+        self.pos += used;
+        Some(line)
+    }
+
+    /// The next word, or `None` at the end of the file. A word longer than
+    /// VTK reads at once ends the walk (see [`Walker::header_word`]).
+    fn word(&mut self) -> Option<&'a [u8]> {
+        while self.pos < self.b.len() && is_space(self.b[self.pos]) {
+            self.pos += 1;
+        }
+        let start = self.pos;
+        while self.pos < self.b.len() && !is_space(self.b[self.pos]) {
+            self.pos += 1;
+        }
+        (self.pos > start).then(|| &self.b[start..self.pos])
+    }
+
+    /// A header's next word, which must exist and be at most 255 bytes.
+    fn header_word(&mut self, what: &str) -> Result<&'a [u8], String> {
+        let word = self
+            .word()
+            .ok_or_else(|| self.at(&format!("the file ends inside a {what} header")))?;
+        if word.len() > MAX_WORD {
+            return Err(self.at(&format!(
+                "a word of {} bytes in a {what} header (VTK reads at most {MAX_WORD})",
+                word.len()
+            )));
+        }
+        Ok(word)
+    }
+
+    /// The next word, which must be `keyword` (any case).
+    fn keyword(&mut self, keyword: &str) -> Result<(), String> {
+        match self.word() {
+            Some(w) if w.eq_ignore_ascii_case(keyword.as_bytes()) => Ok(()),
+            Some(w) => Err(self.unexpected(w, keyword)),
+            None => Err(self.at(&format!("the file ends before {keyword}"))),
+        }
+    }
+
+    /// A count: the next word, a non-negative decimal integer.
+    fn count(&mut self, what: &str) -> Result<usize, String> {
+        let word = self.header_word(what)?;
+        self.number_word(word, &format!("a count in {what}"))
+    }
+
+    fn number_word(&self, word: &[u8], what: &str) -> Result<usize, String> {
+        integer(word)
+            .and_then(|v| usize::try_from(v).ok())
+            .ok_or_else(|| self.unexpected(word, what))
+    }
+
+    /// `message`, placed in the file.
+    fn at(&self, message: &str) -> String {
+        let line = 1 + memchr::memchr_iter(b'\n', &self.b[..self.pos.min(self.b.len())]).count();
+        if self.binary {
+            format!("{message} (byte {})", self.pos)
+        } else {
+            format!("{message} (line {line})")
+        }
+    }
+
+    fn unexpected(&self, word: &[u8], expected: &str) -> String {
+        let shown: String = String::from_utf8_lossy(&word[..word.len().min(40)])
+            .chars()
+            .map(|c| if c.is_control() { '?' } else { c })
+            .collect();
+        let more = if word.len() > 40 { "…" } else { "" };
+        self.at(&format!("found \"{shown}{more}\" where {expected} belongs"))
+    }
+}
+
+/// `[+-]?[0-9]+` as an integer (C++ `>>` into an integer reads this).
+fn integer(word: &[u8]) -> Option<i128> {
+    let digits = word.strip_prefix(b"+").unwrap_or(word);
+    let (negative, digits) = match digits.strip_prefix(b"-") {
+        Some(d) if word[0] != b'+' => (true, d),
+        _ => (false, digits),
+    };
+    if digits.is_empty() || digits.len() > 38 || !digits.iter().all(u8::is_ascii_digit) {
+        return None;
+    }
+    let v: i128 = std::str::from_utf8(digits).ok()?.parse().ok()?;
+    Some(if negative { -v } else { v })
+}
+
+/// `[+-]?(d+[.d*]|.d+)([eE][+-]?d+)?` as a float: what C++ `>>` reads
+/// into a float whole (no `nan`, `inf` or hexadecimal).
+fn decimal(word: &[u8]) -> Option<f64> {
+    let mut i = usize::from(matches!(word.first(), Some(b'+' | b'-')));
+    let digits = |i: &mut usize| {
+        let start = *i;
+        while word.get(*i).is_some_and(u8::is_ascii_digit) {
+            *i += 1;
+        }
+        *i - start
+    };
+    let mut mantissa = digits(&mut i);
+    if word.get(i) == Some(&b'.') {
+        i += 1;
+        mantissa += digits(&mut i);
+    }
+    if mantissa == 0 {
+        return None;
+    }
+    if matches!(word.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        if matches!(word.get(i), Some(b'+' | b'-')) {
+            i += 1;
+        }
+        if digits(&mut i) == 0 {
+            return None;
+        }
+    }
+    if i != word.len() {
+        return None;
+    }
+    std::str::from_utf8(word).ok()?.parse().ok()
+}
+
+/// The integer a line starts with (`sscanf("%d")`).
+fn leading_int(s: &[u8]) -> Option<u32> {
+    let end = s
+        .iter()
+        .position(|b| !b.is_ascii_digit())
+        .unwrap_or(s.len());
+    std::str::from_utf8(&s[..end]).ok()?.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{check, decimal, integer};
+
+    const HEAD: &str = "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n";
+
+    fn ascii(body: &str) -> Result<(), String> {
+        check(format!("{HEAD}{body}").as_bytes())
+    }
+
+    #[test]
+    fn numbers_are_read_as_cpp_reads_them_whole() {
+        for ok in ["0", "-1.5", "+.5", "1.", "2e3", "1E-7", "-0"] {
+            assert!(decimal(ok.as_bytes()).is_some(), "{ok}");
+        }
+        for bad in [
+            "nan", "inf", "0x1p3", "1.5a", ".", "e5", "1e", "1e+", "--1", "",
+        ] {
+            assert!(decimal(bad.as_bytes()).is_none(), "{bad}");
+        }
+        assert_eq!(integer(b"-12"), Some(-12));
+        assert_eq!(integer(b"+7"), Some(7));
+        for bad in ["+-1", "-+1", "1.0", "", "-", "12a"] {
+            assert!(integer(bad.as_bytes()).is_none(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn a_well_formed_file_passes() {
+        let body = "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\
+                    METADATA\nINFORMATION 0\n\n\
+                    CELLS 2 4\nOFFSETS vtktypeint64\n0 4\nCONNECTIVITY vtktypeint64\n0 1 2 3\n\
+                    CELL_TYPES 1\n10\n\
+                    POINT_DATA 4\nSCALARS d double 1\nLOOKUP_TABLE default\n1 2 3 4\n\
+                    CELL_DATA 1\nFIELD f 1\nq 1 1 int\n7\n";
+        ascii(body).unwrap();
+    }
+
+    #[test]
+    fn what_vtk_refuses_is_refused() {
+        let pts = "POINTS 1 float\n0 0 0\nPOINT_DATA 1\n";
+        let cases = [
+            // more values than declared
+            (
+                format!("{pts}SCALARS d float\nLOOKUP_TABLE default\n1 2\n"),
+                "\"2\"",
+            ),
+            // no LOOKUP_TABLE
+            (format!("{pts}SCALARS d float 1\n1\n"), "LOOKUP_TABLE"),
+            // a value that is not a number of the type
+            (
+                format!("{pts}SCALARS d int\nLOOKUP_TABLE default\n1.5\n"),
+                "\"1.5\"",
+            ),
+            (
+                format!("{pts}SCALARS d float\nLOOKUP_TABLE default\nnan\n"),
+                "\"nan\"",
+            ),
+            (
+                format!("{pts}SCALARS d unsigned_char\nLOOKUP_TABLE default\n256\n"),
+                "\"256\"",
+            ),
+            // a count that does not match the mesh
+            (
+                "POINTS 1 float\n0 0 0\nPOINT_DATA 2\n".to_string(),
+                "does not match",
+            ),
+            // an unknown type
+            (
+                format!("{pts}SCALARS d variant\nLOOKUP_TABLE default\n1 a\n"),
+                "variant",
+            ),
+        ];
+        for (body, needle) in cases {
+            let e = ascii(&body).unwrap_err();
+            assert!(e.contains(needle), "{body:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn cells_follow_the_header_version() {
+        let v5 = "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\
+                  CELLS 2 4\nOFFSETS vtktypeint64\n0 4\nCONNECTIVITY vtktypeint64\n0 1 2 3\n";
+        ascii(v5).unwrap();
+        let as_v2 =
+            format!("# vtk DataFile Version 2.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n{v5}");
+        let e = check(as_v2.as_bytes()).unwrap_err();
+        assert!(e.contains("version 5 or later"), "{e}");
+        let legacy = "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+                      POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\n";
+        check(legacy.as_bytes()).unwrap();
+        let short = legacy.replace("CELLS 1 5", "CELLS 1 6");
+        assert!(check(short.as_bytes()).unwrap_err().contains("declares 6"));
+    }
+
+    #[test]
+    fn binary_values_start_on_the_next_line() {
+        let head = b"# vtk DataFile Version 5.1\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n";
+        let file = |lut: &[u8]| {
+            let mut f = head.to_vec();
+            f.extend_from_slice(b"POINTS 1 double\n");
+            f.extend_from_slice(&[0u8; 24]);
+            f.extend_from_slice(b"\nPOINT_DATA 1\nSCALARS d double 1\n");
+            f.extend_from_slice(lut);
+            f.extend_from_slice(&1.5f64.to_be_bytes());
+            f
+        };
+        check(&file(b"LOOKUP_TABLE default\n")).unwrap();
+        check(&file(b"LOOKUP_TABLE default \r\n")).unwrap();
+        let e = check(&file(b"LOOKUP_TABLE dIELD   efault\n")).unwrap_err();
+        assert!(e.contains("words after"), "{e}");
+        let mut cut = file(b"LOOKUP_TABLE default\n");
+        cut.pop();
+        assert!(check(&cut).unwrap_err().contains("ends inside"));
+    }
+
+    #[test]
+    fn long_words_and_arbitrary_bytes_are_refused_not_panicked_on() {
+        let long = "x".repeat(300);
+        let e = ascii(&format!(
+            "POINTS 1 float\n0 0 0\nPOINT_DATA 1\nSCALARS {long} float\n"
+        ))
+        .unwrap_err();
+        assert!(e.contains("300 bytes"), "{e}");
+        for cut in 0..HEAD.len() {
+            let _ = check(&HEAD.as_bytes()[..cut]);
+        }
+        let _ = check(&[0xff; 64]);
+    }
+}
+
+#[cfg(test)]
+mod seeds {
+    /// Every legacy file VTK 9.7.2 wrote for the fuzz seeds (field data,
+    /// METADATA blocks, every array type, both cell layouts, ASCII and
+    /// binary) passes, but for the arrays psi-render does not read.
+    #[test]
+    fn files_vtk_wrote_pass() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/vtk");
+        let mut passed = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if !name.starts_with("seed-") {
+                continue;
+            }
+            match super::check(&std::fs::read(&path).unwrap()) {
+                Ok(()) => passed += 1,
+                Err(e) => assert!(
+                    e.contains("binary string arrays") || e.contains("\"variant\""),
+                    "{name}: {e}"
+                ),
+            }
+        }
+        assert!(passed > 20, "{passed}");
+    }
+}
