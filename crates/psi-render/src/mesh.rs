@@ -213,11 +213,10 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             };
             let data = repaired.as_deref().unwrap_or(data);
             let vtk = Vtk::parse_xml(data).map_err(|e| e.to_string())?;
-            // vtkio 0.7 drops a point-data array it cannot decode without a
-            // word (`filter_map(.ok())`); note whether the file declares the
-            // scalar, so that its absence is reported for what it is.
+            if let Some(doc) = &doc {
+                doc.check_dropped(&vtk)?;
+            }
             let notes = ReadNotes {
-                declared: doc.is_some_and(|d| d.declares_point_array(scalar)),
                 unsigned_short: false,
             };
             Ok((vtk, notes))
@@ -232,7 +231,6 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // vtkio read it; VTK must read it the same way.
             legacy_layout::check(&bytes)?;
             let notes = ReadNotes {
-                declared: false,
                 unsigned_short: aliased
                     .is_some_and(|a| a.unsigned_short.iter().any(|n| n == scalar)),
             };
@@ -269,8 +267,6 @@ type Parts = (Vec<V3>, Vec<[u32; 4]>, Vec<f64>);
 /// What the reading noted about the scalar that vtkio's model does not say.
 #[derive(Clone, Copy)]
 struct ReadNotes {
-    /// The file declares the scalar array (so vtkio dropped it if missing).
-    declared: bool,
     /// Its legacy type `unsigned_short` was read as `short` (vtkio 0.7 has
     /// no `unsigned_short`): its values are put back.
     unsigned_short: bool,
@@ -489,12 +485,7 @@ fn find_scalar(
             "\"{name}\" is cell data; psi-render needs a point-data scalar"
         ));
     }
-    Err(if notes.declared {
-        format!(
-            "the point-data array \"{name}\" could not be read: its data are corrupt or \
-             do not match the piece's NumberOfPoints"
-        )
-    } else if available.is_empty() {
+    Err(if available.is_empty() {
         format!("no point-data array named \"{name}\" (the file has no point data)")
     } else {
         format!(
@@ -544,6 +535,25 @@ fn scalar_values(data: &IOBuffer, name: &str, np: usize) -> Result<Vec<f64>, Str
         .ok_or_else(|| format!("point array \"{name}\" is not numeric"))
 }
 
+/// Whether an `<AppendedData …` start tag has `encoding="raw"` (or
+/// `'raw'`, with white space around `=` as XML allows). Another attribute
+/// of value "raw" is not it: VTK reads such data as base64 and fails.
+fn encoding_is_raw(tag: &str) -> bool {
+    let mut rest = tag;
+    while let Some(at) = rest.find("encoding") {
+        let before = rest[..at].chars().next_back();
+        let after = rest[at + "encoding".len()..].trim_start();
+        rest = &rest[at + "encoding".len()..];
+        if !before.is_some_and(char::is_whitespace) {
+            continue;
+        }
+        if let Some(value) = after.strip_prefix('=').map(str::trim_start) {
+            return value.starts_with("\"raw\"") || value.starts_with("'raw'");
+        }
+    }
+    false
+}
+
 /// VTK's XML `AppendedData encoding="raw"` (VTK's and ParaView's default
 /// when writing `.vtu`) is not valid XML text, and vtkio reads appended data
 /// only when it is base64-encoded. Re-encode the raw blocks as base64 (as
@@ -556,7 +566,7 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     };
     let tag_len = find(&bytes[tag_start..], b">").ok_or("unterminated <AppendedData> tag")?;
     let tag = String::from_utf8_lossy(&bytes[tag_start..tag_start + tag_len]);
-    if !tag.contains("\"raw\"") {
+    if !encoding_is_raw(&tag) {
         return Ok(None);
     }
     let head = std::str::from_utf8(&bytes[..tag_start])
@@ -988,8 +998,24 @@ mod tests {
     fn a_greater_than_sign_in_an_attribute_does_not_hide_an_array() {
         let bytes =
             include_bytes!("../../../fuzz/regressions/vtu/afl-oom-gt-in-attribute-92d16e94");
-        let err = compressed_arrays_error(bytes);
+        // Its `enco="raw"` was read as raw appended data then; now such
+        // data are not raw (VTK reads them as base64 and fails), and the
+        // raw bytes are refused as not UTF-8. With `encoding="raw"` the
+        // forged header must still be found.
+        let at = bytes
+            .windows(10)
+            .position(|w| w == b"enco=\"raw\"")
+            .unwrap();
+        let bytes = [&bytes[..at], b"encoding", &bytes[at + 4..]].concat();
+        let err = compressed_arrays_error(&bytes);
         assert!(err.contains("claims"), "{err}");
+        let err = super::from_bytes(
+            include_bytes!("../../../fuzz/regressions/vtu/afl-oom-gt-in-attribute-92d16e94"),
+            false,
+            "density",
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("not UTF-8"), "{err}");
     }
 
     /// Why the compressed-array checks refuse a `.vtu` (after the raw

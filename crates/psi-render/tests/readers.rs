@@ -165,28 +165,29 @@ fn two_arrays_ascii() -> String {
 }
 
 #[test]
-fn a_point_array_vtkio_could_not_decode_is_reported_as_unreadable_not_absent() {
-    // vtkio 0.7 drops a data array it cannot decode and reads on; the file
-    // declares "density", so the message must not say there is none.
+fn a_data_array_vtkio_could_not_decode_refuses_the_file_as_vtk_does() {
+    // vtkio 0.7 drops a data array it cannot decode and reads on; VTK
+    // refuses the file ("Cannot read point data array"). So the file is
+    // refused whichever array is the scalar, and the message names the
+    // array, not its absence.
     let text = two_arrays_ascii();
     let corrupt = text.replacen("0.1 0.2 0.3", "0.1 zero.2 0.3", 1);
-    for (scalar, want) in [
-        (
-            "density",
-            "the point-data array \"density\" could not be read",
-        ),
-        // An array the file does not declare is still reported as absent.
-        (
-            "temperature",
-            "no point-data array named \"temperature\"; the file has: pressure",
-        ),
-    ] {
+    for scalar in ["density", "pressure", "temperature"] {
         let err = mesh::from_bytes(corrupt.as_bytes(), false, scalar).unwrap_err();
-        assert!(err.to_string().contains(want), "{scalar}: {err}");
+        assert!(
+            err.to_string()
+                .contains("the point-data array \"density\" could not be read"),
+            "{scalar}: {err}"
+        );
     }
-    // The other array reads; so does the intact file.
-    assert!(mesh::from_bytes(corrupt.as_bytes(), false, "pressure").is_ok());
     assert!(mesh::from_bytes(text.as_bytes(), false, "density").is_ok());
+    // An array the file does not declare is reported as absent.
+    let err = mesh::from_bytes(text.as_bytes(), false, "temperature").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("no point-data array named \"temperature\"; the file has: "),
+        "{err}"
+    );
 }
 
 #[test]
@@ -431,4 +432,70 @@ fn legacy_files_vtk_reads_otherwise_or_not_at_all_are_refused() {
         let err = mesh::from_bytes(&regression(name), true, "density").unwrap_err();
         assert!(err.to_string().contains(needle), "{name}: {err}");
     }
+}
+
+#[test]
+fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
+    // Fuzzed files psi-render read, and VTK 9.7.2 refused (session 8).
+    let regression = |name: &str| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fuzz/regressions/vtu")
+            .join(name);
+        std::fs::read(path).unwrap()
+    };
+    for (name, scalar, needle) in [
+        // `oufset="72"`: vtkio read density's data as pressure.
+        (
+            "vtkfail-appended-without-offset-afl3381.vtu",
+            "pressure",
+            "appended but has no offset",
+        ),
+        (
+            "vtkfail-unused-array-corrupt-31c1c2f0.vtu",
+            "density",
+            "array \"Keys\" could not be read",
+        ),
+        // `eing="raw"`: not raw appended data to VTK.
+        (
+            "vtkfail-appended-encoding-misspelt-afl813.vtu",
+            "density",
+            "not UTF-8",
+        ),
+    ] {
+        let err = mesh::from_bytes(&regression(name), false, scalar).unwrap_err();
+        assert!(err.to_string().contains(needle), "{name}: {err}");
+    }
+    // The same in a file VTK wrote: an appended array without its offset,
+    // and one written as an empty element, are checked as the others.
+    let text = String::from_utf8(
+        std::fs::read(seed("vtu", "two-arrays-appended-base64-zlib.vtu")).unwrap(),
+    )
+    .unwrap();
+    let no_offset = text.replacen(r#"offset="80""#, "", 1);
+    let err = mesh::from_bytes(no_offset.as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("\"pressure\" is appended but has no offset"),
+        "{err}"
+    );
+    let start = text
+        .find(r#"<DataArray type="Float32" Name="pressure""#)
+        .unwrap();
+    let open_end = start + text[start..].find('>').unwrap();
+    let close_end = open_end + text[open_end..].find("</DataArray>").unwrap() + 12;
+    let empty = format!(
+        "{}/>{}",
+        &text[..open_end].replacen(
+            r#"type="Float32" Name="pressure""#,
+            r#"type="Float33" Name="pressure""#,
+            1
+        ),
+        &text[close_end..]
+    );
+    let err = mesh::from_bytes(empty.as_bytes(), false, "density").unwrap_err();
+    assert!(err.to_string().contains("\"Float33\""), "{err}");
+    let honest = format!("{}/>{}", &text[..open_end], &text[close_end..]);
+    let m = mesh::from_bytes(honest.as_bytes(), false, "pressure").unwrap();
+    let plain = mesh::from_bytes(text.as_bytes(), false, "pressure").unwrap();
+    assert_eq!(m.scalars, plain.scalars);
 }

@@ -506,6 +506,11 @@ pub(crate) struct XmlArrays {
     /// The `Name` and `type` values of every `DataArray` inside a
     /// `PointData` element.
     point_arrays: Vec<(Vec<String>, Vec<String>)>,
+    /// Every `DataArray` of a `PointData` or `CellData` element: the
+    /// index of its `Piece`, whether it is point data, its name and type.
+    attribute_arrays: Vec<DeclaredArray>,
+    /// `Piece` elements opened so far.
+    pieces: usize,
     /// Names of point arrays a `PointData` element holds twice.
     twice_in_point_data: Vec<String>,
     /// The first thing about the file's arrays that VTK refuses and vtkio
@@ -522,6 +527,14 @@ pub(crate) struct XmlArrays {
     offsets: Vec<(usize, String)>,
     /// Trimmed text runs of `AppendedData`, past the leading `_`.
     appended: Vec<KeptRun>,
+}
+
+/// A data array of a piece's point or cell data, as the file declares it.
+struct DeclaredArray {
+    piece: usize,
+    point: bool,
+    name: String,
+    ty: String,
 }
 
 /// A text run of an array or of the appended data, trimmed.
@@ -594,6 +607,7 @@ const VTK_TYPES: [&str; 12] = [
 #[derive(Clone, Copy, PartialEq)]
 enum Holder {
     PointData,
+    CellData,
     Points,
     Cells,
     Other,
@@ -656,15 +670,31 @@ impl XmlArrays {
                         let local = e.local_name();
                         if local.as_ref() == b"DataArray" {
                             doc.data_array(&attrs, &mut frames);
+                        } else if local.as_ref() == b"Piece" {
+                            doc.pieces += 1;
                         }
                         open.push(doc.open(local.as_ref(), &attrs));
                         let holder = match local.as_ref() {
                             b"PointData" => Holder::PointData,
+                            b"CellData" => Holder::CellData,
                             b"Points" => Holder::Points,
                             b"Cells" => Holder::Cells,
                             _ => Holder::Other,
                         };
                         frames.push((holder, Vec::new()));
+                    }
+                }
+                // A self-closing element below the root: an appended
+                // array is often written so.
+                Ok(Event::Empty(e)) if root_seen => {
+                    let attrs = attribute_values(&e);
+                    match e.local_name().as_ref() {
+                        b"DataArray" => {
+                            doc.data_array(&attrs, &mut frames);
+                            doc.open(b"DataArray", &attrs);
+                        }
+                        b"Piece" => doc.pieces += 1,
+                        _ => {}
                     }
                 }
                 Ok(Event::End(_)) => {
@@ -695,11 +725,29 @@ impl XmlArrays {
         if frames.iter().any(|(h, _)| *h == Holder::PointData) {
             self.point_arrays.push((names.clone(), types.clone()));
         }
+        if let Some((holder, _)) = frames.last() {
+            if matches!(holder, Holder::PointData | Holder::CellData) {
+                self.attribute_arrays.push(DeclaredArray {
+                    piece: self.pieces.saturating_sub(1),
+                    point: *holder == Holder::PointData,
+                    name: name.clone(),
+                    ty: types.first().cloned().unwrap_or_default(),
+                });
+            }
+        }
         let ty = types.first().map_or("", String::as_str);
         let refusal = if !types.iter().any(|t| VTK_TYPES.contains(&t.as_str())) {
             Some(format!(
                 "array \"{name}\" has type \"{ty}\", which is not a VTK data type \
                  (VTK refuses the file; vtkio 0.7 would read it as Float64)"
+            ))
+        } else if values(attrs, "format").contains(&"appended")
+            && values(attrs, "offset").is_empty()
+        {
+            // vtkio takes offset 0: the first appended array's data.
+            Some(format!(
+                "array \"{name}\" is appended but has no offset (VTK refuses the file; \
+                 vtkio 0.7 would read the first appended array in its place)"
             ))
         } else {
             None
@@ -830,11 +878,52 @@ impl XmlArrays {
         }
     }
 
-    /// Whether a `PointData` element holds a `DataArray` named `name`.
-    pub(crate) fn declares_point_array(&self, name: &str) -> bool {
-        self.point_arrays
-            .iter()
-            .any(|(names, _)| names.iter().any(|n| n == name))
+    /// Refuse a file with a point- or cell-data array vtkio 0.7 dropped:
+    /// it drops every array it cannot decode without a word
+    /// (`filter_map(.ok())`: data that are corrupt or of the wrong length),
+    /// where VTK refuses the file ("Cannot read point data array"). Found
+    /// by comparing with VTK 9.7.2: 64 fuzzed files read a mesh VTK does
+    /// not. `String` and `Bit` arrays, which vtkio cannot read at all, may
+    /// be missing; psi-render refuses them as its scalar.
+    pub(crate) fn check_dropped(&self, vtk: &vtkio::model::Vtk) -> Result<(), String> {
+        use vtkio::model::{Attribute, DataSet, Piece};
+        let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
+            return Ok(()); // refused by name when the mesh is taken
+        };
+        let names = |attrs: &[Attribute]| -> Vec<String> {
+            attrs
+                .iter()
+                .flat_map(|a| match a {
+                    Attribute::DataArray(d) => vec![d.name.clone()],
+                    Attribute::Field { data_array, .. } => {
+                        data_array.iter().map(|f| f.name.clone()).collect()
+                    }
+                })
+                .collect()
+        };
+        for (i, piece) in pieces.iter().enumerate() {
+            let Piece::Inline(piece) = piece else {
+                continue;
+            };
+            let (point, cell) = (names(&piece.data.point), names(&piece.data.cell));
+            for a in self.attribute_arrays.iter().filter(|a| a.piece == i) {
+                let read = if a.point { &point } else { &cell };
+                if read.contains(&a.name) || matches!(a.ty.as_str(), "String" | "Bit") {
+                    continue;
+                }
+                let (kind, count) = if a.point {
+                    ("point", "NumberOfPoints")
+                } else {
+                    ("cell", "NumberOfCells")
+                };
+                return Err(format!(
+                    "the {kind}-data array \"{}\" could not be read: its data are corrupt \
+                     or do not match the piece's {count}",
+                    a.name
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Refuse what VTK refuses and vtkio would read some way of its own: a
