@@ -9,6 +9,7 @@
 mod legacy_layout;
 mod legacy_types;
 mod vtu_arrays;
+mod xml_syntax;
 
 use crate::camera::{cross, dot, sub, V3};
 use crate::Error;

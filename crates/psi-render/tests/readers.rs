@@ -461,6 +461,27 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
             "density",
             "not UTF-8",
         ),
+        // XML that expat finds not well-formed (mesh/xml_syntax.rs).
+        (
+            "vtkfail-xml-nul-byte-18249aef.vtu",
+            "density",
+            "byte 534 (0x00) is a character XML does not allow",
+        ),
+        (
+            "vtkfail-xml-unquoted-attribute-2138e4c1.vtu",
+            "density",
+            "an attribute value without quotes",
+        ),
+        (
+            "vtkfail-xml-attributes-run-together-5ea4cc2f.vtu",
+            "density",
+            "no white space before an attribute",
+        ),
+        (
+            "vtkfail-xml-word-in-tag-afl3274.vtu",
+            "density",
+            "an attribute without a name",
+        ),
     ] {
         let err = mesh::from_bytes(&regression(name), false, scalar).unwrap_err();
         assert!(err.to_string().contains(needle), "{name}: {err}");
@@ -498,4 +519,59 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
     let m = mesh::from_bytes(honest.as_bytes(), false, "pressure").unwrap();
     let plain = mesh::from_bytes(text.as_bytes(), false, "pressure").unwrap();
     assert_eq!(m.scalars, plain.scalars);
+}
+
+#[test]
+fn xml_that_is_not_well_formed_is_refused_as_expat_refuses_it() {
+    let text = two_arrays_ascii();
+    assert!(mesh::from_bytes(text.as_bytes(), false, "density").is_ok());
+    let decl_end = text.find("?>").unwrap() + 2;
+    for (file, needle) in [
+        (
+            format!("{text}<VTKFile/>"),
+            "a second element after the root",
+        ),
+        (format!("{text}junk"), "text outside the root element"),
+        (format!("\n{text}"), "an XML declaration not at the start"),
+        (
+            text.replacen("<UnstructuredGrid>", "<UnstructuredGrid>&nbsp;", 1),
+            "an undefined entity &nbsp;",
+        ),
+        (
+            text.replacen("<UnstructuredGrid>", "<UnstructuredGrid><!-- a -- b -->", 1),
+            "\"--\" in a comment",
+        ),
+        (
+            text.replacen(
+                "<UnstructuredGrid>",
+                "<UnstructuredGrid a=\"1\" a=\"1\">",
+                1,
+            ),
+            "attribute a given twice",
+        ),
+        (
+            format!(
+                "{}<?xml version=\"1.0\"?>{}",
+                &text[..decl_end],
+                &text[decl_end..]
+            ),
+            "an XML declaration not at the start",
+        ),
+    ] {
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(needle), "{needle}: {err}");
+    }
+    // What XML allows stays readable: comments, white space and processing
+    // instructions around the root, references, single quotes, a BOM.
+    let fine = text
+        .replacen("<UnstructuredGrid>", "<UnstructuredGrid\n  ><!-- ok -->", 1)
+        .replacen(
+            "<Piece ",
+            "<?psi note?><Piece data-x = 'a &amp; &#x3C; b' ",
+            1,
+        );
+    for file in [format!("{fine}\n<!-- end -->\n"), format!("\u{feff}{fine}")] {
+        let m = mesh::from_bytes(file.as_bytes(), false, "density").unwrap();
+        assert_eq!(m.scalars.len(), 8);
+    }
 }

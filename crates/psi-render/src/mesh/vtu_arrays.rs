@@ -639,11 +639,24 @@ impl XmlArrays {
         // arrays it holds so far.
         let mut frames: Vec<(Holder, Vec<String>)> = Vec::new();
         let mut run = Run::default();
+        let mut syntax = super::xml_syntax::Document::default();
+        if let Some(at) = super::xml_syntax::first_non_char(xml) {
+            syntax.error = Some(format!(
+                "byte {at} (0x{:02x}) is a character XML does not allow; VTK's parser \
+                 (expat) refuses the file",
+                xml[at]
+            ));
+        }
+        let bom = xml.starts_with(b"\xEF\xBB\xBF");
         loop {
+            let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
             // Borrowing from `xml`; the same tokenizer as the buffered
             // reading vtkio does, without a copy of every event.
             let event = reader.read_event();
             let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+            if let Ok(e) = &event {
+                syntax.event(e, start, bom);
+            }
             // The deserializer joins text and CDATA across comments and
             // processing instructions; anything else ends a run.
             let in_run = matches!(
@@ -684,19 +697,6 @@ impl XmlArrays {
                         frames.push((holder, Vec::new()));
                     }
                 }
-                // A self-closing element below the root: an appended
-                // array is often written so.
-                Ok(Event::Empty(e)) if root_seen => {
-                    let attrs = attribute_values(&e);
-                    match e.local_name().as_ref() {
-                        b"DataArray" => {
-                            doc.data_array(&attrs, &mut frames);
-                            doc.open(b"DataArray", &attrs);
-                        }
-                        b"Piece" => doc.pieces += 1,
-                        _ => {}
-                    }
-                }
                 Ok(Event::End(_)) => {
                     open.pop();
                     frames.pop();
@@ -713,6 +713,10 @@ impl XmlArrays {
                 Ok(Event::CData(c)) if keeping => run.push(&c, None),
                 Ok(_) => {}
             }
+        }
+        if let Some(error) = syntax.error {
+            // Before any other refusal: VTK reads nothing of such a file.
+            doc.refusal = Some(error);
         }
         root_seen.then_some(doc)
     }

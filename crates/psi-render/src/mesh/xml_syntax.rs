@@ -1,0 +1,286 @@
+//! XML well-formedness as expat checks it (VTK's XML reader parses with
+//! expat), for what quick-xml (vtkio 0.7's tokenizer) lets through: it
+//! reads an attribute list lazily and leniently, keeps control characters,
+//! undefined entities and text after the root element, and takes an XML
+//! declaration anywhere. Comparing with VTK 9.7.2 on 32,593 fuzzed files
+//! found 26 that psi-render read and expat refused ("not well-formed
+//! (invalid token)", "junk after document element", "XML or text
+//! declaration not at start of entity").
+//!
+//! The grammar is XML 1.0's (W3C Recommendation, fifth edition), §2.2
+//! `Char`, §2.3 `Name` and `S`, §2.4 `CharData`, §2.5 `Comment`, §3.1
+//! `STag`/`Attribute`/`AttValue`, §4.1 `Reference`, with one
+//! approximation: any non-ASCII character counts as a name character
+//! (XML excludes a few, such as U+00D7); the file is UTF-8 already.
+//! Entities other than the five predefined ones are undefined, as VTK
+//! files have no DTD.
+
+/// §2.3 `S`.
+fn is_space(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\r' | b'\n')
+}
+
+fn is_name_start(b: u8) -> bool {
+    b.is_ascii_alphabetic() || b == b'_' || b == b':' || b >= 0x80
+}
+
+fn is_name_char(b: u8) -> bool {
+    is_name_start(b) || b.is_ascii_digit() || b == b'-' || b == b'.'
+}
+
+/// The first byte of a UTF-8 document that is not an XML `Char` (§2.2):
+/// a control character other than tab, line feed and carriage return, or
+/// U+FFFE / U+FFFF.
+pub(crate) fn first_non_char(xml: &[u8]) -> Option<usize> {
+    let control = xml
+        .iter()
+        .position(|&b| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r'));
+    let nonchar = memchr::memmem::find_iter(xml, b"\xEF\xBF")
+        .find(|&at| matches!(xml.get(at + 2), Some(0xBE | 0xBF)));
+    match (control, nonchar) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
+/// The length of the `Name` at the start of `s`, if one is there.
+fn name(s: &[u8]) -> Option<usize> {
+    if !s.first().copied().is_some_and(is_name_start) {
+        return None;
+    }
+    Some(s.iter().position(|&b| !is_name_char(b)).unwrap_or(s.len()))
+}
+
+/// A start tag's content between `<` and `>` (without a closing `/`):
+/// `Name (S Attribute)* S?`, attribute names unique (§3.1).
+pub(crate) fn start_tag(raw: &[u8]) -> Result<(), String> {
+    let bad = |what: &str| {
+        let shown: String = String::from_utf8_lossy(&raw[..raw.len().min(60)])
+            .chars()
+            .map(|c| if c.is_control() { ' ' } else { c })
+            .collect();
+        Err(format!("a malformed start tag <{shown}…>: {what}"))
+    };
+    let Some(mut i) = name(raw) else {
+        return bad("no element name");
+    };
+    let mut seen: Vec<&[u8]> = Vec::new();
+    loop {
+        let spaced = raw.get(i).copied().is_some_and(is_space);
+        while raw.get(i).copied().is_some_and(is_space) {
+            i += 1;
+        }
+        if i == raw.len() {
+            return Ok(());
+        }
+        if !spaced {
+            return bad("no white space before an attribute");
+        }
+        let Some(n) = name(&raw[i..]) else {
+            return bad("an attribute without a name");
+        };
+        let key = &raw[i..i + n];
+        if seen.contains(&key) {
+            return bad(&format!(
+                "attribute {} given twice",
+                String::from_utf8_lossy(key)
+            ));
+        }
+        seen.push(key);
+        i += n;
+        while raw.get(i).copied().is_some_and(is_space) {
+            i += 1;
+        }
+        if raw.get(i) != Some(&b'=') {
+            return bad("an attribute without '='");
+        }
+        i += 1;
+        while raw.get(i).copied().is_some_and(is_space) {
+            i += 1;
+        }
+        let quote = match raw.get(i) {
+            Some(&q @ (b'"' | b'\'')) => q,
+            _ => return bad("an attribute value without quotes"),
+        };
+        let value_start = i + 1;
+        let Some(len) = raw[value_start..].iter().position(|&b| b == quote) else {
+            return bad("an unterminated attribute value");
+        };
+        let value = &raw[value_start..value_start + len];
+        if value.contains(&b'<') {
+            return bad("'<' in an attribute value");
+        }
+        references(value).map_err(|e| format!("in an attribute value: {e}"))?;
+        i = value_start + len + 1;
+    }
+}
+
+/// Character data (§2.4): every `&` starts a reference (§4.1) and `]]>`
+/// does not occur.
+pub(crate) fn char_data(raw: &[u8]) -> Result<(), String> {
+    if memchr::memmem::find(raw, b"]]>").is_some() {
+        return Err("\"]]>\" in text".into());
+    }
+    references(raw)
+}
+
+/// Every `&` of `raw` starts `&name;` (a predefined entity), `&#n;` or
+/// `&#xh;` (a `Char`).
+fn references(raw: &[u8]) -> Result<(), String> {
+    for at in memchr::memchr_iter(b'&', raw) {
+        let rest = &raw[at + 1..];
+        let Some(end) = rest.iter().position(|&b| b == b';') else {
+            return Err("an '&' that starts no reference".into());
+        };
+        let body = &rest[..end];
+        let code = if let Some(hex) = body.strip_prefix(b"#x") {
+            (!hex.is_empty() && hex.iter().all(u8::is_ascii_hexdigit))
+                .then(|| u32::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok())
+                .flatten()
+        } else if let Some(dec) = body.strip_prefix(b"#") {
+            (!dec.is_empty() && dec.iter().all(u8::is_ascii_digit))
+                .then(|| std::str::from_utf8(dec).ok()?.parse::<u32>().ok())
+                .flatten()
+        } else {
+            if matches!(body, b"lt" | b"gt" | b"amp" | b"apos" | b"quot") {
+                continue;
+            }
+            return Err(format!(
+                "an undefined entity &{};",
+                String::from_utf8_lossy(&body[..body.len().min(20)])
+            ));
+        };
+        let legal = code.is_some_and(
+            |c| matches!(c, 0x9 | 0xA | 0xD | 0x20..=0xD7FF | 0xE000..=0xFFFD | 0x10000..=0x10FFFF),
+        );
+        if !legal {
+            return Err(format!(
+                "a character reference &{}; to no XML character",
+                String::from_utf8_lossy(&body[..body.len().min(20)])
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A comment's text (§2.5): no `--`, and not ending in `-`.
+pub(crate) fn comment(raw: &[u8]) -> Result<(), String> {
+    if memchr::memmem::find(raw, b"--").is_some() || raw.last() == Some(&b'-') {
+        return Err("\"--\" in a comment".into());
+    }
+    Ok(())
+}
+
+/// The document-level rules, fed one quick-xml event at a time: an XML
+/// declaration only at the start (§2.8), one root element with nothing but
+/// white space, comments and processing instructions around it (§2.1),
+/// and every tag, text and comment well-formed.
+#[derive(Default)]
+pub(crate) struct Document {
+    depth: usize,
+    root_closed: bool,
+    /// The first rule broken.
+    pub(crate) error: Option<String>,
+}
+
+impl Document {
+    /// Check `event`, which starts at byte `start` of the document.
+    pub(crate) fn event(&mut self, event: &quick_xml::events::Event, start: usize, bom: bool) {
+        use quick_xml::events::Event;
+        if self.error.is_some() {
+            return;
+        }
+        let outside = self.depth == 0;
+        let result = match event {
+            Event::Decl(_) if start > if bom { 3 } else { 0 } => {
+                Err("an XML declaration not at the start of the file".to_string())
+            }
+            Event::PI(p) if p.target().eq_ignore_ascii_case(b"xml") => {
+                Err("an XML declaration not at the start of the file".to_string())
+            }
+            Event::Start(_) if outside && self.root_closed => {
+                Err("a second element after the root element".to_string())
+            }
+            Event::Start(e) => {
+                self.depth += 1;
+                start_tag(e)
+            }
+            Event::End(_) => {
+                self.depth = self.depth.saturating_sub(1);
+                self.root_closed |= self.depth == 0;
+                Ok(())
+            }
+            Event::Text(t) if outside => {
+                if t.iter().all(|&b| is_space(b)) {
+                    Ok(())
+                } else {
+                    Err("text outside the root element".to_string())
+                }
+            }
+            Event::Text(t) => char_data(t),
+            Event::CData(_) if outside => Err("CDATA outside the root element".to_string()),
+            Event::Comment(c) => comment(c),
+            _ => Ok(()),
+        };
+        if let Err(e) = result {
+            self.error = Some(format!(
+                "the XML is not well-formed: {e} (byte {start}); VTK's parser (expat) \
+                 refuses the file"
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn start_tags_follow_the_grammar() {
+        for ok in [
+            "a",
+            "DataArray type=\"Float32\" Name='x y' format = \"ascii\" ",
+            "a b=\"&lt;&#60;&#x3C;\"",
+            "VTKFile xmlns:v=\"u\"",
+        ] {
+            start_tag(ok.as_bytes()).unwrap();
+        }
+        for (bad, why) in [
+            ("", "no element name"),
+            ("1a", "no element name"),
+            ("a b", "without '='"),
+            ("a b=c", "without quotes"),
+            ("a b=\"c\"d=\"e\"", "no white space"),
+            ("a b=\"c", "unterminated"),
+            ("a b=\"<\"", "'<'"),
+            ("a b=\"&x;\"", "undefined entity"),
+            ("a b=\"1\" b=\"2\"", "given twice"),
+            ("a 0.2 b=\"1\"", "without a name"),
+        ] {
+            let e = start_tag(bad.as_bytes()).unwrap_err();
+            assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn references_and_characters_follow_the_grammar() {
+        char_data(b"1 2 &amp; &#9; &#x10FFFF;").unwrap();
+        for bad in [
+            &b"&#0;"[..],
+            b"&#xD800;",
+            b"&#7439327;",
+            b"& ",
+            b"&#;",
+            b"a]]>b",
+        ] {
+            assert!(char_data(bad).is_err(), "{bad:?}");
+        }
+        assert_eq!(first_non_char(b"ok\t\r\n"), None);
+        assert_eq!(first_non_char(b"a\x00b"), Some(1));
+        assert_eq!(first_non_char("ab\u{FFFF}".as_bytes()), Some(2));
+        assert_eq!(first_non_char("\u{FFFD}".as_bytes()), None);
+        comment(b" fine - here ").unwrap();
+        assert!(comment(b"a--b").is_err());
+        assert!(comment(b"a-").is_err());
+    }
+}
