@@ -258,7 +258,7 @@ def extreme_grids():
 
 def grid_variants():
     """Unstructured grids that psi-render refuses for their data, not their syntax,
-    and three it reads: "two-arrays", "color-scalars" and "wide-types"."""
+    and four it reads: "two-arrays", "color-scalars", "wide-types" and "spaced-name"."""
     cell_scalar = tet_grid()
     cell_scalar.GetCellData().AddArray(density(5))
     field = tet_grid()  # "density" only as field data of the data set
@@ -291,8 +291,13 @@ def grid_variants():
         for i in range(8):
             array.InsertNextValue(i - 3 if name == "Labels" else 2**40 + i)
         wide.GetPointData().AddArray(array)
+    # A name with white space and a slash, which the legacy writer encodes
+    # as %XX and VTK's reader decodes (session 8).
+    spaced = tet_grid()
+    spaced.GetPointData().AddArray(density(8))
+    spaced.GetPointData().AddArray(density(8, "pressure (Pa/m2)"))
     return {"cell-scalar": cell_scalar, "field": field, "other-name": other_name, "two-arrays": ok,
-            "color-scalars": color, "wide-types": wide}
+            "color-scalars": color, "wide-types": wide, "spaced-name": spaced}
 
 
 def legacy(path, data, binary):

@@ -219,6 +219,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             }
             let notes = ReadNotes {
                 unsigned_short: false,
+                legacy: false,
             };
             Ok((vtk, notes))
         } else {
@@ -232,8 +233,12 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // vtkio read it; VTK must read it the same way.
             legacy_layout::check(&bytes)?;
             let notes = ReadNotes {
-                unsigned_short: aliased
-                    .is_some_and(|a| a.unsigned_short.iter().any(|n| n == scalar)),
+                unsigned_short: aliased.is_some_and(|a| {
+                    a.unsigned_short
+                        .iter()
+                        .any(|n| decode_legacy_name(n) == scalar)
+                }),
+                legacy: true,
             };
             Ok((vtk, notes))
         }
@@ -271,6 +276,39 @@ struct ReadNotes {
     /// Its legacy type `unsigned_short` was read as `short` (vtkio 0.7 has
     /// no `unsigned_short`): its values are put back.
     unsigned_short: bool,
+    /// A legacy file: its array names are `%`-encoded.
+    legacy: bool,
+}
+
+/// A legacy file's array name as VTK reads it (`vtkDataReader::
+/// DecodeString`): VTK's writer encodes white space and other bytes as
+/// `%XX` (`my%20density`), and its reader decodes them, so the name a
+/// user sees in ParaView is `my density`. vtkio 0.7 keeps the encoded
+/// name. A `%` not followed by two hexadecimal digits is kept as it is.
+fn decode_legacy_name(name: &str) -> std::borrow::Cow<'_, str> {
+    if !name.contains('%') {
+        return name.into();
+    }
+    let b = name.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b
+            .get(i + 1..i + 3)
+            .filter(|h| h.iter().all(u8::is_ascii_hexdigit))
+            .and_then(|h| u8::from_str_radix(std::str::from_utf8(h).ok()?, 16).ok());
+        match (b[i], hex) {
+            (b'%', Some(byte)) => {
+                out.push(byte);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned().into()
 }
 
 /// The mesh of `vtk`, with point array `scalar`.
@@ -447,6 +485,14 @@ fn find_scalar(
             _ => values,
         })
     };
+    // The name as VTK shows it.
+    let shown = |n: &str| -> String {
+        if notes.legacy {
+            decode_legacy_name(n).into_owned()
+        } else {
+            n.to_string()
+        }
+    };
     let mut available = Vec::new();
     for attr in &data.point {
         match attr {
@@ -455,7 +501,7 @@ fn find_scalar(
                 data,
                 elem,
             }) => {
-                if n == name {
+                if shown(n) == name {
                     let values = values(data)?;
                     return Ok(match (elem, data) {
                         (ElementType::ColorScalars(_), IOBuffer::F32(_)) => values
@@ -465,21 +511,21 @@ fn find_scalar(
                         _ => values,
                     });
                 }
-                available.push(n.clone());
+                available.push(shown(n));
             }
             Attribute::Field { data_array, .. } => {
                 for fa in data_array {
-                    if fa.name == name {
+                    if shown(&fa.name) == name {
                         return values(&fa.data);
                     }
-                    available.push(fa.name.clone());
+                    available.push(shown(&fa.name));
                 }
             }
         }
     }
     let in_cells = data.cell.iter().any(|a| match a {
-        Attribute::DataArray(d) => d.name == name,
-        Attribute::Field { data_array, .. } => data_array.iter().any(|f| f.name == name),
+        Attribute::DataArray(d) => shown(&d.name) == name,
+        Attribute::Field { data_array, .. } => data_array.iter().any(|f| shown(&f.name) == name),
     });
     if in_cells {
         return Err(format!(

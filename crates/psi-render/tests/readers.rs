@@ -575,3 +575,33 @@ fn xml_that_is_not_well_formed_is_refused_as_expat_refuses_it() {
         assert_eq!(m.scalars.len(), 8);
     }
 }
+
+#[test]
+fn legacy_array_names_are_read_as_vtk_decodes_them() {
+    // VTK's legacy writer stores "pressure (Pa/m2)" as
+    // "pressure%20(Pa/m2)" and its reader decodes it; the name is the
+    // same in every encoding, as in ParaView.
+    let text = std::fs::read(seed("vtk", "spaced-name-ascii.vtk")).unwrap();
+    assert!(String::from_utf8_lossy(&text).contains("pressure%20(Pa/m2) 1 8 float"));
+    let want = load("vtk", "spaced-name-ascii.vtk").unwrap().scalars;
+    for (target, encoding) in [
+        ("vtk", "ascii"),
+        ("vtk", "binary"),
+        ("vtu", "ascii"),
+        ("vtu", "binary"),
+        ("vtu", "zlib"),
+    ] {
+        let name = format!("spaced-name-{encoding}.{target}");
+        let bytes = std::fs::read(seed(target, &name)).unwrap();
+        let m = mesh::from_bytes(&bytes, target == "vtk", "pressure (Pa/m2)")
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.scalars, want, "{name}");
+        if target == "vtk" {
+            let err = mesh::from_bytes(&bytes, true, "temperature").unwrap_err();
+            assert!(
+                err.to_string().contains("density, pressure (Pa/m2)"),
+                "{err}"
+            );
+        }
+    }
+}
