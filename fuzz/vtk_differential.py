@@ -27,90 +27,49 @@ extension); otherwise names ending in `.vtk` are legacy, the rest VTK XML.
 """
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 
+import oracle
 
-def worker():
-    """Read (path, legacy) requests from stdin; answer one JSON line each."""
-    import vtk
 
-    window = vtk.vtkStringOutputWindow()
-    vtk.vtkOutputWindow.SetInstance(window)
-    for line in sys.stdin:
-        req = json.loads(line)
-        before = len(window.GetOutput())  # the log keeps earlier files'
-        reader = (
-            vtk.vtkUnstructuredGridReader()
-            if req["legacy"]
-            else vtk.vtkXMLUnstructuredGridReader()
+def answer(req):
+    """VTK's reading of one file."""
+    before = len(WINDOW.GetOutput())  # the log keeps earlier files'
+    reader = (
+        vtk.vtkUnstructuredGridReader()
+        if req["legacy"]
+        else vtk.vtkXMLUnstructuredGridReader()
+    )
+    reader.SetFileName(req["path"])
+    reader.Update()
+    log = WINDOW.GetOutput()[before:]
+    # VTK logs "ERROR: In FILE, line N" and the message on the next line.
+    lines = log.splitlines()
+    errors = [" ".join(lines[i : i + 2]) for i, l in enumerate(lines) if l.startswith("ERROR")]
+    grid = reader.GetOutput()
+    res = {"errors": errors[:3]}
+    if grid is not None:
+        pts = grid.GetPoints()
+        res["points"] = (
+            [c for i in range(pts.GetNumberOfPoints()) for c in pts.GetPoint(i)]
+            if pts is not None
+            else []
         )
-        reader.SetFileName(req["path"])
-        reader.Update()
-        log = window.GetOutput()[before:]
-        # VTK logs "ERROR: In FILE, line N" and the message on the next line.
-        lines = log.splitlines()
-        errors = [
-            " ".join(lines[i : i + 2]) for i, l in enumerate(lines) if l.startswith("ERROR")
-        ]
-        grid = reader.GetOutput()
-        res = {"errors": errors[:3]}
-        if grid is not None:
-            pts = grid.GetPoints()
-            res["points"] = (
-                [c for i in range(pts.GetNumberOfPoints()) for c in pts.GetPoint(i)]
-                if pts is not None
-                else []
-            )
-            types, tets = [], []
-            for c in range(grid.GetNumberOfCells()):
-                types.append(grid.GetCellType(c))
-                ids = grid.GetCell(c).GetPointIds()
-                tets.extend(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
-            res["types"] = sorted(set(types))
-            res["tets"] = tets
-            arr = grid.GetPointData().GetArray(req["scalar"])
-            res["scalars"] = (
-                None
-                if arr is None
-                else [
-                    arr.GetComponent(i, 0) for i in range(arr.GetNumberOfTuples())
-                ]
-            )
-            res["components"] = None if arr is None else arr.GetNumberOfComponents()
-        sys.stdout.write(json.dumps(res) + "\n")
-        sys.stdout.flush()
-
-
-class Vtk:
-    """A worker process, restarted after a crash."""
-
-    def __init__(self):
-        self.proc = None
-
-    def read(self, path, legacy, scalar):
-        if self.proc is None or self.proc.poll() is not None:
-            self.proc = subprocess.Popen(
-                [sys.executable, __file__, "--worker"],
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.DEVNULL,
-                text=True,
-            )
-        req = {"path": path, "legacy": legacy, "scalar": scalar}
-        try:
-            self.proc.stdin.write(json.dumps(req) + "\n")
-            self.proc.stdin.flush()
-            line = self.proc.stdout.readline()
-        except BrokenPipeError:
-            line = ""
-        if not line:
-            code = self.proc.wait()
-            self.proc = None
-            return None, code
-        return json.loads(line), None
+        types, tets = [], []
+        for c in range(grid.GetNumberOfCells()):
+            types.append(grid.GetCellType(c))
+            ids = grid.GetCell(c).GetPointIds()
+            tets.extend(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
+        res["types"] = sorted(set(types))
+        res["tets"] = tets
+        arr = grid.GetPointData().GetArray(req["scalar"])
+        res["scalars"] = (
+            None
+            if arr is None
+            else [arr.GetComponent(i, 0) for i in range(arr.GetNumberOfTuples())]
+        )
+        res["components"] = None if arr is None else arr.GetNumberOfComponents()
+    return res
 
 
 def compare(ours, theirs):
@@ -142,7 +101,12 @@ def compare(ours, theirs):
 
 def main():
     if sys.argv[1:] == ["--worker"]:
-        worker()
+        global vtk, WINDOW
+        import vtk
+
+        WINDOW = vtk.vtkStringOutputWindow()
+        vtk.vtkOutputWindow.SetInstance(WINDOW)
+        oracle.serve(answer)
         return
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dump", required=True, help="psi-render's mesh_json example")
@@ -150,42 +114,32 @@ def main():
     ap.add_argument("--scalar", default="density")
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
-    files = []
-    for p in args.paths:
-        if os.path.isdir(p):
-            files.extend(sorted(os.path.join(p, f) for f in os.listdir(p)))
-        else:
-            files.append(p)
+    files = oracle.files(args.paths)
     counts = {"SAME": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
     refused = 0
-    reader = Vtk()
-    batch = 200
-    for start in range(0, len(files), batch):
-        chunk = files[start : start + batch]
-        cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
-        out = subprocess.run(cmd + chunk, capture_output=True, text=True, check=True)
-        for line in out.stdout.splitlines():
-            ours = json.loads(line)
-            if not ours["ok"]:
-                refused += 1
-                continue
-            path = ours["path"]
-            legacy = args.legacy or path.lower().endswith(".vtk")
-            theirs, code = reader.read(path, legacy, args.scalar)
-            if theirs is None:
-                kind, what = "VTKCRASH", f"exit status {code}"
-            elif theirs["errors"]:
-                # What VTK read despite the error, compared all the same.
-                differs = compare(ours, theirs) if "points" in theirs else "no output"
-                kind = "VTKFAIL"
-                what = theirs["errors"][0].strip()[:200] + (
-                    f"  [what VTK read: {differs}]" if differs else "  [what VTK read: the same]"
-                )
-            else:
-                what = compare(ours, theirs)
-                kind = "DIFF" if what else "SAME"
-            counts[kind] += 1
-            print(f"{kind:9} {path}" + (f"  {what}" if what else ""), flush=True)
+    reader = oracle.Worker(__file__)
+    cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
+    for ours in oracle.ours(cmd, files):
+        if not ours["ok"]:
+            refused += 1
+            continue
+        path = ours["path"]
+        legacy = args.legacy or path.lower().endswith(".vtk")
+        theirs, code = reader.ask({"path": path, "legacy": legacy, "scalar": args.scalar})
+        if theirs is None:
+            kind, what = "VTKCRASH", f"exit status {code}"
+        elif theirs["errors"]:
+            # What VTK read despite the error, compared all the same.
+            differs = compare(ours, theirs) if "points" in theirs else "no output"
+            kind = "VTKFAIL"
+            what = theirs["errors"][0].strip()[:200] + (
+                f"  [what VTK read: {differs}]" if differs else "  [what VTK read: the same]"
+            )
+        else:
+            what = compare(ours, theirs)
+            kind = "DIFF" if what else "SAME"
+        counts[kind] += 1
+        print(f"{kind:9} {path}" + (f"  {what}" if what else ""), flush=True)
     total = sum(counts.values())
     print(
         f"{len(files)} files, {refused} refused by psi-render, {total} accepted: "

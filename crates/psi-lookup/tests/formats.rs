@@ -1006,6 +1006,52 @@ mod exr_format {
         assert!(matches!(err(&EXR_MAGIC), TableError::Exr(_)));
     }
 
+    /// Every block of the image stored exactly once: the `exr` crate puts a
+    /// chunk where its leader says and leaves rows no chunk covers at 0, so
+    /// a file naming one row twice loaded with a row of zeros. Found by
+    /// comparing with OpenEXR 3.5.3 (fuzz/exr_differential.py), which
+    /// refuses such files; both fuzzed files are regression cases.
+    #[test]
+    fn exr_chunks_must_store_every_block_once() {
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        // The header ends with screenWindowWidth (float) and a 0 byte; the
+        // offset table of 8 rows follows; each chunk starts with its y.
+        let table_at = find(&b, b"screenWindowWidth\0float\0") + 18 + 6 + 4 + 4 + 1;
+        let leader = |row: usize| u64_at(&b, table_at + 8 * row) as usize;
+        assert_eq!(u32_at(&b, leader(3)), 3);
+        assert_same(&decode(&b).unwrap(), &t);
+        for (y, needle) in [(2, "block 2 is stored twice"), (100, "outside the image")] {
+            let mut forged = b.clone();
+            set_u32(&mut forged, leader(3), y);
+            match err(&forged) {
+                TableError::Exr(m) => assert!(m.contains(needle), "{y}: {m}"),
+                e => panic!("{y}: {e}"),
+            }
+        }
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/exr");
+        // A PIZ chunk whose bytes the fuzzer changed: the `exr` crate's
+        // lenient reading decoded 3,874 of 4,096 entries other than the
+        // seed's (all in [0, 1]); its pedantic reading refuses it, as
+        // OpenEXR does.
+        let piz = std::fs::read(dir.join("exrfail-piz-corrupt-2e13b433")).unwrap();
+        match err(&piz) {
+            TableError::Exr(m) => assert!(m.contains("PIZ"), "{m}"),
+            e => panic!("{e}"),
+        }
+        for name in [
+            "exrfail-row-named-twice-c0653cd0",
+            "exrfail-row-named-twice-8ccf9ee1",
+        ] {
+            let bytes = std::fs::read(dir.join(name)).unwrap();
+            match err(&bytes) {
+                TableError::Exr(m) => assert!(m.contains("stored twice"), "{name}: {m}"),
+                e => panic!("{name}: {e}"),
+            }
+        }
+    }
+
     /// The EXR writer is deterministic (attributes sorted by name).
     #[test]
     fn exr_attributes_are_sorted_and_bytes_stable() {
@@ -1038,21 +1084,22 @@ mod exr_format {
     }
 
     /// Found by fuzzing (targets `table_bytes`, `exr`): a tiled file whose
-    /// chunk names another level than the one read fails a `debug_assert`
-    /// in the `exr` crate's sample reader, which the reader's
-    /// `catch_unwind` makes an error; forged tile sizes and DWA section
-    /// sizes, which the crate would allocate, are refused from the header.
+    /// chunk names another level than the one read failed a `debug_assert`
+    /// in the `exr` crate's sample reader (which the reader's
+    /// `catch_unwind` made an error); it is refused before decoding now,
+    /// by the check that every block is stored once. Forged tile sizes and
+    /// DWA section sizes, which the crate would allocate, are refused from
+    /// the header.
     #[test]
     fn exr_decoder_faults_are_errors() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions");
         let level =
             std::fs::read(dir.join("table_bytes/exr-level-debug-assert-8937069c.exr")).unwrap();
-        match decode(&level) {
-            Err(TableError::Exr(m)) if cfg!(debug_assertions) => {
-                assert!(m.contains("malformed"), "{m}")
+        match err(&level) {
+            TableError::Exr(m) => {
+                assert!(m.contains("where one of the largest level belongs"), "{m}")
             }
-            Err(_) => {}
-            Ok(t) => panic!("decoded a {}×{} table", t.width(), t.height()),
+            e => panic!("{e}"),
         }
         // Tiles of 16 × 268,435,472 samples in a 1.8 kB file: the crate would reserve
         // 1.6 GB for a chunk. Refused from the header.
@@ -1077,6 +1124,81 @@ mod exr_format {
                 ),
                 "{name}"
             );
+        }
+    }
+
+    /// A complete mip-mapped (and rip-mapped) tiled table, written by the
+    /// `exr` crate: psi-lookup reads its largest level, every block of
+    /// which must be stored once, and checks the offsets of all levels.
+    #[test]
+    fn complete_mipmaps_load_their_largest_level() {
+        use exr::prelude::{Blocks, Compression, Layer, Levels, LineOrder, RipMaps, Vec2};
+        let t = table(32, 32, "power:0.25", "power:0.5", Precision::F32);
+        // Level k of a side of 32 has 32 >> k samples a side (rounding down).
+        let level = |w: usize, h: usize| -> FlatSamples {
+            FlatSamples::F32((0..w * h).map(|i| (i % 7) as f32 / 7.0).collect())
+        };
+        let largest = FlatSamples::F32(t.values().to_vec());
+        let mips: Vec<FlatSamples> = std::iter::once(largest.clone())
+            .chain((1..=5).map(|k| level(32 >> k, 32 >> k)))
+            .collect();
+        let rips = RipMaps {
+            map_data: (0..=5)
+                .flat_map(|y| (0..=5).map(move |x| (x, y)))
+                .map(|(x, y)| {
+                    if (x, y) == (0, 0) {
+                        largest.clone()
+                    } else {
+                        level(32 >> x, 32 >> y)
+                    }
+                })
+                .collect(),
+            level_count: Vec2(6, 6),
+        };
+        for levels in [
+            Levels::Mip {
+                rounding_mode: exr::math::RoundingMode::Down,
+                level_data: mips,
+            },
+            Levels::Rip {
+                rounding_mode: exr::math::RoundingMode::Down,
+                level_data: rips,
+            },
+        ] {
+            let encoding = Encoding {
+                compression: Compression::ZIP16,
+                blocks: Blocks::Tiles(Vec2(16, 16)),
+                line_order: LineOrder::Increasing,
+            };
+            let mut layer = Layer::new(
+                (32, 32),
+                LayerAttributes::default(),
+                encoding,
+                AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new("Y", levels)])),
+            );
+            let other = &mut layer.attributes.other;
+            other.insert(Text::from("psi.format"), AttributeValue::I32(1));
+            for (k, v) in [
+                ("psi.mapping.back", "power:0.25"),
+                ("psi.mapping.front", "power:0.5"),
+            ] {
+                other.insert(Text::from(k), AttributeValue::Text(Text::from(v)));
+            }
+            other.insert(
+                Text::from("psi.tolerance"),
+                AttributeValue::F64(t.meta().tolerance),
+            );
+            other.insert(
+                Text::from("psi.maxErrorEstimate"),
+                AttributeValue::F64(t.meta().max_error_estimate),
+            );
+            let mut bytes = Vec::new();
+            Image::from_layer(layer)
+                .write()
+                .to_buffered(std::io::Cursor::new(&mut bytes))
+                .unwrap();
+            let back = decode(&bytes).unwrap();
+            assert_eq!(back.values(), t.values());
         }
     }
 
@@ -1120,21 +1242,28 @@ mod exr_format {
                 Err(TableError::Exr(m)) if name.contains("-zstd") => {
                     assert!(m.contains("compression"), "{name}: {m}");
                 }
+                // OpenEXR's Python binding writes the largest level of a
+                // mip- or rip-map only; the other offsets are 0, and
+                // OpenEXR refuses these files for it, as psi-lookup does.
+                Err(TableError::Exr(m)) if name.contains("map-") => {
+                    assert!(m.contains("offset table"), "{name}: {m}");
+                }
                 Err(e) => panic!("{name}: {e}"),
             }
         }
         // Loaded: scanline HALF with none of the lossy ones (zip, zips, rle,
         // piz, pxr24, and zip with decreasing y, a moved data window, a long
         // attribute name), scanline FLOAT (zip, zips, rle, piz, b44, b44a),
-        // tiled zip and piz in three level modes, HALF and FLOAT (12), and
-        // tiled piz in random order. Refused:
-        // DWAA and DWAB on both, B44 and B44A on HALF, PXR24 on FLOAT, and
-        // the six tiled DWAA files.
+        // one-level tiled zip and piz, HALF and FLOAT (4), and tiled piz in
+        // random order. Refused: DWAA and DWAB on both, B44 and B44A on
+        // HALF, PXR24 on FLOAT, and the six tiled DWAA files (and, above,
+        // the eight incomplete mip- and rip-maps; complete ones load:
+        // `complete_mipmaps_load_their_largest_level`).
         let names_of = |v: &[String]| v.join(" ");
         let loaded_names: Vec<String> = loaded.iter().map(|(n, _)| n.clone()).collect();
         assert_eq!(
             (loaded.len(), refused.len()),
-            (27, 13),
+            (19, 13),
             "loaded {}; refused {}",
             names_of(&loaded_names),
             names_of(&refused)

@@ -18,10 +18,13 @@
 //! a `HashMap` and so writes them in a different order from run to run; ours
 //! writes attributes sorted by name, uncompressed, so that the same table
 //! gives the same bytes everywhere. The reader is the `exr` crate, so files
-//! re-saved by other tools load too, scanline or tiled, with any lossless
-//! compression (none, RLE, ZIPS, ZIP, PIZ; PXR24 for HALF; B44 and B44A for
-//! FLOAT, which they leave uncompressed). Lossy ones are refused. The header
-//! is read and checked before any pixel memory is allocated.
+//! re-saved by other tools load too, scanline or tiled (the largest level of
+//! a mip- or rip-map), with any lossless compression (none, RLE, ZIPS, ZIP,
+//! PIZ; PXR24 for HALF; B44 and B44A for FLOAT, which they leave
+//! uncompressed). Lossy ones are refused. The header is read and checked
+//! before any pixel memory is allocated; the crate reads pedantically, and
+//! every block of the largest level must be stored exactly once (both found
+//! by comparing with OpenEXR, `fuzz/exr_differential.py`).
 
 use std::io::Cursor;
 
@@ -119,6 +122,71 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
         meta.precision.encode_into(row, &mut out);
     }
     out
+}
+
+/// Refuse a file whose chunks do not store every block of the largest
+/// level exactly once, as OpenEXR does ("corrupt leader"). The `exr` crate
+/// puts each chunk where its own leader says (a scanline block's y, a tile's
+/// indices) and leaves what no chunk covers at 0: found by comparing with
+/// OpenEXR 3.5.3 (fuzz/exr_differential.py), two fuzzed files whose chunks
+/// named one block twice loaded as tables with a row of zeros. Chunks of
+/// the smaller levels of a mip- or rip-map are not read, so not checked.
+fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
+    use exr::block::chunk::CompressedBlock;
+    use exr::math::Vec2;
+    let reader = exr::block::read(Cursor::new(bytes), false).map_err(exr_error)?;
+    let header = reader
+        .meta_data()
+        .headers
+        .first()
+        .ok_or_else(|| TableError::header("parts", "no part"))?
+        .clone();
+    let largest = Vec2(0, 0);
+    let blocks: Vec<Vec2<usize>> = header
+        .blocks_increasing_y_order()
+        .filter(|t| t.location.level_index == largest)
+        .map(|t| t.location.tile_index)
+        .collect();
+    let lines = header.compression.scan_lines_per_block() as i64;
+    let top = i64::from(header.own_attributes.layer_position.y());
+    let mut seen = vec![false; blocks.len()];
+    let chunks = reader
+        .filter_chunks(false, |_, tile, _| tile.level_index == largest)
+        .map_err(exr_error)?;
+    for chunk in chunks {
+        let block = chunk.map_err(exr_error)?.compressed_block;
+        if let CompressedBlock::ScanLine(b) = &block {
+            if (i64::from(b.y_coordinate) - top).rem_euclid(lines) != 0 {
+                return Err(TableError::Exr(format!(
+                    "a scanline chunk starts at y = {}, not at a block of {lines} lines",
+                    b.y_coordinate
+                )));
+            }
+        }
+        let at = header.get_block_data_indices(&block).map_err(exr_error)?;
+        if at.level_index != largest {
+            return Err(TableError::Exr(format!(
+                "a chunk of level {:?} where one of the largest level belongs",
+                (at.level_index.x(), at.level_index.y())
+            )));
+        }
+        let index = blocks
+            .iter()
+            .position(|&b| b == at.tile_index)
+            .ok_or_else(|| TableError::Exr("a chunk outside the image".into()))?;
+        if std::mem::replace(&mut seen[index], true) {
+            return Err(TableError::Exr(format!(
+                "block {index} is stored twice (chunk leaders name it twice)"
+            )));
+        }
+    }
+    match seen.iter().position(|&s| !s) {
+        Some(index) => Err(TableError::Exr(format!(
+            "block {index} of {} is missing",
+            blocks.len()
+        ))),
+        None => Ok(()),
+    }
 }
 
 fn exr_error(e: exr::error::Error) -> TableError {
@@ -273,6 +341,7 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
         }
     }
 
+    contained(|| check_chunks(bytes))??;
     use exr::prelude::{ReadChannels, ReadLayers};
     let image = contained(|| {
         exr::prelude::read()
@@ -282,6 +351,13 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
             .first_valid_layer()
             .all_attributes()
             .non_parallel()
+            // Pedantic, as the C++ library reads: the offset tables in
+            // bounds, a PIZ chunk's Huffman length field equal to its data,
+            // no bytes left over after a chunk is decompressed. Found by
+            // comparing with OpenEXR 3.5.3: without it, 5 fuzzed PIZ files
+            // OpenEXR refuses loaded with 1,989 to 3,874 of their 4,096
+            // entries changed (and still in [0, 1]).
+            .pedantic()
             .from_buffered(Cursor::new(bytes))
     })?
     .map_err(exr_error)?;

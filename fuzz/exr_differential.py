@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""Differential test of psi-lookup's OpenEXR table reader against OpenEXR's.
+
+For every file psi-lookup accepts as a table (as `examples/table_json`
+prints it), read the same file with OpenEXR (the Python binding of the
+reference C++ library, in a worker process, so that a crash is counted
+rather than fatal) and compare: one part, the data window's size, the one
+channel's samples bit for bit (HALF samples widened to f32, exactly as
+psi-lookup does), and the psi.tolerance and psi.maxErrorEstimate values.
+Prints one line per accepted file:
+
+    SAME      path
+    DIFF      path  what differs
+    EXRFAIL   path  OpenEXR's error
+    EXRCRASH  path  the worker's exit status
+
+and a count of each at the end. A DIFF is psi-lookup reading a table other
+than the one OpenEXR reads: a silent wrong answer, unless OpenEXR's reading
+is the wrong one. EXRFAIL is psi-lookup accepting what OpenEXR refuses.
+
+    cargo build --release -p psi-lookup --example table_json
+    pip install OpenEXR==3.5.3 numpy
+    python3 fuzz/exr_differential.py --dump target/release/examples/table_json FILE_OR_DIR...
+"""
+
+import argparse
+import sys
+
+import oracle
+
+
+def answer(req):
+    """OpenEXR's reading of one file."""
+    import numpy as np
+    import OpenEXR
+
+    try:
+        with OpenEXR.File(req["path"]) as f:
+            if not f.parts:
+                # The binding's File reads no part of a mip- or rip-mapped
+                # file; the classic InputFile reads its largest level.
+                return classic(req["path"])
+            if len(f.parts) != 1:
+                return {"error": f"{len(f.parts)} parts"}
+            header = f.header()
+            channels = f.channels()
+            if len(channels) != 1:
+                return {"error": f"channels {sorted(channels)}"}
+            (pixels,) = [c.pixels for c in channels.values()]
+            if pixels is None:
+                return {"error": "no pixels"}
+            lo, hi = header["dataWindow"]
+
+            def number(key):
+                v = header.get(key)
+                return None if v is None else float(np.asarray(v).reshape(-1)[0])
+
+            return {
+                "width": int(hi[0] - lo[0] + 1),
+                "height": int(hi[1] - lo[1] + 1),
+                "shape": list(pixels.shape),
+                "bits": np.ascontiguousarray(pixels, dtype=np.float32)
+                .view(np.uint32)
+                .reshape(-1)
+                .tolist(),
+                "tolerance": number("psi.tolerance"),
+                "max_error_estimate": number("psi.maxErrorEstimate"),
+            }
+    except Exception as e:  # OpenEXR raises on files it cannot read
+        return {"error": f"{type(e).__name__}: {e}"[:200]}
+
+
+def classic(path):
+    """A mip- or rip-mapped file's largest level, read with InputFile (which
+    gives no double attributes)."""
+    import Imath
+    import numpy as np
+    import OpenEXR
+
+    f = OpenEXR.InputFile(path)
+    header = f.header()
+    if len(header["channels"]) != 1:
+        return {"error": f"channels {sorted(header['channels'])}"}
+    (name,) = header["channels"]
+    w = header["dataWindow"]
+    width, height = w.max.x - w.min.x + 1, w.max.y - w.min.y + 1
+    raw = f.channel(name, Imath.PixelType(Imath.PixelType.FLOAT))
+    pixels = np.frombuffer(raw, dtype=np.float32)
+    return {
+        "width": width,
+        "height": height,
+        "shape": [height, width] if pixels.size == width * height else [pixels.size],
+        "bits": pixels.view(np.uint32).tolist(),
+        "tolerance": None,
+        "max_error_estimate": None,
+    }
+
+
+def compare(ours, theirs):
+    """What differs between psi-lookup's table and OpenEXR's, or None."""
+    for key in ("width", "height"):
+        if ours[key] != theirs[key]:
+            return f"{key}: {ours[key]} vs OpenEXR's {theirs[key]}"
+    if theirs["shape"] != [ours["height"], ours["width"]]:
+        return f"OpenEXR's pixels have shape {theirs['shape']}"
+    a, b = ours["bits"], theirs["bits"]
+    bad = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+    if len(a) != len(b) or bad:
+        i = bad[0] if bad else min(len(a), len(b))
+        return f"entries: {len(bad)} of {len(a)} differ, first [{i}]"
+    for key in ("tolerance", "max_error_estimate"):
+        if theirs[key] is not None and ours[key] != theirs[key]:
+            return f"{key}: {ours[key]} vs OpenEXR's {theirs[key]}"
+    return None
+
+
+def main():
+    if sys.argv[1:] == ["--worker"]:
+        oracle.serve(answer)
+        return
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dump", required=True, help="psi-lookup's table_json example")
+    ap.add_argument("paths", nargs="+")
+    args = ap.parse_args()
+    files = oracle.files(args.paths)
+    counts = {"SAME": 0, "DIFF": 0, "EXRFAIL": 0, "EXRCRASH": 0}
+    refused = 0
+    reader = oracle.Worker(__file__)
+    exr = []
+    for path in files:
+        with open(path, "rb") as f:
+            if f.read(4) == b"\x76\x2f\x31\x01":  # the OpenEXR magic number
+                exr.append(path)
+    for ours in oracle.ours([args.dump], exr, batch=50):
+        if not ours["ok"]:
+            refused += 1
+            continue
+        path = ours["path"]
+        theirs, code = reader.ask({"path": path})
+        if theirs is None:
+            kind, what = "EXRCRASH", f"exit status {code}"
+        elif "error" in theirs:
+            kind, what = "EXRFAIL", theirs["error"]
+        else:
+            what = compare(ours, theirs)
+            kind = "DIFF" if what else "SAME"
+        counts[kind] += 1
+        print(f"{kind:9} {path}" + (f"  {what}" if what else ""), flush=True)
+    total = sum(counts.values())
+    print(
+        f"{len(files)} files, {len(exr)} OpenEXR, {refused} refused by psi-lookup, "
+        f"{total} accepted: "
+        + ", ".join(f"{v} {k}" for k, v in counts.items())
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,74 @@
+"""What the differential checks share (fuzz/vtk_differential.py against VTK,
+fuzz/exr_differential.py against OpenEXR): the reference library runs in a
+worker process that answers one JSON line per request, so that a crash of
+the library is counted rather than fatal; and psi's own reading of the
+files, from an example that prints one JSON line per file."""
+
+import json
+import os
+import subprocess
+import sys
+
+
+class Worker:
+    """`python3 SCRIPT --worker`, restarted after a crash."""
+
+    def __init__(self, script):
+        self.script = script
+        self.proc = None
+
+    def ask(self, request):
+        """The worker's answer to `request`, or (None, exit status)."""
+        if self.proc is None or self.proc.poll() is not None:
+            self.proc = subprocess.Popen(
+                [sys.executable, self.script, "--worker"],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
+            )
+        try:
+            self.proc.stdin.write(json.dumps(request) + "\n")
+            self.proc.stdin.flush()
+            line = self.proc.stdout.readline()
+        except BrokenPipeError:
+            line = ""
+        if not line:
+            code = self.proc.wait()
+            self.proc = None
+            return None, code
+        return json.loads(line), None
+
+
+def serve(answer):
+    """The worker's loop: one JSON request per stdin line, `answer(request)`
+    as one JSON line on the original stdout; whatever the library itself
+    prints there goes to stderr instead."""
+    protocol = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)
+    for line in sys.stdin:
+        protocol.write(json.dumps(answer(json.loads(line))) + "\n")
+        protocol.flush()
+
+
+def files(paths):
+    """The files named, directories expanded (sorted; their regular files
+    only: an AFL++ queue holds a `.state` directory)."""
+    out = []
+    for p in paths:
+        if os.path.isdir(p):
+            inside = sorted(os.path.join(p, f) for f in os.listdir(p))
+            out.extend(f for f in inside if os.path.isfile(f))
+        else:
+            out.append(p)
+    return out
+
+
+def ours(command, paths, batch=200):
+    """Each JSON line `command FILE...` prints, in batches of files."""
+    for start in range(0, len(paths), batch):
+        out = subprocess.run(
+            command + paths[start : start + batch], capture_output=True, text=True, check=True
+        )
+        for line in out.stdout.splitlines():
+            yield json.loads(line)
