@@ -1040,13 +1040,48 @@ mod exr_format {
             TableError::Exr(m) => assert!(m.contains("PIZ"), "{m}"),
             e => panic!("{e}"),
         }
-        for name in [
-            "exrfail-row-named-twice-c0653cd0",
-            "exrfail-row-named-twice-8ccf9ee1",
-        ] {
-            let bytes = std::fs::read(dir.join(name)).unwrap();
-            match err(&bytes) {
-                TableError::Exr(m) => assert!(m.contains("stored twice"), "{name}: {m}"),
+        let twice = std::fs::read(dir.join("exrfail-row-named-twice-8ccf9ee1")).unwrap();
+        match err(&twice) {
+            TableError::Exr(m) => assert!(m.contains("block 1 is stored twice"), "{m}"),
+            e => panic!("{e}"),
+        }
+        // This one's display window is reversed too, which is refused first
+        // (OpenEXR: "Invalid display window"); the `exr` crate swapped its
+        // corners. With the window repaired, its chunks are refused.
+        let mut reversed = std::fs::read(dir.join("exrfail-row-named-twice-c0653cd0")).unwrap();
+        assert!(matches!(
+            err(&reversed),
+            TableError::BadHeader {
+                field: "displayWindow",
+                ..
+            }
+        ));
+        let window = find(&reversed, b"displayWindow\0box2i\0") + 14 + 6 + 4;
+        for k in 0..4 {
+            set_u32(&mut reversed, window + 4 * k, [0, 0, 1, 1][k]);
+        }
+        match err(&reversed) {
+            TableError::Exr(m) => assert!(m.contains("block 0 is stored twice"), "{m}"),
+            e => panic!("{e}"),
+        }
+    }
+
+    /// A window whose corners are reversed is refused, as OpenEXR refuses
+    /// it; the `exr` crate would swap them.
+    #[test]
+    fn exr_reversed_windows_are_refused() {
+        let b = psi_exr::encode(&small(Precision::F32));
+        for name in ["dataWindow", "displayWindow"] {
+            let at = find(&b, format!("{name}\0box2i\0").as_bytes()) + name.len() + 1 + 6 + 4;
+            let mut reversed = b.clone();
+            // (0, 0)–(4, 2) becomes (4, 2)–(0, 0).
+            reversed[at..at + 8].copy_from_slice(&b[at + 8..at + 16]);
+            reversed[at + 8..at + 16].copy_from_slice(&b[at..at + 8]);
+            match err(&reversed) {
+                TableError::BadHeader { field, detail } => {
+                    assert_eq!(field, name);
+                    assert!(detail.contains("(4, 2)–(0, 0)"), "{detail}");
+                }
                 e => panic!("{name}: {e}"),
             }
         }

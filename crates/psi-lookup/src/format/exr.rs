@@ -189,6 +189,54 @@ fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
     }
 }
 
+/// Refuse a data or display window whose maximum lies below its minimum,
+/// as OpenEXR does ("Invalid display window"); the `exr` crate swaps the
+/// two corners silently (found by comparing with OpenEXR 3.5.3: a fuzzed
+/// file psi-lookup loaded and OpenEXR refused to open). The header has
+/// parsed already: here its attributes (`name\0type\0size value`, to an
+/// empty name) are walked only to find the two `box2i` values.
+fn windows_ordered(bytes: &[u8]) -> Result<(), TableError> {
+    let i32_at = |at: usize| -> Option<i32> {
+        Some(i32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+    };
+    let mut at = 8; // magic number and version
+    while let Some(name_len) = bytes.get(at..).and_then(|r| r.iter().position(|&b| b == 0)) {
+        if name_len == 0 {
+            break;
+        }
+        let name = &bytes[at..at + name_len];
+        at += name_len + 1;
+        let Some(type_len) = bytes.get(at..).and_then(|r| r.iter().position(|&b| b == 0)) else {
+            break;
+        };
+        let kind = &bytes[at..at + type_len];
+        at += type_len + 1;
+        let Some(size) = i32_at(at).and_then(|s| usize::try_from(s).ok()) else {
+            break;
+        };
+        at += 4;
+        if kind == b"box2i" && matches!(name, b"dataWindow" | b"displayWindow") {
+            let corner = |k: usize| i32_at(at + 4 * k);
+            if let (Some(x0), Some(y0), Some(x1), Some(y1)) =
+                (corner(0), corner(1), corner(2), corner(3))
+            {
+                if x1 < x0 || y1 < y0 {
+                    return Err(TableError::header(
+                        if name == b"dataWindow" {
+                            "dataWindow"
+                        } else {
+                            "displayWindow"
+                        },
+                        format!("({x0}, {y0})–({x1}, {y1}): the maximum is below the minimum"),
+                    ));
+                }
+            }
+        }
+        at = at.saturating_add(size);
+    }
+    Ok(())
+}
+
 fn exr_error(e: exr::error::Error) -> TableError {
     TableError::Exr(e.to_string())
 }
@@ -209,7 +257,7 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
 pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     // The header first: the exr crate has no allocation cap of its own, so
     // dimensions and layout are checked before any pixel is read.
-    let meta = contained(|| exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false))?
+    let meta = contained(|| exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), true))?
         .map_err(exr_error)?;
     if meta.headers.len() != 1 {
         return Err(TableError::header(
@@ -223,6 +271,7 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     }
     let size = header.layer_size;
     let (width, height) = check_dimensions(size.0 as u64, size.1 as u64)?;
+    windows_ordered(bytes)?;
     // The `exr` crate reserves a whole tile for every chunk it reads, sized
     // from the tile description whatever the file holds (found by fuzzing: a
     // 1.8 kB file's 16 × 268,435,472 tiles asked for 1.6 GB, regression
