@@ -421,13 +421,7 @@ impl<'a> Walker<'a> {
                 Kind::Int { min, max, .. } => {
                     integer(word).is_some_and(|v| (min..=max).contains(&v))
                 }
-                Kind::Float { bytes } => decimal(word).is_some_and(|v| {
-                    if bytes == 4 {
-                        (v as f32).is_finite()
-                    } else {
-                        v.is_finite()
-                    }
-                }),
+                Kind::Float { bytes } => decimal(word, bytes),
                 Kind::Text => true,
             };
             if !fine {
@@ -540,21 +534,29 @@ impl<'a> Walker<'a> {
 
 /// `[+-]?[0-9]+` as an integer (C++ `>>` into an integer reads this).
 fn integer(word: &[u8]) -> Option<i128> {
-    let digits = word.strip_prefix(b"+").unwrap_or(word);
-    let (negative, digits) = match digits.strip_prefix(b"-") {
-        Some(d) if word[0] != b'+' => (true, d),
-        _ => (false, digits),
+    let (negative, digits) = match word.first() {
+        Some(b'-') => (true, &word[1..]),
+        Some(b'+') => (false, &word[1..]),
+        _ => (false, word),
     };
-    if digits.is_empty() || digits.len() > 38 || !digits.iter().all(u8::is_ascii_digit) {
-        return None;
+    if digits.is_empty() || digits.len() > 38 {
+        return None; // 38 digits fit an i128; every VTK type is narrower
     }
-    let v: i128 = std::str::from_utf8(digits).ok()?.parse().ok()?;
+    let mut v: i128 = 0;
+    for &d in digits {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        v = v * 10 + i128::from(d - b'0');
+    }
     Some(if negative { -v } else { v })
 }
 
-/// `[+-]?(d+[.d*]|.d+)([eE][+-]?d+)?` as a float: what C++ `>>` reads
-/// into a float whole (no `nan`, `inf` or hexadecimal).
-fn decimal(word: &[u8]) -> Option<f64> {
+/// Whether `word` is `[+-]?(d+[.d*]|.d+)([eE][+-]?d+)?`, a float C++ `>>`
+/// reads whole (no `nan`, `inf` or hexadecimal), finite in `bytes` bytes
+/// (`>>` fails on overflow). Parsed only when it has an exponent or 39
+/// digits before its point: below that every such word is finite.
+fn decimal(word: &[u8], bytes: usize) -> bool {
     let mut i = usize::from(matches!(word.first(), Some(b'+' | b'-')));
     let digits = |i: &mut usize| {
         let start = *i;
@@ -563,27 +565,42 @@ fn decimal(word: &[u8]) -> Option<f64> {
         }
         *i - start
     };
-    let mut mantissa = digits(&mut i);
+    let whole = digits(&mut i);
+    let mut mantissa = whole;
     if word.get(i) == Some(&b'.') {
         i += 1;
         mantissa += digits(&mut i);
     }
     if mantissa == 0 {
-        return None;
+        return false;
     }
-    if matches!(word.get(i), Some(b'e' | b'E')) {
+    let exponent = matches!(word.get(i), Some(b'e' | b'E'));
+    if exponent {
         i += 1;
         if matches!(word.get(i), Some(b'+' | b'-')) {
             i += 1;
         }
         if digits(&mut i) == 0 {
-            return None;
+            return false;
         }
     }
     if i != word.len() {
-        return None;
+        return false;
     }
-    std::str::from_utf8(word).ok()?.parse().ok()
+    if !exponent && whole < 39 {
+        return true;
+    }
+    let Some(v) = std::str::from_utf8(word)
+        .ok()
+        .and_then(|w| w.parse::<f64>().ok())
+    else {
+        return false;
+    };
+    if bytes == 4 {
+        (v as f32).is_finite()
+    } else {
+        v.is_finite()
+    }
 }
 
 /// The integer a line starts with (`sscanf("%d")`).
@@ -607,14 +624,22 @@ mod tests {
 
     #[test]
     fn numbers_are_read_as_cpp_reads_them_whole() {
-        for ok in ["0", "-1.5", "+.5", "1.", "2e3", "1E-7", "-0"] {
-            assert!(decimal(ok.as_bytes()).is_some(), "{ok}");
+        for ok in [
+            "0", "-1.5", "+.5", "1.", "2e3", "1E-7", "-0", "3e38", "1e300", "1e-400",
+        ] {
+            assert!(decimal(ok.as_bytes(), 8), "{ok}");
         }
         for bad in [
-            "nan", "inf", "0x1p3", "1.5a", ".", "e5", "1e", "1e+", "--1", "",
+            "nan", "inf", "0x1p3", "1.5a", ".", "e5", "1e", "1e+", "--1", "", "1e309",
         ] {
-            assert!(decimal(bad.as_bytes()).is_none(), "{bad}");
+            assert!(!decimal(bad.as_bytes(), 8), "{bad}");
         }
+        // Overflow of the type: `>>` fails, VTK refuses the file.
+        assert!(decimal(b"3e38", 4) && !decimal(b"4e38", 4));
+        let digits = "9".repeat(39);
+        assert!(!decimal(digits.as_bytes(), 4) && decimal(digits.as_bytes(), 8));
+        assert!(integer(&[b'9'; 38]).is_some_and(|v| v > 0));
+        assert_eq!(integer(&[b'9'; 39]), None);
         assert_eq!(integer(b"-12"), Some(-12));
         assert_eq!(integer(b"+7"), Some(7));
         for bad in ["+-1", "-+1", "1.0", "", "-", "12a"] {

@@ -30,17 +30,32 @@ fn is_name_char(b: u8) -> bool {
 
 /// The first byte of a UTF-8 document that is not an XML `Char` (§2.2):
 /// a control character other than tab, line feed and carriage return, or
-/// U+FFFE / U+FFFF.
+/// the first byte of U+FFFE / U+FFFF (`EF BF BE`, `EF BF BF`).
 pub(crate) fn first_non_char(xml: &[u8]) -> Option<usize> {
-    let control = xml
-        .iter()
-        .position(|&b| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r'));
-    let nonchar = memchr::memmem::find_iter(xml, b"\xEF\xBF")
-        .find(|&at| matches!(xml.get(at + 2), Some(0xBE | 0xBF)));
-    match (control, nonchar) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
+    let control = |b: u8| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r');
+    let bad_at = |i: usize| {
+        control(xml[i])
+            || (xml[i] == 0xEF
+                && xml.get(i + 1) == Some(&0xBF)
+                && matches!(xml.get(i + 2), Some(0xBE | 0xBF)))
+    };
+    // Whole blocks without an early exit, which the compiler vectorizes (a
+    // byte-at-a-time search cost 0.4 s on a 372 MB file); a block with a
+    // suspect byte (a control character or 0xEF) is searched exactly.
+    const BLOCK: usize = 64;
+    let mut start = 0;
+    for block in xml.chunks(BLOCK) {
+        if block
+            .iter()
+            .fold(false, |any, &b| any | control(b) | (b == 0xEF))
+        {
+            if let Some(i) = (start..start + block.len()).find(|&i| bad_at(i)) {
+                return Some(i);
+            }
+        }
+        start += block.len();
     }
+    None
 }
 
 /// The length of the `Name` at the start of `s`, if one is there.
@@ -118,49 +133,56 @@ pub(crate) fn start_tag(raw: &[u8]) -> Result<(), String> {
 /// Character data (§2.4): every `&` starts a reference (§4.1) and `]]>`
 /// does not occur.
 pub(crate) fn char_data(raw: &[u8]) -> Result<(), String> {
-    if memchr::memmem::find(raw, b"]]>").is_some() {
-        return Err("\"]]>\" in text".into());
-    }
-    references(raw)
-}
-
-/// Every `&` of `raw` starts `&name;` (a predefined entity), `&#n;` or
-/// `&#xh;` (a `Char`).
-fn references(raw: &[u8]) -> Result<(), String> {
-    for at in memchr::memchr_iter(b'&', raw) {
-        let rest = &raw[at + 1..];
-        let Some(end) = rest.iter().position(|&b| b == b';') else {
-            return Err("an '&' that starts no reference".into());
-        };
-        let body = &rest[..end];
-        let code = if let Some(hex) = body.strip_prefix(b"#x") {
-            (!hex.is_empty() && hex.iter().all(u8::is_ascii_hexdigit))
-                .then(|| u32::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok())
-                .flatten()
-        } else if let Some(dec) = body.strip_prefix(b"#") {
-            (!dec.is_empty() && dec.iter().all(u8::is_ascii_digit))
-                .then(|| std::str::from_utf8(dec).ok()?.parse::<u32>().ok())
-                .flatten()
-        } else {
-            if matches!(body, b"lt" | b"gt" | b"amp" | b"apos" | b"quot") {
-                continue;
+    // One pass for both (array data hold neither).
+    for at in memchr::memchr2_iter(b'&', b']', raw) {
+        if raw[at] == b']' {
+            if raw[at..].starts_with(b"]]>") {
+                return Err("\"]]>\" in text".into());
             }
-            return Err(format!(
-                "an undefined entity &{};",
-                String::from_utf8_lossy(&body[..body.len().min(20)])
-            ));
-        };
-        let legal = code.is_some_and(
-            |c| matches!(c, 0x9 | 0xA | 0xD | 0x20..=0xD7FF | 0xE000..=0xFFFD | 0x10000..=0x10FFFF),
-        );
-        if !legal {
-            return Err(format!(
-                "a character reference &{}; to no XML character",
-                String::from_utf8_lossy(&body[..body.len().min(20)])
-            ));
+        } else {
+            reference(&raw[at + 1..])?;
         }
     }
     Ok(())
+}
+
+/// Every `&` of `raw` starts a reference.
+fn references(raw: &[u8]) -> Result<(), String> {
+    memchr::memchr_iter(b'&', raw).try_for_each(|at| reference(&raw[at + 1..]))
+}
+
+/// `rest`, the bytes after an `&`, start `name;` (a predefined entity),
+/// `#n;` or `#xh;` (a `Char`).
+fn reference(rest: &[u8]) -> Result<(), String> {
+    let Some(end) = rest.iter().position(|&b| b == b';') else {
+        return Err("an '&' that starts no reference".into());
+    };
+    let body = &rest[..end];
+    let shown = || String::from_utf8_lossy(&body[..body.len().min(20)]).into_owned();
+    let code = if let Some(hex) = body.strip_prefix(b"#x") {
+        (!hex.is_empty() && hex.iter().all(u8::is_ascii_hexdigit))
+            .then(|| u32::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok())
+            .flatten()
+    } else if let Some(dec) = body.strip_prefix(b"#") {
+        (!dec.is_empty() && dec.iter().all(u8::is_ascii_digit))
+            .then(|| std::str::from_utf8(dec).ok()?.parse::<u32>().ok())
+            .flatten()
+    } else if matches!(body, b"lt" | b"gt" | b"amp" | b"apos" | b"quot") {
+        return Ok(());
+    } else {
+        return Err(format!("an undefined entity &{};", shown()));
+    };
+    let legal = code.is_some_and(
+        |c| matches!(c, 0x9 | 0xA | 0xD | 0x20..=0xD7FF | 0xE000..=0xFFFD | 0x10000..=0x10FFFF),
+    );
+    if legal {
+        Ok(())
+    } else {
+        Err(format!(
+            "a character reference &{}; to no XML character",
+            shown()
+        ))
+    }
 }
 
 /// A comment's text (§2.5): no `--`, and not ending in `-`.
