@@ -1167,7 +1167,7 @@ mod exr_format {
     /// which must be stored once, and checks the offsets of all levels.
     #[test]
     fn complete_mipmaps_load_their_largest_level() {
-        use exr::prelude::{Blocks, Compression, Layer, Levels, LineOrder, RipMaps, Vec2};
+        use exr::prelude::{Levels, RipMaps, Vec2};
         let t = table(32, 32, "power:0.25", "power:0.5", Precision::F32);
         // Level k of a side of 32 has 32 >> k samples a side (rounding down).
         let level = |w: usize, h: usize| -> FlatSamples {
@@ -1200,40 +1200,68 @@ mod exr_format {
                 level_data: rips,
             },
         ] {
-            let encoding = Encoding {
-                compression: Compression::ZIP16,
-                blocks: Blocks::Tiles(Vec2(16, 16)),
-                line_order: LineOrder::Increasing,
-            };
-            let mut layer = Layer::new(
-                (32, 32),
-                LayerAttributes::default(),
-                encoding,
-                AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new("Y", levels)])),
-            );
-            let other = &mut layer.attributes.other;
-            other.insert(Text::from("psi.format"), AttributeValue::I32(1));
-            for (k, v) in [
-                ("psi.mapping.back", "power:0.25"),
-                ("psi.mapping.front", "power:0.5"),
-            ] {
-                other.insert(Text::from(k), AttributeValue::Text(Text::from(v)));
-            }
-            other.insert(
-                Text::from("psi.tolerance"),
-                AttributeValue::F64(t.meta().tolerance),
-            );
-            other.insert(
-                Text::from("psi.maxErrorEstimate"),
-                AttributeValue::F64(t.meta().max_error_estimate),
-            );
-            let mut bytes = Vec::new();
-            Image::from_layer(layer)
-                .write()
-                .to_buffered(std::io::Cursor::new(&mut bytes))
-                .unwrap();
-            let back = decode(&bytes).unwrap();
+            let back = decode(&tiled(&t, 16, levels)).unwrap();
             assert_eq!(back.values(), t.values());
+        }
+    }
+
+    /// `t` as a tiled file of `tile`×`tile` tiles with `levels` (the `exr`
+    /// crate's writer, ZIP), with the Ψ attributes.
+    fn tiled(t: &PsiTable, tile: usize, levels: exr::prelude::Levels<FlatSamples>) -> Vec<u8> {
+        use exr::prelude::{Blocks, Compression, Layer, LineOrder, Vec2};
+        let encoding = Encoding {
+            compression: Compression::ZIP16,
+            blocks: Blocks::Tiles(Vec2(tile, tile)),
+            line_order: LineOrder::Increasing,
+        };
+        let mut layer = Layer::new(
+            (t.width(), t.height()),
+            LayerAttributes::default(),
+            encoding,
+            AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new("Y", levels)])),
+        );
+        let other = &mut layer.attributes.other;
+        other.insert(Text::from("psi.format"), AttributeValue::I32(1));
+        for (k, v) in [
+            ("psi.mapping.back", t.meta().mapping_back.to_string()),
+            ("psi.mapping.front", t.meta().mapping_front.to_string()),
+        ] {
+            other.insert(Text::from(k), AttributeValue::Text(Text::from(v.as_str())));
+        }
+        other.insert(
+            Text::from("psi.tolerance"),
+            AttributeValue::F64(t.meta().tolerance),
+        );
+        other.insert(
+            Text::from("psi.maxErrorEstimate"),
+            AttributeValue::F64(t.meta().max_error_estimate),
+        );
+        let mut bytes = Vec::new();
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(std::io::Cursor::new(&mut bytes))
+            .unwrap();
+        bytes
+    }
+
+    /// A header whose tiles need more offsets than the file could hold is
+    /// refused before the blocks are counted (1×1 tiles on 256×256: 65,536
+    /// chunks, 512 KiB of offsets).
+    #[test]
+    fn exr_offset_tables_longer_than_the_file_are_refused() {
+        let t = table(256, 256, "power:0.25", "power:0.5", Precision::F32);
+        let whole = tiled(
+            &t,
+            1,
+            exr::prelude::Levels::Singular(FlatSamples::F32(t.values().to_vec())),
+        );
+        assert_eq!(decode(&whole).unwrap().values(), t.values());
+        let cut = &whole[..100_000];
+        match err(cut) {
+            TableError::Truncated { what, needed, .. } => {
+                assert_eq!((what, needed), ("the OpenEXR offset table", 65_536 * 8));
+            }
+            e => panic!("{e}"),
         }
     }
 

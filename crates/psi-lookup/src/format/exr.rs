@@ -141,6 +141,15 @@ fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
         .first()
         .ok_or_else(|| TableError::header("parts", "no part"))?
         .clone();
+    // The offset table holds 8 bytes per chunk: a header that claims more
+    // chunks than the file could list is refused before they are counted.
+    if header.chunk_count.saturating_mul(8) > bytes.len() {
+        return Err(TableError::Truncated {
+            what: "the OpenEXR offset table",
+            needed: (header.chunk_count as u64).saturating_mul(8),
+            actual: bytes.len() as u64,
+        });
+    }
     let largest = Vec2(0, 0);
     let blocks: Vec<Vec2<usize>> = header
         .blocks_increasing_y_order()
@@ -149,6 +158,7 @@ fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
         .collect();
     let lines = header.compression.scan_lines_per_block() as i64;
     let top = i64::from(header.own_attributes.layer_position.y());
+    let per_row = blocks.iter().take_while(|b| b.1 == 0).count();
     let mut seen = vec![false; blocks.len()];
     let chunks = reader
         .filter_chunks(false, |_, tile, _| tile.level_index == largest)
@@ -170,9 +180,12 @@ fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
                 (at.level_index.x(), at.level_index.y())
             )));
         }
-        let index = blocks
-            .iter()
-            .position(|&b| b == at.tile_index)
+        // Blocks come row by row: (x, y) is block y·per_row + x.
+        let Vec2(x, y) = at.tile_index;
+        let index = (x < per_row)
+            .then(|| y.checked_mul(per_row)?.checked_add(x))
+            .flatten()
+            .filter(|&i| blocks.get(i) == Some(&at.tile_index))
             .ok_or_else(|| TableError::Exr("a chunk outside the image".into()))?;
         if std::mem::replace(&mut seen[index], true) {
             return Err(TableError::Exr(format!(
