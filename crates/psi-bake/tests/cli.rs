@@ -750,6 +750,17 @@ fn doc_reader_tables(d: &Path) -> Vec<PathBuf> {
     let mut flipped = good.clone();
     flipped[128 + 7] ^= 0x20;
     std::fs::write(d.join("flipped.psit"), &flipped).unwrap();
+    // Scales psi-lookup refuses (outside [1e-30, 1e30]: 1/S is infinite or
+    // 0 in f32); the documented readers had taken them, until comparing
+    // them with psi-lookup on the fuzz corpora found it (session 8).
+    let regressions =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/table_bytes");
+    for (from, to) in [
+        ("nan-scale-1e300.psit", "huge-scale.psit"),
+        ("nan-scale-1e-300.psit", "tiny-scale.psit"),
+    ] {
+        std::fs::copy(regressions.join(from), d.join(to)).unwrap();
+    }
     vec![
         d.join("a.psit"),
         d.join("h.psit"),
@@ -757,11 +768,13 @@ fn doc_reader_tables(d: &Path) -> Vec<PathBuf> {
     ]
 }
 
-const BAD_READS: [(&str, &str); 4] = [
+const BAD_READS: [(&str, &str); 6] = [
     ("short.psit", "truncated header"),
     ("cut.psit", "truncated payload"),
     ("long.psit", "trailing bytes"),
     ("flipped.psit", "payload checksum mismatch"),
+    ("huge-scale.psit", "bad mapping"),
+    ("tiny-scale.psit", "bad mapping"),
 ];
 
 #[test]
