@@ -144,14 +144,8 @@ def main():
         else:
             what = compare(ours, theirs)
             kind = "DIFF" if what else "SAME"
-        counts[kind] += 1
-        print(f"{kind:9} {path}" + (f"  {what}" if what else ""), flush=True)
-    total = sum(counts.values())
-    print(
-        f"{len(files)} files, {len(exr)} OpenEXR, {refused} refused by psi-lookup, "
-        f"{total} accepted: "
-        + ", ".join(f"{v} {k}" for k, v in counts.items())
-    )
+        oracle.tally(counts, kind, path, what)
+    oracle.summary(counts, f"{len(files)} files, {len(exr)} OpenEXR", refused, "psi-lookup")
 
 
 if __name__ == "__main__":

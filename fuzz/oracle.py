@@ -72,3 +72,18 @@ def ours(command, paths, batch=200):
         )
         for line in out.stdout.splitlines():
             yield json.loads(line)
+
+
+def tally(counts, kind, path, what):
+    """Count a file's outcome and print its line."""
+    counts[kind] += 1
+    print(f"{kind:9} {path}" + (f"  {what}" if what else ""), flush=True)
+
+
+def summary(counts, files, refused, reader):
+    """The last line: what was read, refused and found."""
+    total = sum(counts.values())
+    print(
+        f"{files}, {refused} refused by {reader}, {total} accepted: "
+        + ", ".join(f"{v} {k}" for k, v in counts.items())
+    )

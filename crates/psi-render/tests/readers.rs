@@ -13,6 +13,15 @@ fn seed(target: &str, name: &str) -> PathBuf {
         .join(format!("seed-{name}"))
 }
 
+/// A regression case: fuzz/regressions/<target>/<name>.
+fn regression(target: &str, name: &str) -> Vec<u8> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions")
+        .join(target)
+        .join(name);
+    std::fs::read(path).unwrap()
+}
+
 fn load(target: &str, name: &str) -> Result<TetMesh, psi_render::Error> {
     let bytes = std::fs::read(seed(target, name)).unwrap();
     mesh::from_bytes(&bytes, target == "vtk", "density")
@@ -293,16 +302,20 @@ fn unsigned_char_scalars_read_the_same_in_every_encoding() {
     every_encoding_reads("color-scalars", &want);
 }
 
+/// The encodings every seed of fuzz/make_seeds.py's grid variants is
+/// written in: (target, encoding).
+const ENCODINGS: [(&str, &str); 5] = [
+    ("vtk", "ascii"),
+    ("vtk", "binary"),
+    ("vtu", "ascii"),
+    ("vtu", "binary"),
+    ("vtu", "zlib"),
+];
+
 /// The seeds `<stem>-{ascii,binary}.vtk` and `<stem>-{ascii,binary,zlib}.vtu`
 /// (fuzz/make_seeds.py) all read with the scalars `want`.
 fn every_encoding_reads(stem: &str, want: &[f64]) {
-    for (target, encoding) in [
-        ("vtk", "ascii"),
-        ("vtk", "binary"),
-        ("vtu", "ascii"),
-        ("vtu", "binary"),
-        ("vtu", "zlib"),
-    ] {
+    for (target, encoding) in ENCODINGS {
         let name = format!("{stem}-{encoding}.{target}");
         let m = load(target, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(m.scalars, want, "{name}");
@@ -403,12 +416,6 @@ fn legacy_files_vtk_reads_otherwise_or_not_at_all_are_refused() {
     // Fuzzed files psi-render read before the layout check (mesh/
     // legacy_layout.rs) and VTK 9.7.2 read otherwise or refused:
     // fuzz/vtk_differential.py on the fuzzed corpora, session 8.
-    let regression = |name: &str| {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fuzz/regressions/vtk")
-            .join(name);
-        std::fs::read(path).unwrap()
-    };
     for (name, needle) in [
         // `LOOKUP_TABLE dIELD   efault`: vtkio read the line as values.
         (
@@ -429,7 +436,7 @@ fn legacy_files_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "where an attribute keyword belongs",
         ),
     ] {
-        let err = mesh::from_bytes(&regression(name), true, "density").unwrap_err();
+        let err = mesh::from_bytes(&regression("vtk", name), true, "density").unwrap_err();
         assert!(err.to_string().contains(needle), "{name}: {err}");
     }
 }
@@ -437,12 +444,6 @@ fn legacy_files_vtk_reads_otherwise_or_not_at_all_are_refused() {
 #[test]
 fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
     // Fuzzed files psi-render read, and VTK 9.7.2 refused (session 8).
-    let regression = |name: &str| {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fuzz/regressions/vtu")
-            .join(name);
-        std::fs::read(path).unwrap()
-    };
     for (name, scalar, needle) in [
         // `oufset="72"`: vtkio read density's data as pressure.
         (
@@ -483,7 +484,7 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
             "an attribute without a name",
         ),
     ] {
-        let err = mesh::from_bytes(&regression(name), false, scalar).unwrap_err();
+        let err = mesh::from_bytes(&regression("vtu", name), false, scalar).unwrap_err();
         assert!(err.to_string().contains(needle), "{name}: {err}");
     }
     // The same in a file VTK wrote: an appended array without its offset,
@@ -584,13 +585,7 @@ fn legacy_array_names_are_read_as_vtk_decodes_them() {
     let text = std::fs::read(seed("vtk", "spaced-name-ascii.vtk")).unwrap();
     assert!(String::from_utf8_lossy(&text).contains("pressure%20(Pa/m2) 1 8 float"));
     let want = load("vtk", "spaced-name-ascii.vtk").unwrap().scalars;
-    for (target, encoding) in [
-        ("vtk", "ascii"),
-        ("vtk", "binary"),
-        ("vtu", "ascii"),
-        ("vtu", "binary"),
-        ("vtu", "zlib"),
-    ] {
+    for (target, encoding) in ENCODINGS {
         let name = format!("spaced-name-{encoding}.{target}");
         let bytes = std::fs::read(seed(target, &name)).unwrap();
         let m = mesh::from_bytes(&bytes, target == "vtk", "pressure (Pa/m2)")
