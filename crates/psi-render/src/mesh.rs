@@ -216,6 +216,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let vtk = Vtk::parse_xml(data).map_err(|e| e.to_string())?;
             if let Some(doc) = &doc {
                 doc.check_dropped(&vtk)?;
+                doc.check_appended(data, &vtk)?;
             }
             let notes = ReadNotes {
                 unsigned_short: false,

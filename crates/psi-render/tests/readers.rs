@@ -600,3 +600,62 @@ fn legacy_array_names_are_read_as_vtk_decodes_them() {
         }
     }
 }
+
+#[test]
+fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
+    // fuzz/vtk_mutants.py edits VTK-written files' structure (an attribute,
+    // an array, a count); these mutants psi-render read while VTK 9.7.2
+    // read other values or nothing (session 8).
+    for (target, name, needle) in [
+        // INFORMATION 0 → 1: VTK took the next section for a key and read
+        // other densities.
+        (
+            "vtk",
+            "mutant-information-count-1-f64-m3.vtk",
+            "INFORMATION declares more keys than its block holds",
+        ),
+        (
+            "vtk",
+            "mutant-information-data-count-1-i32-m2.vtk",
+            "DATA line does not hold the values it counts",
+        ),
+        // VTK reads a Bit array's bits, 0 and 1, as coordinates.
+        ("vtu", "mutant-points-bit-1-i8-m2.vtu", "has type Bit"),
+        // Field data VTK cannot read: VTK reads no cells at all.
+        (
+            "vtu",
+            "mutant-field-tuples-1-f32-m4.vtu",
+            "holds 8 bytes of 8-byte values, where NumberOfTuples × NumberOfComponents = 2",
+        ),
+        (
+            "vtu",
+            "mutant-field-ascii-base64-1-i32-m1.vtu",
+            "not a number",
+        ),
+        // Int8 → UInt16: vtkio read 16 bytes of an 8-byte array.
+        (
+            "vtu",
+            "mutant-appended-retyped-5-i8-m2.vtu",
+            "stores 8 bytes, where its type UInt16 and its 8 values need 16",
+        ),
+        (
+            "vtu",
+            "mutant-cell-array-length-5-u32-m2.vtu",
+            "its 5 values need 40",
+        ),
+        (
+            "vtu",
+            "mutant-array-without-name-1-f32-m2.vtu",
+            "has no Name",
+        ),
+        (
+            "vtu",
+            "mutant-xml-declaration-1-f32-m0.vtu",
+            "an XML declaration without a version",
+        ),
+    ] {
+        let err =
+            mesh::from_bytes(&regression(target, name), target == "vtk", "density").unwrap_err();
+        assert!(err.to_string().contains(needle), "{name}: {err}");
+    }
+}

@@ -369,8 +369,7 @@ impl<'a> Walker<'a> {
             .checked_mul(components)
             .ok_or_else(|| self.at("too many values"))?;
         self.values(kind, values)?;
-        self.metadata();
-        Ok(())
+        self.metadata(components)
     }
 
     /// `values` values of `kind`.
@@ -432,24 +431,76 @@ impl<'a> Walker<'a> {
     }
 
     /// After an array, VTK pops blank lines and reads a `METADATA` block
-    /// if one follows: lines up to an empty one.
-    fn metadata(&mut self) {
+    /// if one follows: lines up to an empty one, of which `COMPONENT_NAMES`
+    /// is followed by one line per component and `INFORMATION n` by `n`
+    /// keys (`vtkDataReader::ReadInformation`): a `NAME key LOCATION
+    /// class` line and its `DATA` line. VTK reads a key's values by their
+    /// count, across lines, and skips empty lines between keys, so a count
+    /// that is wrong makes it read the sections after the block as values
+    /// (fuzz/vtk_mutants.py: 40 of 54 differences from VTK were such
+    /// blocks); each is refused here.
+    fn metadata(&mut self, components: usize) -> Result<(), String> {
         let mut at = self.pos;
         while at < self.b.len() && matches!(self.b[at], b' ' | b'\r' | b'\n') {
             at += 1;
         }
         let Some(next) = self.b.get(at..at + 8) else {
-            return;
+            return Ok(());
         };
         if !next.eq_ignore_ascii_case(b"metadata") {
-            return;
+            return Ok(());
         }
         self.pos = at;
         self.line(); // METADATA
-        while let Some(line) = self.line() {
-            if line.strip_suffix(b"\r").unwrap_or(line).is_empty() {
+        let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
+        while let Some(line) = self.line().map(trimmed) {
+            if line.is_empty() {
                 break;
             }
+            let lower = line.to_ascii_lowercase();
+            if lower.starts_with(b"component_names") {
+                for _ in 0..components {
+                    self.line()
+                        .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
+                }
+            } else if let Some(n) = lower.strip_prefix(b"information ") {
+                let keys = integer(n.trim_ascii()).and_then(|k| usize::try_from(k).ok());
+                for _ in 0..keys.unwrap_or(0) {
+                    self.information_key()?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One key of an `INFORMATION` block: `NAME key LOCATION class`, then
+    /// `DATA value` (a number or a string), `DATA n v₁ … vₙ` (a vector) or
+    /// `DATA n` and n lines (a string vector).
+    fn information_key(&mut self) -> Result<(), String> {
+        let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
+        let name = self.line().map(trimmed).unwrap_or_default();
+        if !name.starts_with(b"NAME ") {
+            return Err(self.at(
+                "INFORMATION declares more keys than its block holds (VTK would read \
+                 the next lines as keys)",
+            ));
+        }
+        let data = self.line().map(trimmed).unwrap_or_default();
+        let words: Vec<&[u8]> = data
+            .split(|&b| b == b' ')
+            .filter(|w| !w.is_empty())
+            .collect();
+        match words[..] {
+            [b"DATA", _] => Ok(()),
+            [b"DATA", n, ref values @ ..]
+                if integer(n).is_some_and(|n| n == values.len() as i128) =>
+            {
+                Ok(())
+            }
+            _ => Err(self.at(
+                "an INFORMATION key whose DATA line does not hold the values it counts \
+                 (VTK would read the next lines as its values)",
+            )),
         }
     }
 
@@ -533,7 +584,7 @@ impl<'a> Walker<'a> {
 }
 
 /// `[+-]?[0-9]+` as an integer (C++ `>>` into an integer reads this).
-fn integer(word: &[u8]) -> Option<i128> {
+pub(super) fn integer(word: &[u8]) -> Option<i128> {
     let (negative, digits) = match word.first() {
         Some(b'-') => (true, &word[1..]),
         Some(b'+') => (false, &word[1..]),
@@ -556,7 +607,7 @@ fn integer(word: &[u8]) -> Option<i128> {
 /// reads whole (no `nan`, `inf` or hexadecimal), finite in `bytes` bytes
 /// (`>>` fails on overflow). Parsed only when it has an exponent or 39
 /// digits before its point: below that every such word is finite.
-fn decimal(word: &[u8], bytes: usize) -> bool {
+pub(super) fn decimal(word: &[u8], bytes: usize) -> bool {
     let mut i = usize::from(matches!(word.first(), Some(b'+' | b'-')));
     let digits = |i: &mut usize| {
         let start = *i;
@@ -696,6 +747,36 @@ mod tests {
         for (body, needle) in cases {
             let e = ascii(&body).unwrap_err();
             assert!(e.contains(needle), "{body:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn metadata_blocks_are_read_as_vtk_reads_them() {
+        let block = |information: &str| {
+            format!(
+                "POINTS 1 float\n0 0 0\nMETADATA\n{information}\n\nPOINT_DATA 1\n\
+                 SCALARS d float\nLOOKUP_TABLE default\n1\n"
+            )
+        };
+        let key = "NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0.5 1.5";
+        ascii(&block(&format!("INFORMATION 1\n{key}"))).unwrap();
+        ascii(&block(&format!(
+            "INFORMATION 2\n{key}\nNAME U LOCATION vtkDataArray\nDATA m"
+        )))
+        .unwrap();
+        for (information, needle) in [
+            (format!("INFORMATION 2\n{key}"), "declares more keys"),
+            (
+                format!("INFORMATION 1\n{}", key.replace("DATA 2", "DATA 3")),
+                "does not hold the values",
+            ),
+            (
+                "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\n".to_string(),
+                "does not hold the values",
+            ),
+        ] {
+            let e = ascii(&block(&information)).unwrap_err();
+            assert!(e.contains(needle), "{information:?}: {e}");
         }
     }
 

@@ -511,6 +511,18 @@ pub(crate) struct XmlArrays {
     attribute_arrays: Vec<DeclaredArray>,
     /// `Piece` elements opened so far.
     pieces: usize,
+    /// The arrays of `FieldData` elements, with their text.
+    field: Vec<FieldArray>,
+    /// The field array whose start tag was read last, until its text is.
+    pending_field: Option<usize>,
+    /// Every `format="appended"` data array: its piece, holder, name, type
+    /// and offset.
+    appended_arrays: Vec<AppendedArray>,
+    /// Where the `AppendedData` element's text starts.
+    appended_at: Option<usize>,
+    /// The root's `header_type` is `UInt64`, its `byte_order` `BigEndian`.
+    header64: bool,
+    big_endian_root: bool,
     /// Names of point arrays a `PointData` element holds twice.
     twice_in_point_data: Vec<String>,
     /// The first thing about the file's arrays that VTK refuses and vtkio
@@ -527,6 +539,27 @@ pub(crate) struct XmlArrays {
     offsets: Vec<(usize, String)>,
     /// Trimmed text runs of `AppendedData`, past the leading `_`.
     appended: Vec<KeptRun>,
+}
+
+/// An array of a `FieldData` element (VTK writes a data set's time value
+/// there), which vtkio does not read and VTK does: its declared size, to be
+/// checked against its text.
+struct FieldArray {
+    name: String,
+    ty: String,
+    format: String,
+    /// `NumberOfTuples · NumberOfComponents`.
+    values: u64,
+    text: Vec<u8>,
+}
+
+/// An appended data array, as the file declares it.
+struct AppendedArray {
+    piece: usize,
+    holder: Holder,
+    name: String,
+    ty: String,
+    offset: usize,
 }
 
 /// A data array of a piece's point or cell data, as the file declares it.
@@ -608,6 +641,7 @@ const VTK_TYPES: [&str; 12] = [
 enum Holder {
     PointData,
     CellData,
+    FieldData,
     Points,
     Cells,
     Other,
@@ -618,6 +652,8 @@ enum Holder {
 enum TextOf {
     /// A `format="binary"` array, with its name.
     InlineArray(String),
+    /// Field array `i` of [`XmlArrays::field`].
+    Field(usize),
     AppendedData,
     Nothing,
 }
@@ -682,14 +718,22 @@ impl XmlArrays {
                     } else {
                         let local = e.local_name();
                         if local.as_ref() == b"DataArray" {
-                            doc.data_array(&attrs, &mut frames);
+                            doc.data_array(&attrs, &mut frames, false);
+                        } else if local.as_ref() == b"Array" {
+                            // VTK's element for arrays that are not data
+                            // arrays (strings); vtkio skips it.
+                            doc.data_array(&attrs, &mut frames, true);
                         } else if local.as_ref() == b"Piece" {
                             doc.pieces += 1;
+                        }
+                        if local.as_ref() == b"AppendedData" {
+                            doc.appended_at = Some(end);
                         }
                         open.push(doc.open(local.as_ref(), &attrs));
                         let holder = match local.as_ref() {
                             b"PointData" => Holder::PointData,
                             b"CellData" => Holder::CellData,
+                            b"FieldData" => Holder::FieldData,
                             b"Points" => Holder::Points,
                             b"Cells" => Holder::Cells,
                             _ => Holder::Other,
@@ -714,6 +758,9 @@ impl XmlArrays {
                 Ok(_) => {}
             }
         }
+        if doc.refusal.is_none() {
+            doc.refusal = doc.check_field();
+        }
         if let Some(error) = syntax.error {
             // Before any other refusal: VTK reads nothing of such a file.
             doc.refusal = Some(error);
@@ -721,16 +768,74 @@ impl XmlArrays {
         root_seen.then_some(doc)
     }
 
-    /// Note a `DataArray` start tag: its type, and where it is.
-    fn data_array(&mut self, attrs: &[(String, String)], frames: &mut [(Holder, Vec<String>)]) {
+    /// Note a `DataArray` (or, `abstract_array`, an `Array`) start tag: its
+    /// type, and where it is.
+    fn data_array(
+        &mut self,
+        attrs: &[(String, String)],
+        frames: &mut [(Holder, Vec<String>)],
+        abstract_array: bool,
+    ) {
         let owned = |k| -> Vec<String> { values(attrs, k).iter().map(|v| v.to_string()).collect() };
         let (names, types) = (owned("Name"), owned("type"));
         let name = names.first().cloned().unwrap_or_default();
-        if frames.iter().any(|(h, _)| *h == Holder::PointData) {
+        if frames.iter().any(|(h, _)| *h == Holder::PointData) && !abstract_array {
             self.point_arrays.push((names.clone(), types.clone()));
         }
+        let formats = values(attrs, "format");
+        if let (Some((holder, _)), true) = (frames.last(), formats.contains(&"appended")) {
+            let offset = values(attrs, "offset")
+                .first()
+                .and_then(|o| o.trim().parse().ok());
+            if let Some(offset) = offset {
+                self.appended_arrays.push(AppendedArray {
+                    piece: self.pieces.saturating_sub(1),
+                    holder: *holder,
+                    name: name.clone(),
+                    ty: types.first().cloned().unwrap_or_default(),
+                    offset,
+                });
+            }
+        }
+        if let Some((Holder::FieldData, _)) = frames.last() {
+            let number = |k: &str, default: Option<u64>| match values(attrs, k).first() {
+                Some(v) => v.trim().parse::<u64>().ok(),
+                None => default,
+            };
+            match (
+                number("NumberOfTuples", None),
+                number("NumberOfComponents", Some(1)),
+            ) {
+                (Some(tuples), Some(components)) if components > 0 => {
+                    self.pending_field = Some(self.field.len());
+                    self.field.push(FieldArray {
+                        name: name.clone(),
+                        ty: types.first().cloned().unwrap_or_default(),
+                        format: formats.first().map_or(String::new(), |f| f.to_string()),
+                        values: tuples.saturating_mul(components),
+                        text: Vec::new(),
+                    });
+                }
+                _ => {
+                    self.refusal = self.refusal.take().or(Some(format!(
+                        "the field-data array \"{name}\" has no valid NumberOfTuples or \
+                         NumberOfComponents (VTK reads nothing of such a file)"
+                    )))
+                }
+            }
+        }
         if let Some((holder, _)) = frames.last() {
-            if matches!(holder, Holder::PointData | Holder::CellData) {
+            if matches!(
+                holder,
+                Holder::PointData | Holder::CellData | Holder::FieldData
+            ) && names.is_empty()
+            {
+                self.refusal = self.refusal.take().or(Some(
+                    "a point-, cell- or field-data array has no Name (VTK refuses the file)"
+                        .to_string(),
+                ));
+            }
+            if matches!(holder, Holder::PointData | Holder::CellData) && !abstract_array {
                 self.attribute_arrays.push(DeclaredArray {
                     piece: self.pieces.saturating_sub(1),
                     point: *holder == Holder::PointData,
@@ -745,9 +850,16 @@ impl XmlArrays {
                 "array \"{name}\" has type \"{ty}\", which is not a VTK data type \
                  (VTK refuses the file; vtkio 0.7 would read it as Float64)"
             ))
-        } else if values(attrs, "format").contains(&"appended")
-            && values(attrs, "offset").is_empty()
+        } else if !formats
+            .iter()
+            .any(|f| matches!(*f, "ascii" | "binary" | "appended"))
         {
+            // (`values` gives an escaped value both as written and read.)
+            Some(format!(
+                "array \"{name}\" has format {formats:?}, not ascii, binary or appended \
+                 (VTK refuses the file)"
+            ))
+        } else if formats.contains(&"appended") && values(attrs, "offset").is_empty() {
             // vtkio takes offset 0: the first appended array's data.
             Some(format!(
                 "array \"{name}\" is appended but has no offset (VTK refuses the file; \
@@ -768,6 +880,22 @@ impl XmlArrays {
                     "the Cells element holds two arrays named \"{name}\" (VTK reads the \
                      first, vtkio 0.7 another)"
                 )),
+                // VTK makes no coordinates or connectivity of a String or
+                // Bit array (bits: 0 and 1); vtkio reads either as Float64.
+                Holder::Points | Holder::Cells if matches!(ty, "String" | "Bit") => Some(format!(
+                    "the {} array \"{name}\" has type {ty}, which VTK does not read \
+                         as {} (vtkio 0.7 would read it as Float64)",
+                    if *holder == Holder::Points {
+                        "Points"
+                    } else {
+                        "Cells"
+                    },
+                    if *holder == Holder::Points {
+                        "coordinates"
+                    } else {
+                        "connectivity"
+                    },
+                )),
                 Holder::PointData if twice => {
                     self.twice_in_point_data.push(name.clone());
                     None
@@ -782,6 +910,9 @@ impl XmlArrays {
 
     /// Note a start tag below the root; what of its text to keep.
     fn open(&mut self, name: &[u8], attrs: &[(String, String)]) -> TextOf {
+        if let Some(i) = self.pending_field.take() {
+            return TextOf::Field(i);
+        }
         if self.compressors.is_empty() {
             return TextOf::Nothing;
         }
@@ -819,6 +950,11 @@ impl XmlArrays {
     fn keep(&mut self, of: Option<&TextOf>, run: Run) {
         match of {
             Some(TextOf::InlineArray(name)) => self.inline.push(run.finish(name.clone())),
+            Some(&TextOf::Field(i)) => {
+                if let Some(array) = self.field.get_mut(i) {
+                    array.text = run.finish(String::new()).text;
+                }
+            }
             Some(TextOf::AppendedData) => {
                 let kept = run.finish(String::new());
                 if let Some(blob) = kept.text.strip_prefix(b"_") {
@@ -837,6 +973,8 @@ impl XmlArrays {
     /// `Compressor` (any other name is none), `ScalarType` (any other name
     /// is `Float64`) and `ByteOrder` read them; nothing if no compressor.
     fn encoding(&mut self, root: &[(String, String)]) {
+        self.header64 = values(root, "header_type").first() == Some(&"UInt64");
+        self.big_endian_root = values(root, "byte_order").first() == Some(&"BigEndian");
         for v in values(root, "compressor") {
             let c = match v {
                 "vtkZLibDataCompressor" => Compressor::Zlib,
@@ -882,6 +1020,188 @@ impl XmlArrays {
         }
     }
 
+    /// The first field array whose text does not hold the values its
+    /// attributes declare, as VTK reads it: an ASCII array's numbers, a
+    /// binary array's header (its byte count, or its blocks' sizes when
+    /// compressed). vtkio does not read field data; VTK reads nothing of a
+    /// file whose field data it cannot read (no cells, and no error:
+    /// fuzz/vtk_mutants.py, 11 files). Appended, string and bit arrays are
+    /// not checked.
+    fn check_field(&self) -> Option<String> {
+        let bad = |a: &FieldArray, what: String| {
+            Some(format!(
+                "the field-data array \"{}\" {what}, where NumberOfTuples × \
+                 NumberOfComponents = {} (VTK reads nothing of such a file)",
+                a.name, a.values
+            ))
+        };
+        for a in &self.field {
+            let size: u64 = match a.ty.as_str() {
+                "Int8" | "UInt8" => 1,
+                "Int16" | "UInt16" => 2,
+                "Int32" | "UInt32" | "Float32" => 4,
+                "Int64" | "UInt64" | "Float64" => 8,
+                _ => continue,
+            };
+            match a.format.as_str() {
+                "ascii" => {
+                    let float = a.ty.starts_with("Float");
+                    let mut n = 0u64;
+                    for word in a
+                        .text
+                        .split(u8::is_ascii_whitespace)
+                        .filter(|w| !w.is_empty())
+                    {
+                        // Numbers as C++'s `>>` reads them whole, as for
+                        // legacy files.
+                        let number = if float {
+                            super::legacy_layout::decimal(word, size as usize)
+                        } else {
+                            super::legacy_layout::integer(word).is_some()
+                        };
+                        if !number {
+                            let shown = String::from_utf8_lossy(&word[..word.len().min(20)]);
+                            return bad(a, format!("holds \"{shown}\", not a number"));
+                        }
+                        n += 1;
+                    }
+                    if n != a.values {
+                        return bad(a, format!("holds {n} numbers"));
+                    }
+                }
+                "binary" => {
+                    let hb: usize = if self.header64 { 8 } else { 4 };
+                    let numbers = if self.compressors.is_empty() { 1 } else { 3 };
+                    let chars: Vec<u8> = a
+                        .text
+                        .iter()
+                        .copied()
+                        .filter(|b| !b.is_ascii_whitespace())
+                        .collect();
+                    let want = (numbers * hb).div_ceil(3) * 4;
+                    let header = chars
+                        .get(..want)
+                        .and_then(|c| BASE64.decode(c).ok())
+                        .filter(|h| h.len() >= numbers * hb);
+                    let Some(header) = header else {
+                        return bad(a, "has no readable binary header".into());
+                    };
+                    let number = |k: usize| -> u64 {
+                        let mut v = [0u8; 8];
+                        let b = &header[k * hb..(k + 1) * hb];
+                        if self.big_endian_root {
+                            v[8 - hb..].copy_from_slice(b);
+                            u64::from_be_bytes(v)
+                        } else {
+                            v[..hb].copy_from_slice(b);
+                            u64::from_le_bytes(v)
+                        }
+                    };
+                    let bytes = if numbers == 1 {
+                        number(0)
+                    } else {
+                        let (blocks, block, last) = (number(0), number(1), number(2));
+                        let last = if last == 0 { block } else { last };
+                        blocks
+                            .checked_sub(1)
+                            .map_or(Some(0), |b| b.checked_mul(block)?.checked_add(last))
+                            .unwrap_or(u64::MAX)
+                    };
+                    if bytes != a.values.saturating_mul(size) {
+                        return bad(a, format!("holds {bytes} bytes of {size}-byte values"));
+                    }
+                }
+                _ => {}
+            }
+        }
+        None
+    }
+
+    /// Refuse an uncompressed appended array whose header's byte count is
+    /// not what its type and length need. vtkio reads as many values as
+    /// the piece needs from the array's offset on, whatever the header
+    /// says, and so reads past a short array into the next one's header and
+    /// data; VTK refuses the file ("The data array in the element may be
+    /// too short"). Found with fuzz/vtk_mutants.py: an appended `Int8`
+    /// density retyped `UInt16` read 10 bytes of a 5-byte array. Checked on
+    /// the base64 text psi-render hands vtkio (raw appended data is
+    /// re-encoded before), for the point, cell and `Points`/`Cells` arrays.
+    pub(crate) fn check_appended(&self, xml: &[u8], vtk: &vtkio::model::Vtk) -> Result<(), String> {
+        use vtkio::model::{Attribute, DataSet, Piece, VertexNumbers};
+        if !self.compressors.is_empty() || self.appended_arrays.is_empty() {
+            return Ok(());
+        }
+        let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
+            return Ok(());
+        };
+        let Some(mut at) = self.appended_at else {
+            return Ok(());
+        };
+        while xml.get(at).is_some_and(u8::is_ascii_whitespace) {
+            at += 1;
+        }
+        let Some(blob) = xml.get(at..).and_then(|b| b.strip_prefix(b"_")) else {
+            return Ok(()); // vtkio refuses it
+        };
+        let hb: usize = if self.header64 { 8 } else { 4 };
+        for a in &self.appended_arrays {
+            let Some(Piece::Inline(piece)) = pieces.get(a.piece) else {
+                continue;
+            };
+            let size: usize = match a.ty.as_str() {
+                "Int8" | "UInt8" => 1,
+                "Int16" | "UInt16" => 2,
+                "Int32" | "UInt32" | "Float32" => 4,
+                "Int64" | "UInt64" | "Float64" => 8,
+                _ => continue,
+            };
+            let in_attrs = |attrs: &[Attribute]| {
+                attrs.iter().find_map(|x| match x {
+                    Attribute::DataArray(d) if d.name == a.name => Some(d.data.len()),
+                    _ => None,
+                })
+            };
+            let count = match (a.holder, a.name.as_str(), &piece.cells.cell_verts) {
+                (Holder::PointData, ..) => in_attrs(&piece.data.point),
+                (Holder::CellData, ..) => in_attrs(&piece.data.cell),
+                (Holder::Points, ..) => Some(piece.points.len()),
+                (Holder::Cells, "types", _) => Some(piece.cells.types.len()),
+                (Holder::Cells, "offsets", VertexNumbers::XML { offsets, .. }) => {
+                    Some(offsets.len())
+                }
+                (Holder::Cells, "connectivity", VertexNumbers::XML { connectivity, .. }) => {
+                    Some(connectivity.len())
+                }
+                _ => None,
+            };
+            let Some(count) = count else { continue };
+            let chars = hb.div_ceil(3) * 4;
+            let header = blob
+                .get(a.offset..a.offset + chars)
+                .and_then(|c| BASE64.decode(c).ok())
+                .filter(|h| h.len() >= hb);
+            let Some(header) = header else { continue };
+            let mut v = [0u8; 8];
+            let stored = if self.big_endian_root {
+                v[8 - hb..].copy_from_slice(&header[..hb]);
+                u64::from_be_bytes(v)
+            } else {
+                v[..hb].copy_from_slice(&header[..hb]);
+                u64::from_le_bytes(v)
+            };
+            let needed = (count as u64).saturating_mul(size as u64);
+            if stored != needed {
+                return Err(format!(
+                    "the appended array \"{}\" stores {stored} bytes, where its type {} and \
+                     its {count} values need {needed} (VTK refuses the file; vtkio 0.7 would \
+                     read past it into the next array)",
+                    a.name, a.ty
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Refuse a file with a point- or cell-data array vtkio 0.7 dropped:
     /// it drops every array it cannot decode without a word
     /// (`filter_map(.ok())`: data that are corrupt or of the wrong length),
@@ -909,6 +1229,29 @@ impl XmlArrays {
             let Piece::Inline(piece) = piece else {
                 continue;
             };
+            // vtkio returns an array of the wrong length as it is; VTK
+            // refuses the file ("The data array in the element may be too
+            // short", fuzz/vtk_mutants.py).
+            let counts = [
+                (&piece.data.point, piece.points.len() / 3, "point", "points"),
+                (&piece.data.cell, piece.cells.types.len(), "cell", "cells"),
+            ];
+            for (attrs, n, kind, what) in counts {
+                for a in attrs {
+                    if let Attribute::DataArray(d) = a {
+                        let want = n.saturating_mul(d.num_comp());
+                        if d.data.len() != want {
+                            return Err(format!(
+                                "the {kind}-data array \"{}\" holds {} values for {n} {what} \
+                                 of {} components (VTK refuses the file)",
+                                d.name,
+                                d.data.len(),
+                                d.num_comp()
+                            ));
+                        }
+                    }
+                }
+            }
             let (point, cell) = (names(&piece.data.point), names(&piece.data.cell));
             for a in self.attribute_arrays.iter().filter(|a| a.piece == i) {
                 let read = if a.point { &point } else { &cell };

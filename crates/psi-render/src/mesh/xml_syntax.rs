@@ -185,6 +185,48 @@ fn reference(rest: &[u8]) -> Result<(), String> {
     }
 }
 
+/// An XML declaration's content, `xml` and its pseudo-attributes (§2.8):
+/// `version="1.x"`, then optionally `encoding` and `standalone` (`yes` or
+/// `no`), in that order and once each.
+fn declaration(raw: &[u8]) -> Result<(), String> {
+    start_tag(raw).map_err(|e| e.replace("start tag", "XML declaration"))?;
+    let text = String::from_utf8_lossy(raw);
+    let mut rest = text["xml".len().min(text.len())..].trim_start();
+    let mut order = ["version", "encoding", "standalone"].iter();
+    let mut first = true;
+    while !rest.is_empty() {
+        let (name, after) = rest.split_once('=').unwrap_or((rest, ""));
+        let name = name.trim_end();
+        let after = after.trim_start();
+        let quote = after.chars().next().unwrap_or('"');
+        let value = after[1.min(after.len())..]
+            .split(quote)
+            .next()
+            .unwrap_or("");
+        rest = after[(value.len() + 2).min(after.len())..].trim_start();
+        let known = order.by_ref().any(|&n| n == name);
+        let valid = match name {
+            "version" => value
+                .strip_prefix("1.")
+                .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())),
+            "encoding" => value
+                .bytes()
+                .next()
+                .is_some_and(|b| b.is_ascii_alphabetic()),
+            "standalone" => matches!(value, "yes" | "no"),
+            _ => false,
+        };
+        if !known || !valid || (first && name != "version") {
+            return Err(format!("a malformed XML declaration <?{text}?>"));
+        }
+        first = false;
+    }
+    if first {
+        return Err(format!("an XML declaration without a version <?{text}?>"));
+    }
+    Ok(())
+}
+
 /// A comment's text (§2.5): no `--`, and not ending in `-`.
 pub(crate) fn comment(raw: &[u8]) -> Result<(), String> {
     if memchr::memmem::find(raw, b"--").is_some() || raw.last() == Some(&b'-') {
@@ -217,6 +259,7 @@ impl Document {
             Event::Decl(_) if start > if bom { 3 } else { 0 } => {
                 Err("an XML declaration not at the start of the file".to_string())
             }
+            Event::Decl(d) => declaration(d),
             Event::PI(p) if p.target().eq_ignore_ascii_case(b"xml") => {
                 Err("an XML declaration not at the start of the file".to_string())
             }
@@ -281,6 +324,28 @@ mod tests {
         ] {
             let e = start_tag(bad.as_bytes()).unwrap_err();
             assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn declarations_follow_the_grammar() {
+        for ok in [
+            "xml version=\"1.0\"",
+            "xml version='1.1' encoding=\"UTF-8\" standalone=\"yes\"",
+            "xml version=\"1.0\" standalone='no' ",
+        ] {
+            declaration(ok.as_bytes()).unwrap();
+        }
+        for bad in [
+            "xml",
+            "xml encoding=\"UTF-8\" version=\"1.0\"",
+            "xml version=\"2.0\"",
+            "xml version=\"1.0\" note=\"x\"",
+            "xml version=\"1.0\" version=\"1.0\"",
+            "xml version=\"1.0\" standalone=\"maybe\"",
+            "xml version=\"1.0\"encoding=\"UTF-8\"",
+        ] {
+            assert!(declaration(bad.as_bytes()).is_err(), "{bad}");
         }
     }
 

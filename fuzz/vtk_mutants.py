@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""Structure-aware mutants of VTK-written meshes, for the differential check
+against VTK (session 8): where the byte-level fuzzers change bytes, these
+change the file's structure and leave the rest byte for byte, so that most
+mutants still parse and reach the checks behind the syntax.
+
+    python3 fuzz/vtk_variants.py VARIANTS      # or any VTK-written meshes
+    python3 fuzz/vtk_mutants.py OUT_DIR N VARIANTS...
+    python3 fuzz/vtk_differential.py --dump target/release/examples/mesh_json OUT_DIR
+
+For every `.vtu` (but raw appended data, which is not text) and `.vtk`
+given, N mutants, each with one to three edits (the same on every run):
+
+- `.vtu`: an attribute deleted, duplicated, or given another value (a
+  number moved by ±1, doubled, 0, −1, 2³¹; a type, format, byte order,
+  header type, compressor or encoding replaced by another valid one); a
+  `DataArray` deleted, duplicated, or moved to another element; a word of
+  an ASCII array deleted, duplicated or changed.
+- `.vtk`: a count or number of components moved by ±1 or doubled, a type
+  replaced by another, a keyword (`POINT_DATA`, `SCALARS`, `LOOKUP_TABLE`,
+  `FIELD`, …) replaced by another, a header line deleted or duplicated; an
+  ASCII value deleted, duplicated or changed.
+"""
+import os
+import random
+import re
+import sys
+
+TYPES_XML = ["Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
+             "Float32", "Float64", "String", "Bit"]
+ENUMS = {
+    "type": TYPES_XML,
+    "format": ["ascii", "binary", "appended"],
+    "byte_order": ["LittleEndian", "BigEndian"],
+    "header_type": ["UInt32", "UInt64"],
+    "compressor": ["vtkZLibDataCompressor", "vtkLZ4DataCompressor", "vtkLZMADataCompressor"],
+    "encoding": ["base64", "raw"],
+}
+TYPES_LEGACY = ["bit", "unsigned_char", "char", "signed_char", "short", "unsigned_short", "int",
+                "unsigned_int", "long", "unsigned_long", "vtktypeint64", "vtktypeuint64",
+                "float", "double", "vtkIdType", "string"]
+KEYWORDS = ["POINT_DATA", "CELL_DATA", "SCALARS", "LOOKUP_TABLE", "VECTORS", "NORMALS",
+            "TENSORS", "FIELD", "COLOR_SCALARS", "METADATA", "CELLS", "CELL_TYPES", "POINTS",
+            "OFFSETS", "CONNECTIVITY", "TEXTURE_COORDINATES"]
+NUMBER = re.compile(rb"-?\d+(\.\d+)?([eE][-+]?\d+)?")
+
+
+def other_number(rng, text):
+    """Another number near `text` (bytes)."""
+    try:
+        v = int(text)
+    except ValueError:
+        v = float(text)
+    choice = rng.choice(["+1", "-1", "x2", "0", "-1v", "big"])
+    v = {"+1": v + 1, "-1": v - 1, "x2": v * 2, "0": 0, "-1v": -1, "big": 2**31}[choice]
+    return str(v).encode()
+
+
+def mutate_vtu(rng, b):
+    kind = rng.choice(["attr", "attr", "array", "word"])
+    if kind == "attr":
+        attrs = [m for m in re.finditer(rb'\s([A-Za-z_]+)="([^"]*)"', b)]
+        if not attrs:
+            return b
+        m = rng.choice(attrs)
+        name, value = m.group(1).decode(), m.group(2)
+        action = rng.choice(["delete", "duplicate", "value", "value"])
+        if action == "delete":
+            return b[: m.start()] + b[m.end():]
+        if action == "duplicate":
+            return b[: m.end()] + m.group(0) + b[m.end():]
+        if name in ENUMS:
+            new = rng.choice([v for v in ENUMS[name] if v.encode() != value] or [value.decode()])
+            new = new.encode() if isinstance(new, str) else new
+        elif NUMBER.fullmatch(value):
+            new = other_number(rng, value)
+        else:
+            new = value + b"x"
+        return b[: m.start(2)] + new + b[m.end(2):]
+    if kind == "array":
+        arrays = [m for m in re.finditer(rb"<DataArray\b.*?</DataArray>", b, re.S)]
+        if not arrays:
+            return b
+        m = rng.choice(arrays)
+        action = rng.choice(["delete", "duplicate", "move"])
+        if action == "delete":
+            return b[: m.start()] + b[m.end():]
+        if action == "duplicate":
+            return b[: m.end()] + m.group(0) + b[m.end():]
+        holders = [h for h in re.finditer(rb"<(PointData|CellData|Points|Cells)\b[^>]*>", b)]
+        if not holders:
+            return b
+        h = rng.choice(holders)
+        rest = b[: m.start()] + b[m.end():]
+        at = h.end() if h.end() <= m.start() else h.end() - (m.end() - m.start())
+        return rest[:at] + m.group(0) + rest[at:]
+    texts = [m for m in re.finditer(rb'format="ascii"[^>]*>([^<]*)<', b)]
+    if not texts:
+        return b
+    t = rng.choice(texts)
+    words = [w for w in NUMBER.finditer(b, t.start(1), t.end(1))]
+    if not words:
+        return b
+    w = rng.choice(words)
+    action = rng.choice(["delete", "duplicate", "change"])
+    new = {"delete": b"", "duplicate": w.group(0) + b" " + w.group(0),
+           "change": other_number(rng, w.group(0))}[action]
+    return b[: w.start()] + new + b[w.end():]
+
+
+def mutate_vtk(rng, b):
+    binary = b.split(b"\n", 3)[2].strip().upper() == b"BINARY"
+    # Header lines: lines that start with a keyword or a field array's name.
+    lines = [m for m in re.finditer(rb"(?m)^[A-Za-z_][A-Za-z0-9_%()/]*( [^\n]*)?$", b)
+             if m.start() > 0 and b[m.start() - 1:m.start()] == b"\n"]
+    kind = rng.choice(["count", "type", "keyword", "line"] + ([] if binary else ["value"]))
+    if kind != "value" and lines:
+        m = rng.choice(lines)
+        line = m.group(0)
+        if kind == "line":
+            action = rng.choice(["delete", "duplicate"])
+            new = b"" if action == "delete" else line + b"\n" + line
+            return b[: m.start()] + new + b[m.end():]
+        words = line.split(b" ")
+        if kind == "count":
+            idx = [i for i, w in enumerate(words) if w.isdigit()]
+            if not idx:
+                return b
+            i = rng.choice(idx)
+            words[i] = other_number(rng, words[i]).replace(b"-", b"")
+        elif kind == "type":
+            idx = [i for i, w in enumerate(words) if w.decode(errors="replace") in TYPES_LEGACY]
+            if not idx:
+                return b
+            words[rng.choice(idx)] = rng.choice(TYPES_LEGACY).encode()
+        else:
+            if words[0].decode(errors="replace") not in KEYWORDS:
+                return b
+            words[0] = rng.choice(KEYWORDS).encode()
+        return b[: m.start()] + b" ".join(words) + b[m.end():]
+    values = [m for m in NUMBER.finditer(b) if m.start() > 0]
+    if not values:
+        return b
+    w = rng.choice(values)
+    action = rng.choice(["delete", "duplicate", "change"])
+    new = {"delete": b"", "duplicate": w.group(0) + b" " + w.group(0),
+           "change": other_number(rng, w.group(0))}[action]
+    return b[: w.start()] + new + b[w.end():]
+
+
+def main():
+    if len(sys.argv) < 4:
+        sys.exit(__doc__)
+    out, n = sys.argv[1], int(sys.argv[2])
+    os.makedirs(out, exist_ok=True)
+    seeds = []
+    for p in sys.argv[3:]:
+        names = sorted(os.listdir(p)) if os.path.isdir(p) else [p]
+        seeds += [os.path.join(p, f) if os.path.isdir(p) else f for f in names]
+    written = 0
+    for seed in seeds:
+        legacy = seed.endswith(".vtk")
+        data = open(seed, "rb").read()
+        if not legacy and (not seed.endswith(".vtu") or b'encoding="raw"' in data):
+            continue
+        rng = random.Random(f"{os.path.basename(seed)}")
+        for k in range(n):
+            b = data
+            for _ in range(rng.randint(1, 3)):
+                b = mutate_vtk(rng, b) if legacy else mutate_vtu(rng, b)
+            if b == data:
+                continue
+            ext = ".vtk" if legacy else ".vtu"
+            name = f"{os.path.basename(seed)[:-4]}-m{k}{ext}"
+            with open(os.path.join(out, name), "wb") as f:
+                f.write(b)
+            written += 1
+    print(f"{written} mutants of {len(seeds)} files in {out}")
+
+
+if __name__ == "__main__":
+    main()
