@@ -232,7 +232,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                 legacy_types::unsupported_type(data).unwrap_or_else(|| e.to_string())
             })?;
             // vtkio read it; VTK must read it the same way.
-            legacy_layout::check(&bytes)?;
+            legacy_layout::check(&bytes, scalar)?;
             let notes = ReadNotes {
                 unsigned_short: aliased.is_some_and(|a| {
                     a.unsigned_short
@@ -286,7 +286,7 @@ struct ReadNotes {
 /// `%XX` (`my%20density`), and its reader decodes them, so the name a
 /// user sees in ParaView is `my density`. vtkio 0.7 keeps the encoded
 /// name. A `%` not followed by two hexadecimal digits is kept as it is.
-fn decode_legacy_name(name: &str) -> std::borrow::Cow<'_, str> {
+pub(crate) fn decode_legacy_name(name: &str) -> std::borrow::Cow<'_, str> {
     if !name.contains('%') {
         return name.into();
     }

@@ -648,6 +648,28 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-array-without-name-1-f32-m2.vtu",
             "has no Name",
         ),
+        // `long` → `bit`: VTK reads the densities as 0 and 1.
+        ("vtk", "mutant-bit-scalar-1-long-m19.vtk", "is a bit array"),
+        (
+            "vtk",
+            "mutant-information-vector-empty-1-f32-m19.vtk",
+            "DATA line does not hold the values it counts",
+        ),
+        (
+            "vtu",
+            "mutant-field-string-1-u64-m5.vtu",
+            "holds 0 strings, where NumberOfTuples × NumberOfComponents = 1",
+        ),
+        (
+            "vtu",
+            "mutant-field-appended-tuples-1-u8-m10.vtu",
+            "its 2147483648 values need 17179869184",
+        ),
+        (
+            "vtu",
+            "mutant-appended-offset-past-end-5-f64-m9.vtu",
+            "past the appended data",
+        ),
         (
             "vtu",
             "mutant-xml-declaration-1-f32-m0.vtu",

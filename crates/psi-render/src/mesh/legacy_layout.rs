@@ -87,12 +87,15 @@ fn kind(word: &[u8]) -> Result<Kind, String> {
     })
 }
 
-/// Check that `bytes`, a legacy VTK file, is laid out as VTK reads it.
-pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
+/// Check that `bytes`, a legacy VTK file, is laid out as VTK reads it,
+/// and that point array `scalar` is not a bit array (VTK reads its values
+/// as 0 and 1, vtkio an ASCII file's numbers as written).
+pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<(), String> {
     let mut w = Walker {
         b: bytes,
         pos: 0,
         binary: false,
+        scalar,
     };
     w.walk()
 }
@@ -101,6 +104,7 @@ struct Walker<'a> {
     b: &'a [u8],
     pos: usize,
     binary: bool,
+    scalar: &'a str,
 }
 
 /// Which attribute section is being walked.
@@ -138,7 +142,7 @@ impl<'a> Walker<'a> {
         // `vtkUnstructuredGridReader::ReadMeshSimple`.
         while let Some(word) = self.word() {
             match &word.to_ascii_lowercase()[..] {
-                b"field" => self.field()?,
+                b"field" => self.field(false)?,
                 b"points" => {
                     let n = self.count("POINTS")?;
                     let ty = self.header_word("POINTS")?;
@@ -180,8 +184,9 @@ impl<'a> Walker<'a> {
         while let Some(word) = self.word() {
             match &word.to_ascii_lowercase()[..] {
                 b"scalars" => {
-                    self.header_word("SCALARS")?;
+                    let name = self.header_word("SCALARS")?;
                     let ty = self.header_word("SCALARS")?;
+                    self.not_bit_scalar(section == Section::Point, name, ty)?;
                     let mut key = self.header_word("SCALARS")?;
                     let mut components = 1;
                     if !key.eq_ignore_ascii_case(b"lookup_table") {
@@ -255,7 +260,7 @@ impl<'a> Walker<'a> {
                         .ok_or_else(|| self.at("too many values"))?;
                     self.values(ty, values)?;
                 }
-                b"field" => self.field()?,
+                b"field" => self.field(section == Section::Point)?,
                 b"point_data" | b"cell_data" => {
                     section = if word.len() == 10 {
                         Section::Point
@@ -297,7 +302,7 @@ impl<'a> Walker<'a> {
 
     /// `FIELD name arrays`, then per array `name components tuples type`
     /// and its values, or `NULL_ARRAY`.
-    fn field(&mut self) -> Result<(), String> {
+    fn field(&mut self, point_data: bool) -> Result<(), String> {
         self.header_word("FIELD")?;
         let arrays = self.count("FIELD")?;
         for _ in 0..arrays {
@@ -308,7 +313,21 @@ impl<'a> Walker<'a> {
             let components = self.count("a FIELD array")?;
             let tuples = self.count("a FIELD array")?;
             let ty = self.header_word("a FIELD array")?;
+            self.not_bit_scalar(point_data, name, ty)?;
             self.array(ty, tuples, components)?;
+        }
+        Ok(())
+    }
+
+    /// Refuse the scalar as a bit array (found by fuzz/vtk_mutants.py).
+    fn not_bit_scalar(&self, point_data: bool, name: &[u8], ty: &[u8]) -> Result<(), String> {
+        let named =
+            std::str::from_utf8(name).is_ok_and(|n| super::decode_legacy_name(n) == self.scalar);
+        if point_data && named && ty.eq_ignore_ascii_case(b"bit") {
+            return Err(format!(
+                "point array \"{}\" is a bit array; psi-render needs a numeric scalar",
+                self.scalar
+            ));
         }
         Ok(())
     }
@@ -464,7 +483,13 @@ impl<'a> Walker<'a> {
                         .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
                 }
             } else if let Some(n) = lower.strip_prefix(b"information ") {
-                let keys = integer(n.trim_ascii()).and_then(|k| usize::try_from(k).ok());
+                // `sscanf("information %d")`: the first word.
+                let first = n
+                    .trim_ascii()
+                    .split(|&b| b == b' ')
+                    .next()
+                    .unwrap_or_default();
+                let keys = integer(first).and_then(|k| usize::try_from(k).ok());
                 for _ in 0..keys.unwrap_or(0) {
                     self.information_key()?;
                 }
@@ -485,13 +510,22 @@ impl<'a> Walker<'a> {
                  the next lines as keys)",
             ));
         }
+        // The keys VTK writes as vectors (`vtkInformationDoubleVectorKey`):
+        // their DATA line is a count and that many values, never one word.
+        let vector = [
+            b"L2_NORM_RANGE".as_slice(),
+            b"L2_NORM_FINITE_RANGE",
+            b"COMPONENT_RANGE",
+        ]
+        .iter()
+        .any(|k| name.split(|&b| b == b' ').nth(1) == Some(k));
         let data = self.line().map(trimmed).unwrap_or_default();
         let words: Vec<&[u8]> = data
             .split(|&b| b == b' ')
             .filter(|w| !w.is_empty())
             .collect();
         match words[..] {
-            [b"DATA", _] => Ok(()),
+            [b"DATA", _] if !vector => Ok(()),
             [b"DATA", n, ref values @ ..]
                 if integer(n).is_some_and(|n| n == values.len() as i128) =>
             {
@@ -669,8 +703,12 @@ mod tests {
 
     const HEAD: &str = "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n";
 
+    fn check_d(bytes: &[u8]) -> Result<(), String> {
+        check(bytes, "d")
+    }
+
     fn ascii(body: &str) -> Result<(), String> {
-        check(format!("{HEAD}{body}").as_bytes())
+        check(format!("{HEAD}{body}").as_bytes(), "d")
     }
 
     #[test]
@@ -787,13 +825,15 @@ mod tests {
         ascii(v5).unwrap();
         let as_v2 =
             format!("# vtk DataFile Version 2.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n{v5}");
-        let e = check(as_v2.as_bytes()).unwrap_err();
+        let e = check(as_v2.as_bytes(), "d").unwrap_err();
         assert!(e.contains("version 5 or later"), "{e}");
         let legacy = "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
                       POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\n";
-        check(legacy.as_bytes()).unwrap();
+        check(legacy.as_bytes(), "d").unwrap();
         let short = legacy.replace("CELLS 1 5", "CELLS 1 6");
-        assert!(check(short.as_bytes()).unwrap_err().contains("declares 6"));
+        assert!(check(short.as_bytes(), "d")
+            .unwrap_err()
+            .contains("declares 6"));
     }
 
     #[test]
@@ -808,13 +848,13 @@ mod tests {
             f.extend_from_slice(&1.5f64.to_be_bytes());
             f
         };
-        check(&file(b"LOOKUP_TABLE default\n")).unwrap();
-        check(&file(b"LOOKUP_TABLE default \r\n")).unwrap();
-        let e = check(&file(b"LOOKUP_TABLE dIELD   efault\n")).unwrap_err();
+        check_d(&file(b"LOOKUP_TABLE default\n")).unwrap();
+        check_d(&file(b"LOOKUP_TABLE default \r\n")).unwrap();
+        let e = check_d(&file(b"LOOKUP_TABLE dIELD   efault\n")).unwrap_err();
         assert!(e.contains("words after"), "{e}");
         let mut cut = file(b"LOOKUP_TABLE default\n");
         cut.pop();
-        assert!(check(&cut).unwrap_err().contains("ends inside"));
+        assert!(check_d(&cut).unwrap_err().contains("ends inside"));
     }
 
     #[test]
@@ -826,9 +866,9 @@ mod tests {
         .unwrap_err();
         assert!(e.contains("300 bytes"), "{e}");
         for cut in 0..HEAD.len() {
-            let _ = check(&HEAD.as_bytes()[..cut]);
+            let _ = check(&HEAD.as_bytes()[..cut], "d");
         }
-        let _ = check(&[0xff; 64]);
+        let _ = check(&[0xff; 64], "d");
     }
 }
 
@@ -847,7 +887,7 @@ mod seeds {
             if !name.starts_with("seed-") {
                 continue;
             }
-            match super::check(&std::fs::read(&path).unwrap()) {
+            match super::check(&std::fs::read(&path).unwrap(), "density") {
                 Ok(()) => passed += 1,
                 Err(e) => assert!(
                     e.contains("binary string arrays") || e.contains("\"variant\""),

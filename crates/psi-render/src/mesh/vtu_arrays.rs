@@ -1036,6 +1036,14 @@ impl XmlArrays {
             ))
         };
         for a in &self.field {
+            if a.ty == "String" {
+                if let Some(n) = self.strings(a) {
+                    if n != a.values {
+                        return bad(a, format!("holds {n} strings"));
+                    }
+                }
+                continue;
+            }
             let size: u64 = match a.ty.as_str() {
                 "Int8" | "UInt8" => 1,
                 "Int16" | "UInt16" => 2,
@@ -1117,6 +1125,33 @@ impl XmlArrays {
         None
     }
 
+    /// How many strings a field-data `String` array's text holds, as VTK
+    /// counts them (each ends in a 0 byte): in ASCII the bytes are written
+    /// as numbers, in uncompressed binary after a header of their length.
+    /// `None` where this is not read (compressed, appended).
+    fn strings(&self, a: &FieldArray) -> Option<u64> {
+        match a.format.as_str() {
+            "ascii" => Some(
+                a.text
+                    .split(u8::is_ascii_whitespace)
+                    .filter(|w| *w == b"0")
+                    .count() as u64,
+            ),
+            "binary" if self.compressors.is_empty() => {
+                let hb: usize = if self.header64 { 8 } else { 4 };
+                let chars: Vec<u8> = a
+                    .text
+                    .iter()
+                    .copied()
+                    .filter(|b| !b.is_ascii_whitespace())
+                    .collect();
+                let bytes = BASE64.decode(chars).ok()?;
+                Some(bytes.get(hb..)?.iter().filter(|&&b| b == 0).count() as u64)
+            }
+            _ => None,
+        }
+    }
+
     /// Refuse an uncompressed appended array whose header's byte count is
     /// not what its type and length need. vtkio reads as many values as
     /// the piece needs from the array's offset on, whatever the header
@@ -1145,6 +1180,16 @@ impl XmlArrays {
         };
         let hb: usize = if self.header64 { 8 } else { 4 };
         for a in &self.appended_arrays {
+            if a.offset >= blob.len() {
+                return Err(format!(
+                    "the appended array \"{}\" starts at offset {}, past the appended data's \
+                     {} bytes (VTK refuses the file)",
+                    a.name,
+                    a.offset,
+                    blob.len()
+                ));
+            }
+            // Field data come before the pieces: they are the first piece's.
             let Some(Piece::Inline(piece)) = pieces.get(a.piece) else {
                 continue;
             };
@@ -1161,7 +1206,14 @@ impl XmlArrays {
                     _ => None,
                 })
             };
+            let field = || {
+                self.field
+                    .iter()
+                    .find(|f| f.name == a.name)
+                    .map(|f| f.values)
+            };
             let count = match (a.holder, a.name.as_str(), &piece.cells.cell_verts) {
+                (Holder::FieldData, ..) => field().and_then(|v| usize::try_from(v).ok()),
                 (Holder::PointData, ..) => in_attrs(&piece.data.point),
                 (Holder::CellData, ..) => in_attrs(&piece.data.cell),
                 (Holder::Points, ..) => Some(piece.points.len()),
