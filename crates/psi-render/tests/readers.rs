@@ -670,6 +670,13 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-appended-offset-past-end-5-f64-m9.vtu",
             "past the appended data",
         ),
+        // Two "velocity" arrays, one of them not ASCII as it says: vtkio
+        // dropped it and kept the other (a mutant of a mutant).
+        (
+            "vtu",
+            "mutant-twin-arrays-one-dropped-1-u32-m17-m1.vtu",
+            "the point-data array \"velocity\" could not be read",
+        ),
         (
             "vtu",
             "mutant-xml-declaration-1-f32-m0.vtu",

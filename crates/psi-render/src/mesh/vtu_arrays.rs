@@ -1305,9 +1305,21 @@ impl XmlArrays {
                 }
             }
             let (point, cell) = (names(&piece.data.point), names(&piece.data.cell));
-            for a in self.attribute_arrays.iter().filter(|a| a.piece == i) {
+            let declared: Vec<&DeclaredArray> = self
+                .attribute_arrays
+                .iter()
+                .filter(|a| a.piece == i && !matches!(a.ty.as_str(), "String" | "Bit"))
+                .collect();
+            for a in &declared {
+                // By count, not name: of two arrays of one name, vtkio may
+                // have dropped one (fuzz/vtk_mutants.py).
                 let read = if a.point { &point } else { &cell };
-                if read.contains(&a.name) || matches!(a.ty.as_str(), "String" | "Bit") {
+                let kept = read.iter().filter(|n| **n == a.name).count();
+                let named = declared
+                    .iter()
+                    .filter(|d| d.point == a.point && d.name == a.name)
+                    .count();
+                if kept >= named {
                     continue;
                 }
                 let (kind, count) = if a.point {
