@@ -13,7 +13,11 @@
 //! - more values than a section declares ("Unsupported point attribute
 //!   type: 0.143" in VTK, which keeps what it read before);
 //! - cells in the layout of a file version other than the header's (VTK
-//!   reads `OFFSETS`/`CONNECTIVITY` only from version 5 on).
+//!   reads `OFFSETS`/`CONNECTIVITY` only from version 5 on);
+//! - a `METADATA` block whose `INFORMATION` keys are fewer than it says or
+//!   lack their values (VTK reads on into the next sections:
+//!   `fuzz/vtk_mutants.py`);
+//! - a `bit` scalar (VTK reads 0 and 1, vtkio the ASCII numbers).
 //!
 //! The walk reads no values for the mesh; it checks the file's words. A
 //! word is what C++'s `>>` reads: bytes between ASCII white space (VTK
@@ -25,10 +29,9 @@
 //! start after the header's line, which must end at its last word (VTK
 //! skips up to 255 bytes there), and must lie inside the file.
 //!
-//! After each array a `METADATA` block may follow (VTK 8+ writes one); it
-//! ends at an empty line, as vtkio and VTK's writer have it (VTK's reader
-//! also skips empty lines inside `INFORMATION` keys; its writer writes
-//! none).
+//! After each array a `METADATA` block may follow (VTK 8+ writes one): it
+//! ends at an empty line, and its `INFORMATION` keys are read by their
+//! counts as VTK reads them ([`Walker::metadata`]).
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
 fn is_space(b: u8) -> bool {
