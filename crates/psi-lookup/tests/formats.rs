@@ -1021,13 +1021,54 @@ mod exr_format {
         let leader = |row: usize| u64_at(&b, table_at + 8 * row) as usize;
         assert_eq!(u32_at(&b, leader(3)), 3);
         assert_same(&decode(&b).unwrap(), &t);
-        for (y, needle) in [(2, "block 2 is stored twice"), (100, "outside the image")] {
+        for (y, needle) in [
+            (2, "chunk 3's leader names [2] where [3] belongs"),
+            (100, "chunk 3's leader names [100] where [3] belongs"),
+        ] {
             let mut forged = b.clone();
             set_u32(&mut forged, leader(3), y);
             match err(&forged) {
                 TableError::Exr(m) => assert!(m.contains(needle), "{y}: {m}"),
                 e => panic!("{y}: {e}"),
             }
+        }
+        // Two rows' leaders swapped: each row stored once, in the other's
+        // place (the `exr` crate loaded the rows swapped); an uncompressed
+        // row of 31 bytes for 32.
+        let mut swapped = b.clone();
+        set_u32(&mut swapped, leader(2), 3);
+        set_u32(&mut swapped, leader(3), 2);
+        let mut short = b.clone();
+        set_u32(&mut short, leader(3) + 4, 31);
+        for (forged, needle) in [
+            (swapped, "chunk 2's leader names [3] where [2] belongs"),
+            (
+                short,
+                "chunk 3 holds 31 bytes, where its pixels take 32 uncompressed",
+            ),
+        ] {
+            match err(&forged) {
+                TableError::Exr(m) => assert!(m.contains(needle), "{m}"),
+                e => panic!("{e}"),
+            }
+        }
+        // Mutants of OpenEXR-written tables (fuzz/exr_mutants.py) that
+        // psi-lookup read and OpenEXR refuses.
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/exr");
+        for (name, needle) in [
+            (
+                "mutant-rle-to-none-leaders-swapped-2x2-m4",
+                "chunk 0's leader names [1] where [0]",
+            ),
+            ("mutant-tile-flag-cleared-3x64-m8", "single-part tile flag"),
+            (
+                "mutant-int-of-5-bytes-2x2-m7",
+                "psi.format of type int has 5 bytes",
+            ),
+        ] {
+            let e = err(&std::fs::read(dir.join(name)).unwrap()).to_string();
+            assert!(e.contains(needle), "{name}: {e}");
         }
         let dir =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/exr");
@@ -1042,7 +1083,10 @@ mod exr_format {
         }
         let twice = std::fs::read(dir.join("exrfail-row-named-twice-8ccf9ee1")).unwrap();
         match err(&twice) {
-            TableError::Exr(m) => assert!(m.contains("block 1 is stored twice"), "{m}"),
+            TableError::Exr(m) => assert!(
+                m.contains("chunk 0's leader names [1] where [0] belongs"),
+                "{m}"
+            ),
             e => panic!("{e}"),
         }
         // This one's display window is reversed too, which is refused first
@@ -1061,7 +1105,10 @@ mod exr_format {
             set_u32(&mut reversed, window + 4 * k, [0, 0, 1, 1][k]);
         }
         match err(&reversed) {
-            TableError::Exr(m) => assert!(m.contains("block 0 is stored twice"), "{m}"),
+            TableError::Exr(m) => assert!(
+                m.contains("chunk 1's leader names [0] where [1] belongs"),
+                "{m}"
+            ),
             e => panic!("{e}"),
         }
     }
@@ -1132,7 +1179,10 @@ mod exr_format {
             std::fs::read(dir.join("table_bytes/exr-level-debug-assert-8937069c.exr")).unwrap();
         match err(&level) {
             TableError::Exr(m) => {
-                assert!(m.contains("where one of the largest level belongs"), "{m}")
+                assert!(
+                    m.contains("leader names [3, 0, 0, 2] where [3, 0, 0, 0] belongs"),
+                    "{m}"
+                )
             }
             e => panic!("{e}"),
         }

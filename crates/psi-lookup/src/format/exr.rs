@@ -124,23 +124,26 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
     out
 }
 
-/// Refuse a file whose chunks do not store every block of the largest
-/// level exactly once, as OpenEXR does ("corrupt leader"). The `exr` crate
-/// puts each chunk where its own leader says (a scanline block's y, a tile's
-/// indices) and leaves what no chunk covers at 0: found by comparing with
-/// OpenEXR 3.5.3 (fuzz/exr_differential.py), two fuzzed files whose chunks
-/// named one block twice loaded as tables with a row of zeros. Chunks of
-/// the smaller levels of a mip- or rip-map are not read, so not checked.
-fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
-    use exr::block::chunk::CompressedBlock;
+/// Refuse a file whose chunks are not where and what its offset table and
+/// header say, as OpenEXR refuses it ("corrupt leader"): chunk k of the
+/// largest level must start inside the file, name block k in its leader
+/// (a scanline block's first y, a tile's indices and level) and hold at
+/// most the block's raw bytes, exactly those when uncompressed (OpenEXR
+/// stores a block raw when compressing would not make it smaller). The
+/// `exr` crate puts a chunk where its own leader says and takes its bytes
+/// as they are; found by comparing with OpenEXR 3.5.3: fuzzed files whose
+/// leaders named one row twice loaded with a row of zeros, and a mutant
+/// whose two leaders were swapped loaded with its rows swapped; a mutant
+/// whose compression was changed from RLE to none loaded its RLE bytes as
+/// entries (fuzz/exr_differential.py, fuzz/exr_mutants.py). Chunks of the
+/// smaller levels of a mip- or rip-map are not read, so not checked here.
+fn check_chunks(
+    bytes: &[u8],
+    header: &exr::meta::header::Header,
+    table_at: usize,
+    sample_bytes: usize,
+) -> Result<(), TableError> {
     use exr::math::Vec2;
-    let reader = exr::block::read(Cursor::new(bytes), false).map_err(exr_error)?;
-    let header = reader
-        .meta_data()
-        .headers
-        .first()
-        .ok_or_else(|| TableError::header("parts", "no part"))?
-        .clone();
     // The offset table holds 8 bytes per chunk: a header that claims more
     // chunks than the file could list is refused before they are counted.
     if header.chunk_count.saturating_mul(8) > bytes.len() {
@@ -150,72 +153,93 @@ fn check_chunks(bytes: &[u8]) -> Result<(), TableError> {
             actual: bytes.len() as u64,
         });
     }
-    let largest = Vec2(0, 0);
-    let blocks: Vec<Vec2<usize>> = header
+    let blocks: Vec<_> = header
         .blocks_increasing_y_order()
-        .filter(|t| t.location.level_index == largest)
-        .map(|t| t.location.tile_index)
+        .map(|b| b.location)
         .collect();
+    let chunks_at = table_at.saturating_add(8 * blocks.len());
+    if chunks_at > bytes.len() {
+        return Err(TableError::Truncated {
+            what: "the OpenEXR offset table",
+            needed: chunks_at as u64,
+            actual: bytes.len() as u64,
+        });
+    }
+    let i32_at = |at: usize| -> Option<i64> {
+        Some(i64::from(i32::from_le_bytes(
+            bytes.get(at..at.checked_add(4)?)?.try_into().ok()?,
+        )))
+    };
+    let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
     let lines = header.compression.scan_lines_per_block() as i64;
     let top = i64::from(header.own_attributes.layer_position.y());
-    let per_row = blocks.iter().take_while(|b| b.1 == 0).count();
-    let mut seen = vec![false; blocks.len()];
-    let chunks = reader
-        .filter_chunks(false, |_, tile, _| tile.level_index == largest)
-        .map_err(exr_error)?;
-    for chunk in chunks {
-        let block = chunk.map_err(exr_error)?.compressed_block;
-        if let CompressedBlock::ScanLine(b) = &block {
-            if (i64::from(b.y_coordinate) - top).rem_euclid(lines) != 0 {
-                return Err(TableError::Exr(format!(
-                    "a scanline chunk starts at y = {}, not at a block of {lines} lines",
-                    b.y_coordinate
-                )));
-            }
+    let uncompressed = header.compression == exr::compression::Compression::Uncompressed;
+    for (k, block) in blocks.iter().enumerate() {
+        if block.level_index != Vec2(0, 0) {
+            continue;
         }
-        let at = header.get_block_data_indices(&block).map_err(exr_error)?;
-        if at.level_index != largest {
+        let entry = table_at + 8 * k;
+        let offset = u64::from_le_bytes(bytes[entry..entry + 8].try_into().unwrap_or_default());
+        let offset = usize::try_from(offset)
+            .ok()
+            .filter(|&o| o >= chunks_at && o < bytes.len())
+            .ok_or_else(|| {
+                TableError::Exr(format!("chunk {k}'s offset {offset} is outside the chunks"))
+            })?;
+        let Vec2(x, y) = block.tile_index;
+        let (want, leader): (Vec<i64>, usize) = if tiled {
+            (vec![x as i64, y as i64, 0, 0], 4)
+        } else {
+            (vec![top + y as i64 * lines], 1)
+        };
+        let got: Option<Vec<i64>> = (0..leader).map(|f| i32_at(offset + 4 * f)).collect();
+        let size = i32_at(offset + 4 * leader);
+        let (Some(got), Some(size)) = (got, size) else {
+            return Err(TableError::Exr(format!("chunk {k} is cut short")));
+        };
+        if got != want {
             return Err(TableError::Exr(format!(
-                "a chunk of level {:?} where one of the largest level belongs",
-                (at.level_index.x(), at.level_index.y())
+                "chunk {k}'s leader names {got:?} where {want:?} belongs (a corrupt leader, \
+                 which OpenEXR refuses)"
             )));
         }
-        // Blocks come row by row: (x, y) is block y·per_row + x.
-        let Vec2(x, y) = at.tile_index;
-        let index = (x < per_row)
-            .then(|| y.checked_mul(per_row)?.checked_add(x))
-            .flatten()
-            .filter(|&i| blocks.get(i) == Some(&at.tile_index))
-            .ok_or_else(|| TableError::Exr("a chunk outside the image".into()))?;
-        if std::mem::replace(&mut seen[index], true) {
+        let raw = header
+            .get_absolute_block_pixel_coordinates(*block)
+            .map_err(exr_error)?
+            .size
+            .area()
+            .saturating_mul(sample_bytes) as i64;
+        let end = (offset + 4 * (leader + 1)) as i64 + size;
+        if size < 0 || end > bytes.len() as i64 || size > raw || (uncompressed && size != raw) {
             return Err(TableError::Exr(format!(
-                "block {index} is stored twice (chunk leaders name it twice)"
+                "chunk {k} holds {size} bytes, where its pixels take {raw}{}",
+                if uncompressed {
+                    " uncompressed"
+                } else {
+                    " before compression"
+                }
             )));
         }
     }
-    match seen.iter().position(|&s| !s) {
-        Some(index) => Err(TableError::Exr(format!(
-            "block {index} of {} is missing",
-            blocks.len()
-        ))),
-        None => Ok(()),
-    }
+    Ok(())
 }
 
-/// Refuse a data or display window whose maximum lies below its minimum,
-/// as OpenEXR does ("Invalid display window"); the `exr` crate swaps the
-/// two corners silently (found by comparing with OpenEXR 3.5.3: a fuzzed
-/// file psi-lookup loaded and OpenEXR refused to open). The header has
-/// parsed already: here its attributes (`name\0type\0size value`, to an
-/// empty name) are walked only to find the two `box2i` values.
-fn windows_ordered(bytes: &[u8]) -> Result<(), TableError> {
+/// A `box2i` attribute: its name and (x min, y min, x max, y max).
+type NamedBox<'a> = (&'a [u8], [i32; 4]);
+
+/// The header's attributes as the file lays them out (`name\0type\0size
+/// value`, to an empty name; the header has parsed already): where the
+/// offset table starts, after the header's closing 0 byte, and every
+/// `box2i` value with its name.
+fn raw_attributes(bytes: &[u8]) -> Result<(usize, Vec<NamedBox<'_>>), TableError> {
     let i32_at = |at: usize| -> Option<i32> {
         Some(i32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
     };
+    let mut boxes = Vec::new();
     let mut at = 8; // magic number and version
     while let Some(name_len) = bytes.get(at..).and_then(|r| r.iter().position(|&b| b == 0)) {
         if name_len == 0 {
-            break;
+            return Ok((at + 1, boxes));
         }
         let name = &bytes[at..at + name_len];
         at += name_len + 1;
@@ -228,24 +252,58 @@ fn windows_ordered(bytes: &[u8]) -> Result<(), TableError> {
             break;
         };
         at += 4;
-        if kind == b"box2i" && matches!(name, b"dataWindow" | b"displayWindow") {
-            let corner = |k: usize| i32_at(at + 4 * k);
-            if let (Some(x0), Some(y0), Some(x1), Some(y1)) =
-                (corner(0), corner(1), corner(2), corner(3))
+        // Attributes of a fixed size have it, as OpenEXR requires ("Invalid
+        // or missing attribute"); the `exr` crate reads an `int` of 5
+        // bytes as its first 4 and the next attribute's name a byte late
+        // (fuzz/exr_mutants.py).
+        let fixed = match kind {
+            b"compression" | b"lineOrder" | b"envmap" => Some(1),
+            b"int" | b"float" => Some(4),
+            b"double" | b"v2i" | b"v2f" | b"rational" | b"timecode" => Some(8),
+            b"tiledesc" => Some(9),
+            b"v3i" | b"v3f" => Some(12),
+            b"box2i" | b"box2f" => Some(16),
+            _ => None,
+        };
+        if fixed.is_some_and(|f| f != size) {
+            return Err(TableError::header(
+                "attributes",
+                format!(
+                    "{} of type {} has {size} bytes",
+                    String::from_utf8_lossy(name),
+                    String::from_utf8_lossy(kind)
+                ),
+            ));
+        }
+        if kind == b"box2i" {
+            if let (Some(a), Some(b), Some(c), Some(d)) =
+                (i32_at(at), i32_at(at + 4), i32_at(at + 8), i32_at(at + 12))
             {
-                if x1 < x0 || y1 < y0 {
-                    return Err(TableError::header(
-                        if name == b"dataWindow" {
-                            "dataWindow"
-                        } else {
-                            "displayWindow"
-                        },
-                        format!("({x0}, {y0})–({x1}, {y1}): the maximum is below the minimum"),
-                    ));
-                }
+                boxes.push((name, [a, b, c, d]));
             }
         }
         at = at.saturating_add(size);
+    }
+    Ok((at, boxes))
+}
+
+/// Refuse a data or display window whose maximum lies below its minimum,
+/// as OpenEXR does ("Invalid display window"); the `exr` crate swaps the
+/// two corners silently (found by comparing with OpenEXR 3.5.3: a fuzzed
+/// file psi-lookup loaded and OpenEXR refused to open).
+fn windows_ordered(boxes: &[NamedBox<'_>]) -> Result<(), TableError> {
+    for &(name, [x0, y0, x1, y1]) in boxes {
+        let field = match name {
+            b"dataWindow" => "dataWindow",
+            b"displayWindow" => "displayWindow",
+            _ => continue,
+        };
+        if x1 < x0 || y1 < y0 {
+            return Err(TableError::header(
+                field,
+                format!("({x0}, {y0})–({x1}, {y1}): the maximum is below the minimum"),
+            ));
+        }
     }
     Ok(())
 }
@@ -284,7 +342,20 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     }
     let size = header.layer_size;
     let (width, height) = check_dimensions(size.0 as u64, size.1 as u64)?;
-    windows_ordered(bytes)?;
+    let (table_at, boxes) = raw_attributes(bytes)?;
+    windows_ordered(&boxes)?;
+    // The version field's single-part tile flag (bit 9) says what the
+    // header says, as OpenEXR requires (a mutant with it cleared on a
+    // tiled file loaded here).
+    // (In a multi-part file, bit 12, the parts' types say it instead.)
+    let flags = bytes.get(5).copied().unwrap_or(0);
+    let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
+    if flags & 0x10 == 0 && (flags & 0x02 != 0) != tiled {
+        return Err(TableError::header(
+            "version",
+            "the single-part tile flag disagrees with the header's tiles",
+        ));
+    }
     // The `exr` crate reserves a whole tile for every chunk it reads, sized
     // from the tile description whatever the file holds (found by fuzzing: a
     // 1.8 kB file's 16 × 268,435,472 tiles asked for 1.6 GB, regression
@@ -403,7 +474,7 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
         }
     }
 
-    contained(|| check_chunks(bytes))??;
+    contained(|| check_chunks(bytes, header, table_at, precision.bytes()))??;
     use exr::prelude::{ReadChannels, ReadLayers};
     let image = contained(|| {
         exr::prelude::read()
