@@ -23,8 +23,9 @@
 //! PIZ; PXR24 for HALF; B44 and B44A for FLOAT, which they leave
 //! uncompressed). Lossy ones are refused. The header is read and checked
 //! before any pixel memory is allocated; the crate reads pedantically, and
-//! every block of the largest level must be stored exactly once (both found
-//! by comparing with OpenEXR, `fuzz/exr_differential.py`).
+//! each chunk of the largest level must be where the offset table says,
+//! name its own block and fit it (found by comparing with OpenEXR,
+//! `fuzz/exr_differential.py`, `fuzz/exr_mutants.py`).
 
 use std::io::Cursor;
 
