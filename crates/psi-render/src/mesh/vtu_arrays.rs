@@ -636,6 +636,18 @@ const VTK_TYPES: [&str; 12] = [
     "String", "Bit",
 ];
 
+/// The bytes of one value of a numeric VTK type, `None` for `String`,
+/// `Bit` and names VTK does not know.
+fn type_size(ty: &str) -> Option<usize> {
+    match ty {
+        "Int8" | "UInt8" => Some(1),
+        "Int16" | "UInt16" => Some(2),
+        "Int32" | "UInt32" | "Float32" => Some(4),
+        "Int64" | "UInt64" | "Float64" => Some(8),
+        _ => None,
+    }
+}
+
 /// The elements whose data arrays [`XmlArrays`] counts.
 #[derive(Clone, Copy, PartialEq)]
 enum Holder {
@@ -1044,12 +1056,8 @@ impl XmlArrays {
                 }
                 continue;
             }
-            let size: u64 = match a.ty.as_str() {
-                "Int8" | "UInt8" => 1,
-                "Int16" | "UInt16" => 2,
-                "Int32" | "UInt32" | "Float32" => 4,
-                "Int64" | "UInt64" | "Float64" => 8,
-                _ => continue,
+            let Some(size) = type_size(&a.ty).map(|s| s as u64) else {
+                continue;
             };
             match a.format.as_str() {
                 "ascii" => {
@@ -1094,17 +1102,7 @@ impl XmlArrays {
                     let Some(header) = header else {
                         return bad(a, "has no readable binary header".into());
                     };
-                    let number = |k: usize| -> u64 {
-                        let mut v = [0u8; 8];
-                        let b = &header[k * hb..(k + 1) * hb];
-                        if self.big_endian_root {
-                            v[8 - hb..].copy_from_slice(b);
-                            u64::from_be_bytes(v)
-                        } else {
-                            v[..hb].copy_from_slice(b);
-                            u64::from_le_bytes(v)
-                        }
-                    };
+                    let number = |k: usize| self.header_number(&header[k * hb..(k + 1) * hb]);
                     let bytes = if numbers == 1 {
                         number(0)
                     } else {
@@ -1123,6 +1121,20 @@ impl XmlArrays {
             }
         }
         None
+    }
+
+    /// A binary block header's number (`UInt32` or `UInt64`, as the root
+    /// says), in the root's byte order.
+    fn header_number(&self, bytes: &[u8]) -> u64 {
+        let mut v = [0u8; 8];
+        let n = bytes.len().min(8);
+        if self.big_endian_root {
+            v[8 - n..].copy_from_slice(&bytes[..n]);
+            u64::from_be_bytes(v)
+        } else {
+            v[..n].copy_from_slice(&bytes[..n]);
+            u64::from_le_bytes(v)
+        }
     }
 
     /// How many strings a field-data `String` array's text holds, as VTK
@@ -1193,12 +1205,8 @@ impl XmlArrays {
             let Some(Piece::Inline(piece)) = pieces.get(a.piece) else {
                 continue;
             };
-            let size: usize = match a.ty.as_str() {
-                "Int8" | "UInt8" => 1,
-                "Int16" | "UInt16" => 2,
-                "Int32" | "UInt32" | "Float32" => 4,
-                "Int64" | "UInt64" | "Float64" => 8,
-                _ => continue,
+            let Some(size) = type_size(&a.ty) else {
+                continue;
             };
             let in_attrs = |attrs: &[Attribute]| {
                 attrs.iter().find_map(|x| match x {
@@ -1233,14 +1241,7 @@ impl XmlArrays {
                 .and_then(|c| BASE64.decode(c).ok())
                 .filter(|h| h.len() >= hb);
             let Some(header) = header else { continue };
-            let mut v = [0u8; 8];
-            let stored = if self.big_endian_root {
-                v[8 - hb..].copy_from_slice(&header[..hb]);
-                u64::from_be_bytes(v)
-            } else {
-                v[..hb].copy_from_slice(&header[..hb]);
-                u64::from_le_bytes(v)
-            };
+            let stored = self.header_number(&header[..hb]);
             let needed = (count as u64).saturating_mul(size as u64);
             if stored != needed {
                 return Err(format!(
