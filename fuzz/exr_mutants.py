@@ -19,6 +19,8 @@ import random
 import struct
 import sys
 
+import oracle
+
 
 def header(b):
     """[(name, type, value_start, size)] and where the header ends."""
@@ -105,9 +107,7 @@ def main():
         sys.exit(__doc__)
     out, n = sys.argv[1], int(sys.argv[2])
     os.makedirs(out, exist_ok=True)
-    seeds = []
-    for p in sys.argv[3:]:
-        seeds += [os.path.join(p, f) for f in sorted(os.listdir(p))] if os.path.isdir(p) else [p]
+    seeds = oracle.files(sys.argv[3:])
     written = 0
     for seed in seeds:
         data = open(seed, "rb").read()

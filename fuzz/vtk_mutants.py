@@ -26,6 +26,8 @@ import random
 import re
 import sys
 
+import oracle
+
 TYPES_XML = ["Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
              "Float32", "Float64", "String", "Bit"]
 ENUMS = {
@@ -54,6 +56,15 @@ def other_number(rng, text):
     choice = rng.choice(["+1", "-1", "x2", "0", "-1v", "big"])
     v = {"+1": v + 1, "-1": v - 1, "x2": v * 2, "0": 0, "-1v": -1, "big": 2**31}[choice]
     return str(v).encode()
+
+
+def edit_word(rng, b, words):
+    """One of the number `words` (matches in `b`) deleted, doubled or changed."""
+    w = rng.choice(words)
+    action = rng.choice(["delete", "duplicate", "change"])
+    new = {"delete": b"", "duplicate": w.group(0) + b" " + w.group(0),
+           "change": other_number(rng, w.group(0))}[action]
+    return b[: w.start()] + new + b[w.end():]
 
 
 def mutate_vtu(rng, b):
@@ -101,11 +112,7 @@ def mutate_vtu(rng, b):
     words = [w for w in NUMBER.finditer(b, t.start(1), t.end(1))]
     if not words:
         return b
-    w = rng.choice(words)
-    action = rng.choice(["delete", "duplicate", "change"])
-    new = {"delete": b"", "duplicate": w.group(0) + b" " + w.group(0),
-           "change": other_number(rng, w.group(0))}[action]
-    return b[: w.start()] + new + b[w.end():]
+    return edit_word(rng, b, words)
 
 
 def mutate_vtk(rng, b):
@@ -141,11 +148,7 @@ def mutate_vtk(rng, b):
     values = [m for m in NUMBER.finditer(b) if m.start() > 0]
     if not values:
         return b
-    w = rng.choice(values)
-    action = rng.choice(["delete", "duplicate", "change"])
-    new = {"delete": b"", "duplicate": w.group(0) + b" " + w.group(0),
-           "change": other_number(rng, w.group(0))}[action]
-    return b[: w.start()] + new + b[w.end():]
+    return edit_word(rng, b, values)
 
 
 def main():
@@ -153,10 +156,7 @@ def main():
         sys.exit(__doc__)
     out, n = sys.argv[1], int(sys.argv[2])
     os.makedirs(out, exist_ok=True)
-    seeds = []
-    for p in sys.argv[3:]:
-        names = sorted(os.listdir(p)) if os.path.isdir(p) else [p]
-        seeds += [os.path.join(p, f) if os.path.isdir(p) else f for f in names]
+    seeds = oracle.files(sys.argv[3:])
     written = 0
     for seed in seeds:
         legacy = seed.endswith(".vtk")

@@ -636,6 +636,14 @@ const VTK_TYPES: [&str; 12] = [
     "String", "Bit",
 ];
 
+/// An inline array's base64 text without its white space.
+fn base64_chars(text: &[u8]) -> Vec<u8> {
+    text.iter()
+        .copied()
+        .filter(|b| !b.is_ascii_whitespace())
+        .collect()
+}
+
 /// The bytes of one value of a numeric VTK type, `None` for `String`,
 /// `Bit` and names VTK does not know.
 fn type_size(ty: &str) -> Option<usize> {
@@ -1088,12 +1096,7 @@ impl XmlArrays {
                 "binary" => {
                     let hb: usize = if self.header64 { 8 } else { 4 };
                     let numbers = if self.compressors.is_empty() { 1 } else { 3 };
-                    let chars: Vec<u8> = a
-                        .text
-                        .iter()
-                        .copied()
-                        .filter(|b| !b.is_ascii_whitespace())
-                        .collect();
+                    let chars = base64_chars(&a.text);
                     let want = (numbers * hb).div_ceil(3) * 4;
                     let header = chars
                         .get(..want)
@@ -1151,13 +1154,7 @@ impl XmlArrays {
             ),
             "binary" if self.compressors.is_empty() => {
                 let hb: usize = if self.header64 { 8 } else { 4 };
-                let chars: Vec<u8> = a
-                    .text
-                    .iter()
-                    .copied()
-                    .filter(|b| !b.is_ascii_whitespace())
-                    .collect();
-                let bytes = BASE64.decode(chars).ok()?;
+                let bytes = BASE64.decode(base64_chars(&a.text)).ok()?;
                 Some(bytes.get(hb..)?.iter().filter(|&&b| b == 0).count() as u64)
             }
             _ => None,
