@@ -43,6 +43,8 @@ def answer(req):
     reader.SetFileName(req["path"])
     reader.Update()
     log = WINDOW.GetOutput()[before:]
+    if isinstance(log, bytes):  # the log of a file whose text is not UTF-8
+        log = log.decode("utf-8", "replace")
     # VTK logs "ERROR: In FILE, line N" and the message on the next line.
     lines = log.splitlines()
     errors = [" ".join(lines[i : i + 2]) for i, l in enumerate(lines) if l.startswith("ERROR")]

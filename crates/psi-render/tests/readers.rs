@@ -417,6 +417,19 @@ fn legacy_files_vtk_reads_otherwise_or_not_at_all_are_refused() {
     // legacy_layout.rs) and VTK 9.7.2 read otherwise or refused:
     // fuzz/vtk_differential.py on the fuzzed corpora, session 8.
     for (name, needle) in [
+        // `LOOKUP_TABLE \r\r\rault` (AFL++, session 8): VTK skips the carriage
+        // returns as white space, vtkio's line fails and it reads the line
+        // as values.
+        (
+            "diff-lookup-table-carriage-returns-afl2808.vtk",
+            "carriage return or form feed between its words",
+        ),
+        // `0 METADATA` after the last value: to VTK not a block but an
+        // unknown keyword (AFL++, session 8).
+        (
+            "vtkfail-metadata-after-a-value-afl5954.vtk",
+            "found \"METADATA\" where an attribute keyword belongs",
+        ),
         // `LOOKUP_TABLE dIELD   efault`: vtkio read the line as values.
         (
             "diff-lookup-table-line-misaligns-binary-13f655ad.vtk",
@@ -461,6 +474,13 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
             "vtkfail-appended-encoding-misspelt-afl813.vtu",
             "density",
             "not UTF-8",
+        ),
+        // A block size of 7 for a last block of 32 (AFL++, session 8): VTK
+        // decompresses into a block-sized buffer and fails.
+        (
+            "vtkfail-last-block-larger-than-blocks-afl4172.vtu",
+            "density",
+            "last block (32 bytes) is larger than its block size (7)",
         ),
         // XML that expat finds not well-formed (mesh/xml_syntax.rs).
         (

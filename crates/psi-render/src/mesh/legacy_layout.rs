@@ -420,6 +420,20 @@ impl<'a> Walker<'a> {
                      which has words after its last one"),
                 );
             }
+            // Between its words only spaces and tabs (and a carriage return
+            // at its end): VTK skips any white space there, but vtkio's
+            // optional `LOOKUP_TABLE` line then fails to parse and it reads
+            // the line as values (`LOOKUP_TABLE \r\r\rault`: 28 densities
+            // of 28 wrong, found by AFL++ and the VTK differential).
+            let start = memchr::memrchr(b'\n', &self.b[..self.pos]).map_or(0, |p| p + 1);
+            let line = &self.b[start..self.pos];
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            if line.iter().any(|&b| matches!(b, b'\r' | 0x0b | 0x0c)) {
+                return Err(self.at(
+                    "the header line before binary values has a carriage return or form \
+                     feed between its words",
+                ));
+            }
             self.pos += 1;
             let len = match kind {
                 Kind::Bit => Some(values.div_ceil(8)),
@@ -462,9 +476,17 @@ impl<'a> Walker<'a> {
     /// (fuzz/vtk_mutants.py: 40 of 54 differences from VTK were such
     /// blocks); each is refused here.
     fn metadata(&mut self, components: usize) -> Result<(), String> {
+        // VTK pops blank lines (spaces and carriage returns, then a line
+        // feed) and looks for `METADATA` where the next line starts: after
+        // a value on its own line (`0 METADATA`) it is not a block but an
+        // unknown keyword (AFL++, session 8).
         let mut at = self.pos;
-        while at < self.b.len() && matches!(self.b[at], b' ' | b'\r' | b'\n') {
-            at += 1;
+        let mut i = at;
+        while i < self.b.len() && matches!(self.b[i], b' ' | b'\r' | b'\n') {
+            if self.b[i] == b'\n' {
+                at = i + 1;
+            }
+            i += 1;
         }
         let Some(next) = self.b.get(at..at + 8) else {
             return Ok(());

@@ -472,12 +472,24 @@ fn check_block_header(
         .and_then(|nb| nb.checked_add(3)?.checked_mul(header_bytes))
         .is_some_and(|bytes| b64_len(bytes) <= head.len());
     match claimed {
-        Some(c) if c <= limit && header_fits => Ok(()),
-        _ => Err(format!(
-            "a compressed data array claims {nb} blocks of {nu} bytes (last {np}): \
-             more than a {file_len}-byte file can hold"
-        )),
+        Some(c) if c <= limit && header_fits => {}
+        _ => {
+            return Err(format!(
+                "a compressed data array claims {nb} blocks of {nu} bytes (last {np}): \
+                 more than a {file_len}-byte file can hold"
+            ))
+        }
     }
+    if np > nu {
+        // VTK decompresses every block into a buffer of the block size and
+        // fails ("Zlib error"); vtkio reads the last block by its own size
+        // (AFL++, session 8: a block size of 7 for a last block of 32).
+        return Err(format!(
+            "a compressed data array's last block ({np} bytes) is larger than its \
+             block size ({nu}); VTK refuses such a header"
+        ));
+    }
+    Ok(())
 }
 
 /// How vtkio 0.7 reads a compressed array's block header, from the root
