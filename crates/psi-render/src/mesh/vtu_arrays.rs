@@ -168,6 +168,17 @@ struct BlockHeader {
     chars: usize,
 }
 
+/// A binary header's number: its bytes (4 for `UInt32`, 8 for `UInt64`)
+/// in the file's byte order.
+fn header_number(bytes: &[u8], big_endian: bool) -> u64 {
+    let fold = |v: u64, byte: &u8| (v << 8) | u64::from(*byte);
+    if big_endian {
+        bytes.iter().fold(0, fold)
+    } else {
+        bytes.iter().rev().fold(0, fold)
+    }
+}
+
 fn b64_len(bytes: usize) -> usize {
     bytes.div_ceil(3).saturating_mul(4)
 }
@@ -192,13 +203,7 @@ impl BlockHeader {
         };
         let num = |bytes: &[u8], k: usize| -> Option<usize> {
             let b = bytes.get(k * width..(k + 1) * width)?;
-            let fold = |v: u64, byte: &u8| (v << 8) | u64::from(*byte);
-            let v = if big_endian {
-                b.iter().fold(0, fold)
-            } else {
-                b.iter().rev().fold(0, fold)
-            };
-            usize::try_from(v).ok()
+            usize::try_from(header_number(b, big_endian)).ok()
         };
         let nb = num(&decode(b64_len(width))?, 0)?;
         let chars = b64_len(nb.checked_add(3)?.checked_mul(width)?);
@@ -441,15 +446,7 @@ fn check_block_header(
     if decoded.len() < 3 * width {
         return Ok(());
     }
-    let num = |k: usize| -> u64 {
-        let b = &decoded[k * width..(k + 1) * width];
-        let fold = |v: u64, byte: &u8| (v << 8) | u64::from(*byte);
-        if big_endian {
-            b.iter().fold(0, fold)
-        } else {
-            b.iter().rev().fold(0, fold)
-        }
-    };
+    let num = |k: usize| header_number(&decoded[k * width..(k + 1) * width], big_endian);
     let (nb, nu, np) = (num(0), num(1), num(2));
     if nb == 0 && nu != 0 {
         // How VTK writes an empty array: 0 blocks of its block size.
@@ -1117,7 +1114,9 @@ impl XmlArrays {
                     let Some(header) = header else {
                         return bad(a, "has no readable binary header".into());
                     };
-                    let number = |k: usize| self.header_number(&header[k * hb..(k + 1) * hb]);
+                    let number = |k: usize| {
+                        header_number(&header[k * hb..(k + 1) * hb], self.big_endian_root)
+                    };
                     let bytes = if numbers == 1 {
                         number(0)
                     } else {
@@ -1136,20 +1135,6 @@ impl XmlArrays {
             }
         }
         None
-    }
-
-    /// A binary block header's number (`UInt32` or `UInt64`, as the root
-    /// says), in the root's byte order.
-    fn header_number(&self, bytes: &[u8]) -> u64 {
-        let mut v = [0u8; 8];
-        let n = bytes.len().min(8);
-        if self.big_endian_root {
-            v[8 - n..].copy_from_slice(&bytes[..n]);
-            u64::from_be_bytes(v)
-        } else {
-            v[..n].copy_from_slice(&bytes[..n]);
-            u64::from_le_bytes(v)
-        }
     }
 
     /// How many strings a field-data `String` array's text holds, as VTK
@@ -1250,7 +1235,7 @@ impl XmlArrays {
                 .and_then(|c| BASE64.decode(c).ok())
                 .filter(|h| h.len() >= hb);
             let Some(header) = header else { continue };
-            let stored = self.header_number(&header[..hb]);
+            let stored = header_number(&header[..hb], self.big_endian_root);
             let needed = (count as u64).saturating_mul(size as u64);
             if stored != needed {
                 return Err(format!(
