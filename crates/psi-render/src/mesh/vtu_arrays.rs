@@ -512,9 +512,6 @@ enum Compressor {
 /// tokenizer.
 #[derive(Default)]
 pub(crate) struct XmlArrays {
-    /// The `Name` and `type` values of every `DataArray` inside a
-    /// `PointData` element.
-    point_arrays: Vec<(Vec<String>, Vec<String>)>,
     /// Every `DataArray` of a `PointData` or `CellData` element: the
     /// index of its `Piece`, whether it is point data, its name and type.
     attribute_arrays: Vec<DeclaredArray>,
@@ -808,9 +805,6 @@ impl XmlArrays {
         let owned = |k| -> Vec<String> { values(attrs, k).iter().map(|v| v.to_string()).collect() };
         let (names, types) = (owned("Name"), owned("type"));
         let name = names.first().cloned().unwrap_or_default();
-        if frames.iter().any(|(h, _)| *h == Holder::PointData) && !abstract_array {
-            self.point_arrays.push((names.clone(), types.clone()));
-        }
         let formats = values(attrs, "format");
         if let (Some((holder, _)), true) = (frames.last(), formats.contains(&"appended")) {
             let offset = values(attrs, "offset")
@@ -1348,16 +1342,17 @@ impl XmlArrays {
                  uniquely"
             ));
         }
-        for (names, types) in &self.point_arrays {
-            if !names.iter().any(|n| n == name)
-                || types.iter().any(|t| VTK_TYPES[..10].contains(&t.as_str()))
-            {
-                continue;
+        let scalar = self
+            .attribute_arrays
+            .iter()
+            .filter(|a| a.point && a.name == name);
+        for a in scalar {
+            if !VTK_TYPES[..10].contains(&a.ty.as_str()) {
+                return Err(format!(
+                    "point array \"{name}\" is a {} array; psi-render needs a numeric scalar",
+                    a.ty
+                ));
             }
-            let ty = types.first().map_or("", String::as_str);
-            return Err(format!(
-                "point array \"{name}\" is a {ty} array; psi-render needs a numeric scalar"
-            ));
         }
         Ok(())
     }
