@@ -5,22 +5,28 @@ change the file's structure and leave the rest byte for byte, so that most
 mutants still parse and reach the checks behind the syntax.
 
     python3 fuzz/vtk_variants.py VARIANTS      # or any VTK-written meshes
-    python3 fuzz/vtk_mutants.py OUT_DIR N VARIANTS...
+    python3 fuzz/vtk_mutants.py [--salt S] OUT_DIR N VARIANTS...
     python3 fuzz/vtk_differential.py --dump target/release/examples/mesh_json OUT_DIR
 
 For every `.vtu` (but raw appended data, which is not text) and `.vtk`
-given, N mutants, each with one to three edits (the same on every run):
+given, N mutants, each with one to three edits (the same on every run;
+another `--salt` gives others):
 
 - `.vtu`: an attribute deleted, duplicated, or given another value (a
   number moved by ±1, doubled, 0, −1, 2³¹; a type, format, byte order,
   header type, compressor or encoding replaced by another valid one); a
-  `DataArray` deleted, duplicated, or moved to another element; a word of
-  an ASCII array deleted, duplicated or changed.
+  `DataArray` or `Array` deleted, duplicated, moved to another element, or
+  renamed to the other element; a word of an ASCII array deleted,
+  duplicated or changed; in a binary array's decoded bytes, a header number
+  (byte count, or block count, block size, last block size or a block's
+  compressed size) moved as a number is, or a data byte changed, deleted or
+  added (session 9).
 - `.vtk`: a count or number of components moved by ±1 or doubled, a type
   replaced by another, a keyword (`POINT_DATA`, `SCALARS`, `LOOKUP_TABLE`,
   `FIELD`, …) replaced by another, a header line deleted or duplicated; an
   ASCII value deleted, duplicated or changed.
 """
+import base64
 import os
 import random
 import re
@@ -67,8 +73,55 @@ def edit_word(rng, b, words):
     return b[: w.start()] + new + b[w.end():]
 
 
+def mutate_binary(rng, b):
+    """A binary array's decoded header or data edited, re-encoded in place."""
+    texts = [m for m in re.finditer(rb'format="binary"[^>]*>\s*([A-Za-z0-9+/=]+)\s*<', b)]
+    if not texts:
+        return b
+    t = rng.choice(texts)
+    text = t.group(1)
+    wide = b'header_type="UInt64"' in b
+    big = b'byte_order="BigEndian"' in b
+    hb = 8 if wide else 4
+    order = "big" if big else "little"
+    compressed = b"compressor=" in b[:400]
+    try:
+        if compressed:
+            first = base64.b64decode(text[: 4 * -(-hb // 3)] + b"==")[:hb]
+            nb = int.from_bytes(first, order)
+            if nb > 1 << 16:
+                return b
+            chars = 4 * -(-(3 + nb) * hb // 3)
+            head, rest = bytearray(base64.b64decode(text[:chars])), text[chars:]
+            i = rng.randrange(3 + nb)
+            v = int.from_bytes(head[i * hb:(i + 1) * hb], order)
+            v = int(other_number(rng, str(v).encode())) % (1 << (8 * hb))
+            head[i * hb:(i + 1) * hb] = v.to_bytes(hb, order)
+            return b[: t.start(1)] + base64.b64encode(bytes(head)) + rest + b[t.end(1):]
+        data = bytearray(base64.b64decode(text))
+    except (ValueError, base64.binascii.Error):
+        return b
+    if len(data) < hb:
+        return b
+    action = rng.choice(["header", "header", "byte", "delete", "add"])
+    if action == "header":
+        v = int(other_number(rng, str(int.from_bytes(data[:hb], order)).encode()))
+        data[:hb] = (v % (1 << (8 * hb))).to_bytes(hb, order)
+    elif len(data) > hb:
+        k = rng.randrange(hb, len(data))
+        if action == "byte":
+            data[k] = rng.choice([0, 1, 0xFF, data[k] ^ 0x80])
+        elif action == "delete":
+            del data[k]
+        else:
+            data.insert(k, rng.choice([0, 48]))
+    return b[: t.start(1)] + base64.b64encode(bytes(data)) + b[t.end(1):]
+
+
 def mutate_vtu(rng, b):
-    kind = rng.choice(["attr", "attr", "array", "word"])
+    kind = rng.choice(["attr", "attr", "array", "word", "binary"])
+    if kind == "binary":
+        return mutate_binary(rng, b)
     if kind == "attr":
         attrs = [m for m in re.finditer(rb'\s([A-Za-z_]+)="([^"]*)"', b)]
         if not attrs:
@@ -89,11 +142,15 @@ def mutate_vtu(rng, b):
             new = value + b"x"
         return b[: m.start(2)] + new + b[m.end(2):]
     if kind == "array":
-        arrays = [m for m in re.finditer(rb"<DataArray\b.*?</DataArray>", b, re.S)]
+        arrays = [m for m in re.finditer(rb"<(DataArray|Array)\b.*?</\1>", b, re.S)]
         if not arrays:
             return b
         m = rng.choice(arrays)
-        action = rng.choice(["delete", "duplicate", "move"])
+        action = rng.choice(["delete", "duplicate", "move", "rename"])
+        if action == "rename":
+            old, new = (b"DataArray", b"Array") if m.group(1) == b"DataArray" else (b"Array", b"DataArray")
+            renamed = b"<" + new + m.group(0)[1 + len(old): -len(old) - 1] + new + b">"
+            return b[: m.start()] + renamed + b[m.end():]
         if action == "delete":
             return b[: m.start()] + b[m.end():]
         if action == "duplicate":
@@ -154,16 +211,20 @@ def mutate_vtk(rng, b):
 def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
-    out, n = sys.argv[1], int(sys.argv[2])
+    args = sys.argv[1:]
+    salt = ""
+    if args[0] == "--salt":
+        salt, args = args[1], args[2:]
+    out, n = args[0], int(args[1])
     os.makedirs(out, exist_ok=True)
-    seeds = oracle.files(sys.argv[3:])
+    seeds = oracle.files(args[2:])
     written = 0
     for seed in seeds:
         legacy = seed.endswith(".vtk")
         data = open(seed, "rb").read()
         if not legacy and (not seed.endswith(".vtu") or b'encoding="raw"' in data):
             continue
-        rng = random.Random(f"{os.path.basename(seed)}")
+        rng = random.Random(f"{salt}{os.path.basename(seed)}")
         for k in range(n):
             b = data
             for _ in range(rng.randint(1, 3)):

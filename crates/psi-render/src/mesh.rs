@@ -497,6 +497,15 @@ fn find_scalar(
     let mut available = Vec::new();
     for attr in &data.point {
         match attr {
+            // A legacy `LOOKUP_TABLE` section is a color table, not a point
+            // array (`vtkDataReader::ReadLutData`); vtkio 0.7 lists it as
+            // one, and its RGBA bytes were read as the scalar (a mutant's
+            // `COLOR_SCALARS density 1` made `LOOKUP_TABLE density 1`,
+            // fuzz/vtk_mutants.py, session 9).
+            Attribute::DataArray(DataArray {
+                elem: ElementType::LookupTable,
+                ..
+            }) => {}
             Attribute::DataArray(DataArray {
                 name: n,
                 data,
@@ -525,7 +534,7 @@ fn find_scalar(
         }
     }
     let in_cells = data.cell.iter().any(|a| match a {
-        Attribute::DataArray(d) => shown(&d.name) == name,
+        Attribute::DataArray(d) => d.elem != ElementType::LookupTable && shown(&d.name) == name,
         Attribute::Field { data_array, .. } => data_array.iter().any(|f| shown(&f.name) == name),
     });
     if in_cells {

@@ -360,13 +360,97 @@ fn a_scalar_of_a_type_vtk_does_not_know_is_refused_not_read_as_float64() {
             false,
         ),
     ] {
-        let file = text.replacen(tag, &tag.replace("Float32", ty), 1);
+        let mut file = text.replacen(tag, &tag.replace("Float32", ty), 1);
+        if ty == "String" {
+            // Eight strings ("a" to "h"), each ending in a 0, for eight
+            // points: VTK crashes on "0.1 0.2 …" as a String array's
+            // bytes (below).
+            file = file.replacen(DENSITIES, "97 0 98 0 99 0 100 0 101 0 102 0 103 0 104 0", 1);
+        }
         let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
         assert!(err.to_string().contains(want), "{ty}: {err}");
         // VTK refuses a file with an unknown type; a String array is one
         // VTK reads, only not as a scalar.
         let other = mesh::from_bytes(file.as_bytes(), false, "pressure");
         assert_eq!(other.is_err(), refused_whole, "{ty}");
+    }
+}
+
+/// The density values of `two_arrays_ascii`.
+const DENSITIES: &str = "0.1 0.2 0.3 0.4 0.5 0.6\n          0.7 0.8";
+
+#[test]
+fn arrays_vtk_reads_and_vtkio_skips_must_hold_their_values() {
+    // vtkio 0.7 skips String and Bit data arrays and `Array` elements;
+    // VTK 9.7.2 reads them, refuses the file when one does not hold the
+    // values its piece declares, and crashes on a String array with too
+    // few strings (fuzz/vtk_mutants.py, session 8; each case below read
+    // with VTK, session 9).
+    let text = two_arrays_ascii();
+    assert!(text.contains(DENSITIES));
+    let tag = r#"<DataArray type="Float32" Name="density""#;
+    let strings = |values: &str, element: &str| {
+        let retyped = text.replacen(
+            tag,
+            &tag.replace("Float32", "String")
+                .replace("DataArray", element),
+            1,
+        );
+        let at = retyped.find(DENSITIES).unwrap();
+        let end = at + retyped[at..].find("</DataArray>").unwrap();
+        format!(
+            "{}{values}\n</{element}>{}",
+            &retyped[..at],
+            &retyped[end + "</DataArray>".len()..]
+        )
+    };
+    for (values, element, want) in [
+        // Numbers that are no string's bytes: VTK crashes.
+        (
+            DENSITIES,
+            "DataArray",
+            Err("holds \"0.1\", not a byte VTK reads"),
+        ),
+        // VTK reads the bytes as `short`s and keeps the low byte: 256
+        // ends a ninth string, 32768 is no `short`; it crashes on both.
+        (
+            "97 0 98 0 99 0 100 0 101 0 102 0 103 0 104 0 256",
+            "Array",
+            Err("holds 9 strings, where NumberOfPoints × NumberOfComponents = 8"),
+        ),
+        (
+            "97 0 98 0 99 0 100 0 101 0 102 0 103 0 32768 0",
+            "Array",
+            Err("holds \"32768\", not a byte VTK reads"),
+        ),
+        (
+            "97 0 98 0 99 0 100 0 101 0 102 0 103 0 -1000 0",
+            "Array",
+            Ok(()),
+        ),
+        // Seven strings for eight points: VTK crashes too.
+        (
+            "97 0 98 0 99 0 100 0 101 0 102 0 103 0",
+            "Array",
+            Err("holds 7 strings, where NumberOfPoints × NumberOfComponents = 8"),
+        ),
+        (
+            "97 0 98 0 99 0 100 0 101 0 102 0 103 0 104 0",
+            "Array",
+            Ok(()),
+        ),
+    ] {
+        let file = strings(values, element);
+        let got = mesh::from_bytes(file.as_bytes(), false, "pressure").map(|_| ());
+        match (got, want) {
+            (Ok(()), Ok(())) => {}
+            (Err(e), Err(w)) => assert!(
+                e.to_string().contains(w)
+                    && e.to_string().contains("the point-data array \"density\""),
+                "{values}: {e}"
+            ),
+            (got, want) => panic!("{values} in {element}: {got:?}, want {want:?}"),
+        }
     }
 }
 
@@ -683,7 +767,8 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
         (
             "vtu",
             "mutant-field-appended-tuples-1-u8-m10.vtu",
-            "its 2147483648 values need 17179869184",
+            "holds 8 bytes of 8-byte values, where NumberOfTuples × NumberOfComponents = \
+             2147483648",
         ),
         (
             "vtu",
@@ -701,6 +786,47 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "vtu",
             "mutant-xml-declaration-1-f32-m0.vtu",
             "an XML declaration without a version",
+        ),
+        // Session 9. The "types" array's header gives 0 bytes: VTK reads
+        // none ("not long enough"), vtkio read the byte that follows.
+        (
+            "vtu",
+            "mutant-inline-header-short-1-f32-pf-x1-binary-m2.vtu",
+            "has a header giving 0 bytes, where 1 follow it",
+        ),
+        // Arrays vtkio skips and VTK reads: VTK refuses the first, crashes
+        // on the next three, and reads no cells of the last.
+        (
+            "vtu",
+            "mutant-array-element-retyped-1-i32-pf-x3-binary-m1.vtu",
+            "\"labels\" holds 12 bytes of 8-byte values, where NumberOfPoints",
+        ),
+        (
+            "vtu",
+            "mutant-string-array-too-few-1-long-pd-x3-ascii-m1.vtu",
+            "\"labels\" holds 3 strings, where NumberOfPoints × NumberOfComponents = 4",
+        ),
+        (
+            "vtu",
+            "mutant-string-byte-not-short-1-u32-pd-x3-ascii-m10.vtu",
+            "holds \"2147483648\", not a byte VTK reads",
+        ),
+        (
+            "vtu",
+            "mutant-unread-offset-negative-5-i16-pd-x3-app-b64-m8.vtu",
+            "has an offset that is not a byte count",
+        ),
+        (
+            "vtu",
+            "mutant-field-string-compressed-1-i8-pd-x2-zlib-be-m10-m2.vtu",
+            "\"TimeValue\" holds 0 strings",
+        ),
+        // `COLOR_SCALARS density` → `LOOKUP_TABLE density`: a color table,
+        // whose RGBA bytes vtkio gave as the point array "density".
+        (
+            "vtk",
+            "mutant-lookup-table-as-scalar-1-u8-pd-x2-v51-bin-m8.vtk",
+            "no point-data array named \"density\"",
         ),
     ] {
         let err =

@@ -23,6 +23,8 @@
 use base64::Engine as _;
 use rayon::prelude::*;
 
+mod unread;
+
 /// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
 /// trailing bits allowed): what it decodes, this reads too. (A strict
 /// decoder would skip, say, a block header with non-zero trailing bits
@@ -290,8 +292,8 @@ fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Resu
                 let want = header.block_size(i);
                 let block = &data[starts[i]..starts[i + 1]];
                 let decoded = match codec {
-                    Compressor::Lz4 => lz4_block_size(block, want),
-                    _ => inflate(block, want, scratch),
+                    Compressor::Lz4 => lz4_block_size(block, want, None),
+                    _ => inflate(block, want, scratch, &mut |_| {}),
                 };
                 match decoded {
                     Ok(size) if size == want => Ok(size),
@@ -329,7 +331,8 @@ fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Resu
 /// vtkio uses, is more lenient: of 14 fuzzed `.vtu` files VTK refused for
 /// their LZ4 data, lz4_flex read 6 as other points than the file's.
 /// (LZ4 Block Format, <https://github.com/lz4/lz4/blob/dev/doc/lz4_Block_format.md>.)
-fn lz4_block_size(src: &[u8], max: usize) -> Result<usize, String> {
+/// With `out`, the decoded bytes are appended to it too.
+fn lz4_block_size(src: &[u8], max: usize, mut out: Option<&mut Vec<u8>>) -> Result<usize, String> {
     const LASTLITERALS: usize = 5;
     const MFLIMIT: usize = 12;
     let bad = |what: &str| Err(format!("not a valid LZ4 block ({what})"));
@@ -365,6 +368,9 @@ fn lz4_block_size(src: &[u8], max: usize) -> Result<usize, String> {
         if lit_end > src.len() || out_end > max {
             return bad("a literal run runs past its end");
         }
+        if let Some(out) = out.as_deref_mut() {
+            out.extend_from_slice(&src[ip..lit_end]);
+        }
         // The last sequence: literals only, ending the input exactly.
         if out_end > max.saturating_sub(MFLIMIT) || lit_end + 2 + 1 + LASTLITERALS > src.len() {
             if lit_end != src.len() {
@@ -391,13 +397,28 @@ fn lz4_block_size(src: &[u8], max: usize) -> Result<usize, String> {
             Some(end) if end <= max.saturating_sub(LASTLITERALS) => op = end,
             _ => return bad("a match over its last 5 bytes"),
         }
+        if let Some(out) = out.as_deref_mut() {
+            // 0 < offset ≤ what is decoded so far; the copy may overlap
+            // what it writes (a run), so byte by byte.
+            let from = out.len() - offset;
+            for k in 0..length + 4 {
+                let byte = out[from + k];
+                out.push(byte);
+            }
+        }
     }
 }
 
 /// Inflate one zlib stream to its end, checking its Adler-32 checksum, and
 /// return its size; an error if it is corrupt, ends early, or holds more
-/// than `max` bytes.
-fn inflate(block: &[u8], max: usize, scratch: &mut [u8]) -> Result<usize, String> {
+/// than `max` bytes. What it inflates is handed to `sink`, a scratch's
+/// length at a time.
+fn inflate(
+    block: &[u8],
+    max: usize,
+    scratch: &mut [u8],
+    sink: &mut dyn FnMut(&[u8]),
+) -> Result<usize, String> {
     use flate2::{Decompress, FlushDecompress, Status};
     let mut z = Decompress::new(true);
     loop {
@@ -409,6 +430,8 @@ fn inflate(block: &[u8], max: usize, scratch: &mut [u8]) -> Result<usize, String
         if z.total_out() > max as u64 {
             return Err(format!("it inflates to more than {max} bytes"));
         }
+        // At most the scratch's length: total_out grew by what it wrote.
+        sink(&scratch[..(z.total_out() - out_before) as usize]);
         match status {
             Status::StreamEnd => return Ok(z.total_out() as usize),
             _ if z.total_in() == in_before && z.total_out() == out_before => {
@@ -517,10 +540,14 @@ pub(crate) struct XmlArrays {
     attribute_arrays: Vec<DeclaredArray>,
     /// `Piece` elements opened so far.
     pieces: usize,
-    /// The arrays of `FieldData` elements, with their text.
-    field: Vec<FieldArray>,
-    /// The field array whose start tag was read last, until its text is.
-    pending_field: Option<usize>,
+    /// The arrays vtkio does not read, with their text.
+    unread: Vec<UnreadArray>,
+    /// The unread array whose start tag was read last, until its text is.
+    pending_unread: Option<usize>,
+    /// The uncompressed `format="binary"` data arrays vtkio reads, counted.
+    counted: Vec<CountedArray>,
+    /// Each `Piece`'s `NumberOfPoints` and `NumberOfCells`.
+    piece_sizes: Vec<[Option<u64>; 2]>,
     /// Every `format="appended"` data array: its piece, holder, name, type
     /// and offset.
     appended_arrays: Vec<AppendedArray>,
@@ -547,16 +574,37 @@ pub(crate) struct XmlArrays {
     appended: Vec<KeptRun>,
 }
 
-/// An array of a `FieldData` element (VTK writes a data set's time value
-/// there), which vtkio does not read and VTK does: its declared size, to be
-/// checked against its text.
-struct FieldArray {
+/// An array vtkio does not read and VTK does, with its text, to be
+/// checked as VTK reads it ([`unread`]): every array of a `FieldData`
+/// element (VTK writes a data set's time value there), and the `Array`
+/// elements and `String` and `Bit` data arrays of point and cell data.
+struct UnreadArray {
+    piece: usize,
+    holder: Holder,
     name: String,
     ty: String,
     format: String,
-    /// `NumberOfTuples · NumberOfComponents`.
-    values: u64,
+    /// `NumberOfComponents`.
+    components: u64,
+    /// `NumberOfTuples` (field data only: point and cell data have the
+    /// piece's number of points or cells).
+    tuples: Option<u64>,
+    /// `offset` of an appended array.
+    offset: Option<usize>,
     text: Vec<u8>,
+}
+
+/// An uncompressed inline binary array's base64 text, counted as it is
+/// read rather than kept (it may be most of the file): its first
+/// characters, which hold the header, and how many bytes it decodes to.
+#[derive(Default)]
+struct CountedArray {
+    name: String,
+    /// The first (up to 12) base64 characters.
+    head: Vec<u8>,
+    /// Base64 characters, and of them `=`.
+    chars: u64,
+    pads: u64,
 }
 
 /// An appended data array, as the file declares it.
@@ -678,8 +726,10 @@ enum Holder {
 enum TextOf {
     /// A `format="binary"` array, with its name.
     InlineArray(String),
-    /// Field array `i` of [`XmlArrays::field`].
-    Field(usize),
+    /// Array `i` of [`XmlArrays::unread`].
+    Unread(usize),
+    /// Array `i` of [`XmlArrays::counted`].
+    Counted(usize),
     AppendedData,
     Nothing,
 }
@@ -751,6 +801,9 @@ impl XmlArrays {
                             doc.data_array(&attrs, &mut frames, true);
                         } else if local.as_ref() == b"Piece" {
                             doc.pieces += 1;
+                            let size = |k| values(&attrs, k).first()?.trim().parse().ok();
+                            doc.piece_sizes
+                                .push([size("NumberOfPoints"), size("NumberOfCells")]);
                         }
                         if local.as_ref() == b"AppendedData" {
                             doc.appended_at = Some(end);
@@ -774,18 +827,26 @@ impl XmlArrays {
                 Ok(Event::Text(t)) if keeping => {
                     let raw: &[u8] = &t;
                     let at = end.checked_sub(raw.len());
-                    match t.unescape() {
-                        Ok(text) if text.as_bytes() == raw => run.push(raw, at),
-                        Ok(text) => run.push(text.as_bytes(), None),
-                        Err(_) => run.push(raw, None),
+                    let unescaped = t.unescape();
+                    let (text, at) = match &unescaped {
+                        Ok(text) if text.as_bytes() == raw => (raw, at),
+                        Ok(text) => (text.as_bytes(), None),
+                        Err(_) => (raw, None),
+                    };
+                    match open.last() {
+                        Some(&TextOf::Counted(i)) => doc.count(i, text),
+                        _ => run.push(text, at),
                     }
                 }
-                Ok(Event::CData(c)) if keeping => run.push(&c, None),
+                Ok(Event::CData(c)) if keeping => match open.last() {
+                    Some(&TextOf::Counted(i)) => doc.count(i, &c),
+                    _ => run.push(&c, None),
+                },
                 Ok(_) => {}
             }
         }
         if doc.refusal.is_none() {
-            doc.refusal = doc.check_field();
+            doc.refusal = doc.check_unread(xml).or_else(|| doc.check_counted());
         }
         if let Some(error) = syntax.error {
             // Before any other refusal: VTK reads nothing of such a file.
@@ -820,29 +881,50 @@ impl XmlArrays {
                 });
             }
         }
-        if let Some((Holder::FieldData, _)) = frames.last() {
+        let holder = frames.last().map_or(Holder::Other, |(h, _)| *h);
+        let ty = types.first().cloned().unwrap_or_default();
+        let unread = match holder {
+            Holder::FieldData => true,
+            Holder::PointData | Holder::CellData => {
+                abstract_array || matches!(ty.as_str(), "String" | "Bit")
+            }
+            _ => false,
+        };
+        if unread {
             let number = |k: &str, default: Option<u64>| match values(attrs, k).first() {
                 Some(v) => v.trim().parse::<u64>().ok(),
                 None => default,
             };
-            match (
-                number("NumberOfTuples", None),
-                number("NumberOfComponents", Some(1)),
-            ) {
-                (Some(tuples), Some(components)) if components > 0 => {
-                    self.pending_field = Some(self.field.len());
-                    self.field.push(FieldArray {
+            let tuples = number("NumberOfTuples", None);
+            match (tuples, number("NumberOfComponents", Some(1))) {
+                (_, Some(components))
+                    if components > 0 && (tuples.is_some() || holder != Holder::FieldData) =>
+                {
+                    self.pending_unread = Some(self.unread.len());
+                    self.unread.push(UnreadArray {
+                        piece: self.pieces.saturating_sub(1),
+                        holder,
                         name: name.clone(),
-                        ty: types.first().cloned().unwrap_or_default(),
+                        ty,
                         format: formats.first().map_or(String::new(), |f| f.to_string()),
-                        values: tuples.saturating_mul(components),
+                        components,
+                        tuples: tuples.filter(|_| holder == Holder::FieldData),
+                        offset: values(attrs, "offset")
+                            .first()
+                            .and_then(|o| o.trim().parse().ok()),
                         text: Vec::new(),
                     });
                 }
-                _ => {
+                _ if holder == Holder::FieldData => {
                     self.refusal = self.refusal.take().or(Some(format!(
                         "the field-data array \"{name}\" has no valid NumberOfTuples or \
                          NumberOfComponents (VTK reads nothing of such a file)"
+                    )))
+                }
+                _ => {
+                    self.refusal = self.refusal.take().or(Some(format!(
+                        "the array \"{name}\" has no valid NumberOfComponents (VTK \
+                         refuses the file)"
                     )))
                 }
             }
@@ -933,10 +1015,19 @@ impl XmlArrays {
 
     /// Note a start tag below the root; what of its text to keep.
     fn open(&mut self, name: &[u8], attrs: &[(String, String)]) -> TextOf {
-        if let Some(i) = self.pending_field.take() {
-            return TextOf::Field(i);
+        if let Some(i) = self.pending_unread.take() {
+            return TextOf::Unread(i);
         }
         if self.compressors.is_empty() {
+            if name == b"DataArray" && values(attrs, "format").contains(&"binary") {
+                self.counted.push(CountedArray {
+                    name: values(attrs, "Name")
+                        .first()
+                        .map_or(String::new(), |n| n.to_string()),
+                    ..CountedArray::default()
+                });
+                return TextOf::Counted(self.counted.len() - 1);
+            }
             return TextOf::Nothing;
         }
         match name {
@@ -973,8 +1064,8 @@ impl XmlArrays {
     fn keep(&mut self, of: Option<&TextOf>, run: Run) {
         match of {
             Some(TextOf::InlineArray(name)) => self.inline.push(run.finish(name.clone())),
-            Some(&TextOf::Field(i)) => {
-                if let Some(array) = self.field.get_mut(i) {
+            Some(&TextOf::Unread(i)) => {
+                if let Some(array) = self.unread.get_mut(i) {
                     array.text = run.finish(String::new()).text;
                 }
             }
@@ -1043,113 +1134,52 @@ impl XmlArrays {
         }
     }
 
-    /// The first field array whose text does not hold the values its
-    /// attributes declare, as VTK reads it: an ASCII array's numbers, a
-    /// binary array's header (its byte count, or its blocks' sizes when
-    /// compressed). vtkio does not read field data; VTK reads nothing of a
-    /// file whose field data it cannot read (no cells, and no error:
-    /// fuzz/vtk_mutants.py, 11 files). Appended, string and bit arrays are
-    /// not checked.
-    fn check_field(&self) -> Option<String> {
-        let bad = |a: &FieldArray, what: String| {
-            Some(format!(
-                "the field-data array \"{}\" {what}, where NumberOfTuples × \
-                 NumberOfComponents = {} (VTK reads nothing of such a file)",
-                a.name, a.values
-            ))
+    /// Tally a text chunk of counted array `i`.
+    fn count(&mut self, i: usize, text: &[u8]) {
+        let Some(a) = self.counted.get_mut(i) else {
+            return;
         };
-        for a in &self.field {
-            if a.ty == "String" {
-                if let Some(n) = self.strings(a) {
-                    if n != a.values {
-                        return bad(a, format!("holds {n} strings"));
-                    }
-                }
-                continue;
-            }
-            let Some(size) = type_size(&a.ty).map(|s| s as u64) else {
+        let chars = text.iter().filter(|b| !b.is_ascii_whitespace());
+        if a.head.len() < 12 {
+            a.head.extend(chars.clone().take(12 - a.head.len()));
+        }
+        a.chars += chars.count() as u64;
+        a.pads += memchr::memchr_iter(b'=', text).count() as u64;
+    }
+
+    /// Refuse an uncompressed inline binary array whose header's byte
+    /// count is not the number of bytes that follow it. vtkio 0.7 reads the
+    /// bytes that follow whatever the header says; VTK reads as many as the
+    /// header says, and refuses the file when they are not what the array
+    /// needs ("The data array in the element may be too short", "the
+    /// \"types\" array is not long enough"). Found with fuzz/vtk_mutants.py
+    /// (session 9): 88 mutants with a smaller header number, read by
+    /// psi-render, refused by VTK 9.7.2. A larger number is refused too,
+    /// though VTK reads the array's values from the bytes that are there:
+    /// no writer gives a header that disagrees with its data.
+    fn check_counted(&self) -> Option<String> {
+        let hb: usize = if self.header64 { 8 } else { 4 };
+        for a in &self.counted {
+            // Text that is not whole base64 groups vtkio refuses.
+            let header = a
+                .head
+                .get(..b64_len(hb))
+                .and_then(|c| BASE64.decode(c).ok())
+                .filter(|h| h.len() >= hb && a.chars % 4 == 0);
+            let Some(header) = header else {
                 continue;
             };
-            match a.format.as_str() {
-                "ascii" => {
-                    let float = a.ty.starts_with("Float");
-                    let mut n = 0u64;
-                    for word in a
-                        .text
-                        .split(u8::is_ascii_whitespace)
-                        .filter(|w| !w.is_empty())
-                    {
-                        // Numbers as C++'s `>>` reads them whole, as for
-                        // legacy files.
-                        let number = if float {
-                            super::legacy_layout::decimal(word, size as usize)
-                        } else {
-                            super::legacy_layout::integer(word).is_some()
-                        };
-                        if !number {
-                            let shown = String::from_utf8_lossy(&word[..word.len().min(20)]);
-                            return bad(a, format!("holds \"{shown}\", not a number"));
-                        }
-                        n += 1;
-                    }
-                    if n != a.values {
-                        return bad(a, format!("holds {n} numbers"));
-                    }
-                }
-                "binary" => {
-                    let hb: usize = if self.header64 { 8 } else { 4 };
-                    let numbers = if self.compressors.is_empty() { 1 } else { 3 };
-                    let chars = base64_chars(&a.text);
-                    let want = (numbers * hb).div_ceil(3) * 4;
-                    let header = chars
-                        .get(..want)
-                        .and_then(|c| BASE64.decode(c).ok())
-                        .filter(|h| h.len() >= numbers * hb);
-                    let Some(header) = header else {
-                        return bad(a, "has no readable binary header".into());
-                    };
-                    let number = |k: usize| {
-                        header_number(&header[k * hb..(k + 1) * hb], self.big_endian_root)
-                    };
-                    let bytes = if numbers == 1 {
-                        number(0)
-                    } else {
-                        let (blocks, block, last) = (number(0), number(1), number(2));
-                        let last = if last == 0 { block } else { last };
-                        blocks
-                            .checked_sub(1)
-                            .map_or(Some(0), |b| b.checked_mul(block)?.checked_add(last))
-                            .unwrap_or(u64::MAX)
-                    };
-                    if bytes != a.values.saturating_mul(size) {
-                        return bad(a, format!("holds {bytes} bytes of {size}-byte values"));
-                    }
-                }
-                _ => {}
+            let stored = header_number(&header[..hb], self.big_endian_root);
+            let follow = (a.chars / 4 * 3).saturating_sub(a.pads + hb as u64);
+            if stored != follow {
+                return Some(format!(
+                    "the binary array \"{}\" has a header giving {stored} bytes, where \
+                     {follow} follow it: the header or the data are corrupt",
+                    a.name
+                ));
             }
         }
         None
-    }
-
-    /// How many strings a field-data `String` array's text holds, as VTK
-    /// counts them (each ends in a 0 byte): in ASCII the bytes are written
-    /// as numbers, in uncompressed binary after a header of their length.
-    /// `None` where this is not read (compressed, appended).
-    fn strings(&self, a: &FieldArray) -> Option<u64> {
-        match a.format.as_str() {
-            "ascii" => Some(
-                a.text
-                    .split(u8::is_ascii_whitespace)
-                    .filter(|w| *w == b"0")
-                    .count() as u64,
-            ),
-            "binary" if self.compressors.is_empty() => {
-                let hb: usize = if self.header64 { 8 } else { 4 };
-                let bytes = BASE64.decode(base64_chars(&a.text)).ok()?;
-                Some(bytes.get(hb..)?.iter().filter(|&&b| b == 0).count() as u64)
-            }
-            _ => None,
-        }
     }
 
     /// Refuse an uncompressed appended array whose header's byte count is
@@ -1169,13 +1199,7 @@ impl XmlArrays {
         let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
             return Ok(());
         };
-        let Some(mut at) = self.appended_at else {
-            return Ok(());
-        };
-        while xml.get(at).is_some_and(u8::is_ascii_whitespace) {
-            at += 1;
-        }
-        let Some(blob) = xml.get(at..).and_then(|b| b.strip_prefix(b"_")) else {
+        let Some(blob) = self.appended_blob(xml) else {
             return Ok(()); // vtkio refuses it
         };
         let hb: usize = if self.header64 { 8 } else { 4 };
@@ -1189,7 +1213,6 @@ impl XmlArrays {
                     blob.len()
                 ));
             }
-            // Field data come before the pieces: they are the first piece's.
             let Some(Piece::Inline(piece)) = pieces.get(a.piece) else {
                 continue;
             };
@@ -1202,14 +1225,8 @@ impl XmlArrays {
                     _ => None,
                 })
             };
-            let field = || {
-                self.field
-                    .iter()
-                    .find(|f| f.name == a.name)
-                    .map(|f| f.values)
-            };
             let count = match (a.holder, a.name.as_str(), &piece.cells.cell_verts) {
-                (Holder::FieldData, ..) => field().and_then(|v| usize::try_from(v).ok()),
+                // Field data, String and Bit arrays: `unread`.
                 (Holder::PointData, ..) => in_attrs(&piece.data.point),
                 (Holder::CellData, ..) => in_attrs(&piece.data.cell),
                 (Holder::Points, ..) => Some(piece.points.len()),

@@ -1,0 +1,262 @@
+//! The arrays of a `.vtu` that vtkio 0.7 does not read and VTK 9 does, read
+//! as VTK reads them: every array of a `FieldData` element, and in point and
+//! cell data the `Array` elements (VTK's element for arrays that are not data
+//! arrays, strings mostly, though any type may be given) and the `String`
+//! and `Bit` data arrays. vtkio skips them, so nothing psi-render renders
+//! comes from them; but VTK refuses a file whose such array does not hold
+//! the values its attributes and piece declare ("Cannot read point data
+//! array … The data array in the element may be too short"), reads no
+//! cells at all when the array is field data, and on a `String` array with
+//! too few strings it crashes (fuzz/vtk_mutants.py, session 8: 61 of 67,172
+//! mutants, and 21 more that VTK refused, all read by psi-render). Such a
+//! file is refused here with the array's name.
+//!
+//! VTK's encodings (<https://vtk.org/Wiki/VTK_XML_Formats>,
+//! `vtkXMLDataParser`): ASCII text holds the values as numbers, a string
+//! array's bytes among them with each string ending in a 0; binary data
+//! (inline, or from the array's `offset` in the appended data) are base64
+//! text of a `header_type` byte count followed by the bytes, or with a
+//! compressor a block header and the compressed blocks (see
+//! [`super::BlockHeader`]). A numeric array holds `size · n` bytes for its
+//! `n` values, a `String` array `n` strings, a `Bit` array `⌈n / 8⌉` bytes.
+
+use super::{
+    b64_len, base64_chars, check_block_header, header_number, inflate, lz4_block_size, type_size,
+    BlockHeader, Compressor, Holder, UnreadArray, XmlArrays, BASE64, MAX_COMPRESSION_RATIO,
+};
+use base64::Engine as _;
+
+/// What an array's data hold, as VTK counts it.
+#[derive(Default)]
+struct Held {
+    /// Numbers in ASCII text, bytes in binary data.
+    items: u64,
+    /// Of those, how many are 0: the strings of a `String` array.
+    zeros: u64,
+}
+
+impl Held {
+    fn add(&mut self, bytes: &[u8]) {
+        self.items += bytes.len() as u64;
+        self.zeros += bytes.iter().filter(|&&b| b == 0).count() as u64;
+    }
+}
+
+impl XmlArrays {
+    /// The first array vtkio does not read whose data do not hold what VTK
+    /// reads of them, as a refusal.
+    pub(super) fn check_unread(&self, xml: &[u8]) -> Option<String> {
+        let limit = (xml.len() as u64)
+            .saturating_mul(MAX_COMPRESSION_RATIO)
+            .saturating_add(1 << 16);
+        let blob = self.appended_blob(xml);
+        for a in &self.unread {
+            let Some(wanted) = self.wanted(a) else {
+                continue;
+            };
+            let held = match (a.format.as_str(), a.offset) {
+                ("ascii", _) => ascii(a),
+                ("binary", _) => self.binary(&base64_chars(&a.text), xml.len(), limit),
+                ("appended", Some(offset)) => match blob.map(|b| b.get(offset..)) {
+                    Some(Some(text)) => self.binary(text, xml.len(), limit),
+                    Some(None) => Err(format!(
+                        "starts at offset {offset}, past the appended data's {} bytes",
+                        blob.map_or(0, <[u8]>::len)
+                    )),
+                    None => continue, // vtkio refuses the file
+                },
+                // VTK crashes on `offset="-1"` (fuzz/vtk_mutants.py).
+                ("appended", None) => Err("has an offset that is not a byte count".to_string()),
+                // Refused with the array's attributes.
+                _ => continue,
+            };
+            // What it holds when that is not what it should; why it cannot
+            // be read at all.
+            let (what, unreadable) = match held {
+                Ok(Some(held)) => match held_right(a, &held, wanted) {
+                    Ok(()) => continue,
+                    Err(what) => (what, false),
+                },
+                Ok(None) => continue,
+                Err(why) => (why, true),
+            };
+            let (kind, count, consequence) = match a.holder {
+                Holder::FieldData => (
+                    "field-data",
+                    "NumberOfTuples",
+                    "VTK reads nothing of such a file",
+                ),
+                Holder::PointData => ("point-data", "NumberOfPoints", "VTK cannot read the file"),
+                _ => ("cell-data", "NumberOfCells", "VTK cannot read the file"),
+            };
+            let name = &a.name;
+            return Some(if unreadable {
+                format!("the {kind} array \"{name}\" {what} ({consequence})")
+            } else {
+                format!(
+                    "the {kind} array \"{name}\" {what}, where {count} × NumberOfComponents \
+                     = {wanted} ({consequence})"
+                )
+            });
+        }
+        None
+    }
+
+    /// The number of values VTK reads of an array: its tuples (field data)
+    /// or its piece's points or cells, times its components; `None` where
+    /// the piece does not say (vtkio refuses the file).
+    fn wanted(&self, a: &UnreadArray) -> Option<u64> {
+        let tuples = match a.holder {
+            Holder::FieldData => a.tuples?,
+            Holder::PointData => self.piece_sizes.get(a.piece)?[0]?,
+            Holder::CellData => self.piece_sizes.get(a.piece)?[1]?,
+            _ => return None,
+        };
+        tuples.checked_mul(a.components)
+    }
+
+    /// The appended data's base64 text past its leading `_`, if the file
+    /// has an `AppendedData` element.
+    pub(super) fn appended_blob<'a>(&self, xml: &'a [u8]) -> Option<&'a [u8]> {
+        let mut at = self.appended_at?;
+        while xml.get(at).is_some_and(u8::is_ascii_whitespace) {
+            at += 1;
+        }
+        xml.get(at..)?.strip_prefix(b"_")
+    }
+
+    /// Count what binary data hold, from base64 `text` that starts with
+    /// their header (and may run on past them: appended data). `Ok(None)`
+    /// where this is not read: an LZMA compressor (vtkio is built without
+    /// it), or root attributes that allow more than one header layout.
+    fn binary(&self, text: &[u8], file_len: usize, limit: u64) -> Result<Option<Held>, String> {
+        let mut held = Held::default();
+        if self.compressors.is_empty() {
+            // One base64 stream: the byte count, then the bytes.
+            let hb: usize = if self.header64 { 8 } else { 4 };
+            let header = text
+                .get(..b64_len(hb))
+                .and_then(|c| BASE64.decode(c).ok())
+                .filter(|h| h.len() >= hb)
+                .ok_or("has no readable binary header")?;
+            let bytes = header_number(&header[..hb], self.big_endian_root);
+            let data = usize::try_from(bytes)
+                .ok()
+                .and_then(|n| text.get(..b64_len(hb.checked_add(n)?)))
+                .ok_or_else(|| format!("ends before the {bytes} bytes its binary header gives"))?;
+            let decoded = BASE64
+                .decode(data)
+                .map_err(|_| "is not base64".to_string())?;
+            held.add(decoded.get(hb..hb + bytes as usize).unwrap_or_default());
+            return Ok(Some(held));
+        }
+        let ([layout], [codec]) = (self.layouts.as_slice(), self.compressors.as_slice()) else {
+            return Ok(None);
+        };
+        if *codec == Compressor::Lzma {
+            return Ok(None);
+        }
+        check_block_header(text, *layout, limit, file_len)?;
+        let header = BlockHeader::read(text, *layout).ok_or("has no readable block header")?;
+        let total = header
+            .sizes
+            .iter()
+            .try_fold(0usize, |a, &n| a.checked_add(n))
+            .and_then(|t| text.get(header.chars..header.chars.checked_add(b64_len(t))?));
+        let blocks = total
+            .and_then(|b| BASE64.decode(b).ok())
+            .ok_or("ends before the compressed blocks its header gives")?;
+        let mut start = 0usize;
+        let mut scratch = vec![0u8; 1 << 15];
+        let mut out = Vec::new();
+        for (i, &size) in header.sizes.iter().enumerate() {
+            // Within `blocks`: their sizes sum to its length.
+            let block = &blocks[start..start + size];
+            start += size;
+            let want = header.block_size(i);
+            let decoded = if *codec == Compressor::Lz4 {
+                out.clear();
+                let n = lz4_block_size(block, want, Some(&mut out));
+                held.add(&out);
+                n
+            } else {
+                inflate(block, want, &mut scratch, &mut |bytes| held.add(bytes))
+            };
+            match decoded {
+                Ok(n) if n == want => {}
+                Ok(n) => {
+                    return Err(format!(
+                        "has a compressed block that holds {n} bytes, not {want} (block {} of {})",
+                        i + 1,
+                        header.nb
+                    ))
+                }
+                Err(why) => {
+                    return Err(format!(
+                        "has corrupt compressed data (block {} of {}: {why})",
+                        i + 1,
+                        header.nb
+                    ))
+                }
+            }
+        }
+        Ok(Some(held))
+    }
+}
+
+/// Count the numbers of an ASCII array, each read whole as C++'s `>>`
+/// reads it (as for legacy files). The bytes of a `String` array VTK reads
+/// as `short`s and keeps the low byte of: a number outside −32768..=32767
+/// fails (VTK 9.7.2 crashes on it), and every multiple of 256 ends a
+/// string (tried with VTK: 256 and −32768 end one, 1000 and −1000 do not).
+fn ascii(a: &UnreadArray) -> Result<Option<Held>, String> {
+    let size = type_size(&a.ty).unwrap_or(1);
+    let float = a.ty.starts_with("Float");
+    let string = a.ty == "String";
+    let mut held = Held::default();
+    for word in a
+        .text
+        .split(u8::is_ascii_whitespace)
+        .filter(|w| !w.is_empty())
+    {
+        let (number, zero) = if float {
+            (super::super::legacy_layout::decimal(word, size), false)
+        } else {
+            let v = super::super::legacy_layout::integer(word);
+            let v = v.filter(|v| !string || i16::try_from(*v).is_ok());
+            (v.is_some(), v.is_some_and(|v| v % 256 == 0))
+        };
+        if !number {
+            let shown = String::from_utf8_lossy(&word[..word.len().min(20)]);
+            let what = if string {
+                "a byte VTK reads"
+            } else {
+                "a number"
+            };
+            return Err(format!("holds \"{shown}\", not {what}"));
+        }
+        held.items += 1;
+        held.zeros += u64::from(zero);
+    }
+    Ok(Some(held))
+}
+
+/// Whether an array holds the `wanted` values of its type; if not, what
+/// it holds.
+fn held_right(a: &UnreadArray, held: &Held, wanted: u64) -> Result<(), String> {
+    let ascii = a.format == "ascii";
+    match (a.ty.as_str(), type_size(&a.ty)) {
+        ("String", _) if held.zeros != wanted => Err(format!("holds {} strings", held.zeros)),
+        ("Bit", _) if ascii && held.items != wanted => Err(format!("holds {} numbers", held.items)),
+        ("Bit", _) if !ascii && held.items != wanted.div_ceil(8) => {
+            Err(format!("holds {} bytes of bits", held.items))
+        }
+        (_, Some(_)) if ascii && held.items != wanted => {
+            Err(format!("holds {} numbers", held.items))
+        }
+        (_, Some(size)) if !ascii && Some(held.items) != wanted.checked_mul(size as u64) => {
+            Err(format!("holds {} bytes of {size}-byte values", held.items))
+        }
+        _ => Ok(()),
+    }
+}
