@@ -821,6 +821,14 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-field-string-compressed-1-i8-pd-x2-zlib-be-m10-m2.vtu",
             "\"TimeValue\" holds 0 strings",
         ),
+        // A cell-data FIELD array of 0 tuples (and a doubled METADATA
+        // line): VTK silently stops reading arrays there, and had none of
+        // the point data.
+        (
+            "vtk",
+            "mutant-field-zero-tuples-1-i64-pd-x1-v42-asc-m0-m0.vtk",
+            "the FIELD array \"quality\" has 1 components of 0 tuples",
+        ),
         // `COLOR_SCALARS density` → `LOOKUP_TABLE density`: a color table,
         // whose RGBA bytes vtkio gave as the point array "density".
         (

@@ -317,6 +317,17 @@ impl<'a> Walker<'a> {
             let tuples = self.count("a FIELD array")?;
             let ty = self.header_word("a FIELD array")?;
             self.not_bit_scalar(point_data, name, ty)?;
+            if tuples == 0 || components == 0 {
+                // VTK reads no such array, and with it ends its reading of
+                // the attributes, silently: every array after it is gone
+                // (fuzz/vtk_mutants.py, session 9: `quality 1 0 float` in
+                // the cell data, and VTK had no point data).
+                return Err(self.at(&format!(
+                    "the FIELD array \"{}\" has {components} components of {tuples} \
+                     tuples; VTK stops reading the file's arrays there",
+                    String::from_utf8_lossy(name)
+                )));
+            }
             self.array(ty, tuples, components)?;
         }
         Ok(())
