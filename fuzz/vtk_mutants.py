@@ -8,7 +8,7 @@ mutants still parse and reach the checks behind the syntax.
     python3 fuzz/vtk_mutants.py [--salt S] OUT_DIR N VARIANTS...
     python3 fuzz/vtk_differential.py --dump target/release/examples/mesh_json OUT_DIR
 
-For every `.vtu` (but raw appended data, which is not text) and `.vtk`
+For every `.vtu` and `.vtk`
 given, N mutants, each with one to three edits (the same on every run;
 another `--salt` gives others):
 
@@ -20,7 +20,9 @@ another `--salt` gives others):
   duplicated or changed; in a binary array's decoded bytes, a header number
   (byte count, or block count, block size, last block size or a block's
   compressed size) moved as a number is, or a data byte changed, deleted or
-  added (session 9).
+  added; the same header numbers of appended arrays, raw or base64, and a
+  byte of raw compressed blocks (session 9). Raw appended files get only
+  these edits.
 - `.vtk`: a count or number of components moved by ±1 or doubled, a type
   replaced by another, a keyword (`POINT_DATA`, `SCALARS`, `LOOKUP_TABLE`,
   `FIELD`, …) replaced by another, a header line deleted or duplicated; an
@@ -80,10 +82,7 @@ def mutate_binary(rng, b):
         return b
     t = rng.choice(texts)
     text = t.group(1)
-    wide = b'header_type="UInt64"' in b
-    big = b'byte_order="BigEndian"' in b
-    hb = 8 if wide else 4
-    order = "big" if big else "little"
+    hb, order = header_layout(b)
     compressed = b"compressor=" in b[:400]
     try:
         if compressed:
@@ -118,10 +117,65 @@ def mutate_binary(rng, b):
     return b[: t.start(1)] + base64.b64encode(bytes(data)) + b[t.end(1):]
 
 
+def header_layout(b):
+    """The header numbers' width and byte order, from the root element."""
+    root = b[:400]
+    return (8 if b'header_type="UInt64"' in root else 4,
+            "big" if b'byte_order="BigEndian"' in root else "little")
+
+
+def mutate_appended(rng, b):
+    """An appended array's header number (its byte count; or with a
+    compressor its block count, block size, last block size or a block's
+    compressed size) moved as a number is, in raw or base64 appended data,
+    or with a compressor a byte of its compressed blocks changed."""
+    start = b.find(b"<AppendedData")
+    if start < 0:
+        return b
+    blob = b.index(b"_", b.index(b">", start)) + 1
+    offsets = sorted({int(m.group(1)) for m in re.finditer(rb'offset="(\d+)"', b[:start])})
+    if not offsets:
+        return b
+    hb, order = header_layout(b)
+    compressed = b"compressor=" in b[:400]
+    raw = b'encoding="raw"' in b[start:start + 200]
+    k = rng.randrange(len(offsets))
+    at = blob + offsets[k]
+    end = blob + offsets[k + 1] if k + 1 < len(offsets) else b.find(b"</AppendedData>", at)
+    if end <= at:
+        return b
+    segment = b[at:end].strip() if not raw else b[at:end]
+    try:
+        data = bytearray(segment if raw else base64.b64decode(segment[: 4 * (len(segment) // 4)]))
+    except (ValueError, base64.binascii.Error):
+        return b
+    if compressed and not raw:
+        return b  # header and blocks are encoded apart: left to mutate_binary's kind
+    numbers = 3 + int.from_bytes(data[:hb], order) if compressed else 1
+    if len(data) < hb * min(numbers, 1 << 16):
+        return b
+    if compressed and rng.random() < 0.3 and len(data) > numbers * hb:
+        i = rng.randrange(numbers * hb, len(data))
+        data[i] ^= rng.choice([1, 0x80, 0xFF])
+    else:
+        i = rng.randrange(min(numbers, 1 << 16))
+        v = int.from_bytes(data[i * hb:(i + 1) * hb], order)
+        v = int(other_number(rng, str(v).encode())) % (1 << (8 * hb))
+        data[i * hb:(i + 1) * hb] = v.to_bytes(hb, order)
+    new = bytes(data) if raw else base64.b64encode(bytes(data))
+    if not raw and len(new) != len(segment[: 4 * (len(segment) // 4)]):
+        return b
+    return b[:at] + (new if raw else new + segment[len(new):]) + b[at + len(segment):]
+
+
 def mutate_vtu(rng, b):
-    kind = rng.choice(["attr", "attr", "array", "word", "binary"])
+    if b'encoding="raw"' in b:
+        return mutate_appended(rng, b)
+    kind = rng.choice(["attr", "attr", "array", "word", "binary", "appended"])
     if kind == "binary":
         return mutate_binary(rng, b)
+    if kind == "appended":
+        return mutate_appended(rng, b)
     if kind == "attr":
         attrs = [m for m in re.finditer(rb'\s([A-Za-z_]+)="([^"]*)"', b)]
         if not attrs:
@@ -222,7 +276,7 @@ def main():
     for seed in seeds:
         legacy = seed.endswith(".vtk")
         data = open(seed, "rb").read()
-        if not legacy and (not seed.endswith(".vtu") or b'encoding="raw"' in data):
+        if not legacy and not seed.endswith(".vtu"):
             continue
         rng = random.Random(f"{salt}{os.path.basename(seed)}")
         for k in range(n):

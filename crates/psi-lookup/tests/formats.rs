@@ -1066,6 +1066,12 @@ mod exr_format {
                 "mutant-int-of-5-bytes-2x2-m7",
                 "psi.format of type int has 5 bytes",
             ),
+            // The chunk's byte count one more than its zlib stream
+            // (session 9; its entries were read right).
+            (
+                "mutant-zip-stream-ends-before-chunk-33x17-m8",
+                "chunk 0's zlib data end after 1015 of the chunk's 1016 bytes",
+            ),
         ] {
             let e = err(&std::fs::read(dir.join(name)).unwrap()).to_string();
             assert!(e.contains(needle), "{name}: {e}");

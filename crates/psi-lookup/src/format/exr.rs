@@ -24,7 +24,8 @@
 //! uncompressed). Lossy ones are refused. The header is read and checked
 //! before any pixel memory is allocated; the crate reads pedantically, and
 //! each chunk of the largest level must be where the offset table says,
-//! name its own block and fit it (found by comparing with OpenEXR,
+//! name its own block and fit it, and a ZIP chunk's zlib stream must end
+//! where the chunk does (found by comparing with OpenEXR,
 //! `fuzz/exr_differential.py`, `fuzz/exr_mutants.py`).
 
 use std::io::Cursor;
@@ -175,6 +176,13 @@ fn check_chunks(
     let lines = header.compression.scan_lines_per_block() as i64;
     let top = i64::from(header.own_attributes.layer_position.y());
     let uncompressed = header.compression == exr::compression::Compression::Uncompressed;
+    let zlib = matches!(
+        header.compression,
+        exr::compression::Compression::ZIP1
+            | exr::compression::Compression::ZIP16
+            | exr::compression::Compression::PXR24
+    );
+    let mut inflated = Vec::new();
     for (k, block) in blocks.iter().enumerate() {
         if block.level_index != Vec2(0, 0) {
             continue;
@@ -221,8 +229,46 @@ fn check_chunks(
                 }
             )));
         }
+        // A chunk as large as its raw pixels is stored raw (OpenEXR's
+        // writers fall back to that when compressing does not pay).
+        if zlib && size < raw {
+            let start = offset + 4 * (leader + 1);
+            // In the file: `end` is, and size ≥ 0.
+            zlib_fills(
+                &bytes[start..start + size as usize],
+                raw as usize,
+                &mut inflated,
+            )
+            .map_err(|why| TableError::Exr(format!("chunk {k}'s zlib data {why}")))?;
+        }
     }
     Ok(())
+}
+
+/// Check that `chunk` is one zlib stream that ends where the chunk does and
+/// inflates to at most `raw` bytes, as OpenEXR checks a ZIP chunk
+/// (libdeflate's `actual_in_nbytes` must be the chunk's size). The `exr`
+/// crate stops at the stream's end, so it read chunks with bytes after it,
+/// which OpenEXR 3.5.3 refuses (fuzz/exr_mutants.py, session 8: a chunk's
+/// byte count one more than its stream).
+fn zlib_fills(chunk: &[u8], raw: usize, out: &mut Vec<u8>) -> Result<(), String> {
+    use miniz_oxide::inflate::core::{decompress, inflate_flags, DecompressorOxide};
+    use miniz_oxide::inflate::TINFLStatus;
+    out.clear();
+    out.resize(raw, 0);
+    let mut state = DecompressorOxide::new();
+    let flags = inflate_flags::TINFL_FLAG_PARSE_ZLIB_HEADER
+        | inflate_flags::TINFL_FLAG_USING_NON_WRAPPING_OUTPUT_BUF;
+    let (status, read, _) = decompress(&mut state, chunk, out, 0, flags);
+    match status {
+        TINFLStatus::Done if read == chunk.len() => Ok(()),
+        TINFLStatus::Done => Err(format!(
+            "end after {read} of the chunk's {} bytes (OpenEXR refuses such a chunk)",
+            chunk.len()
+        )),
+        TINFLStatus::HasMoreOutput => Err(format!("inflate to more than {raw} bytes")),
+        _ => Err("are corrupt".to_string()),
+    }
 }
 
 /// A `box2i` attribute: its name and (x min, y min, x max, y max).
