@@ -4,15 +4,17 @@ against OpenEXR (session 8): each mutant changes one to three fields the
 file's structure names and leaves every other byte as it is.
 
     python3 fuzz/exr_variants.py VARIANTS
-    python3 fuzz/exr_mutants.py OUT_DIR N VARIANTS...
+    python3 fuzz/exr_mutants.py [--salt S] OUT_DIR N VARIANTS...
     python3 fuzz/exr_differential.py --dump target/release/examples/table_json OUT_DIR
 
 The edits (the same on every run): an attribute's value changed (a window
 corner ±1, the compression, line order or a channel's pixel type or
 sampling replaced, a tile size halved or doubled, a number ±1), an offset
 table entry changed (±1, 0, another entry's, past the end), a chunk's
-leader changed (its y or tile coordinates, its byte count ±1), or a byte of
-a chunk's data flipped.
+leader changed (its y or tile coordinates, its byte count ±1), a byte of
+a chunk's data flipped; an attribute deleted or given twice, a byte of a
+string attribute changed, the file cut short or lengthened (session 9).
+Another `--salt` gives other mutants.
 """
 import os
 import random
@@ -35,11 +37,16 @@ def header(b):
 
 
 def chunk_count(b, attrs, end):
-    """The offset table's length: entries up to the first chunk."""
-    if end + 8 > len(b):
-        return 0
-    (first,) = struct.unpack_from("<Q", b, end)
-    return max(0, min((first - end) // 8, (len(b) - end) // 8))
+    """The offset table's length: entries up to the lowest chunk offset
+    among them (the first entry's chunk need not be the first chunk: tiles
+    in decreasing or random order; session 8 took the first, and so edited
+    chunk bytes as offsets)."""
+    n, lowest = 0, len(b)
+    while end + 8 * (n + 1) <= min(lowest, len(b)):
+        (v,) = struct.unpack_from("<Q", b, end + 8 * n)
+        lowest = min(lowest, max(v, end))
+        n += 1
+    return n
 
 
 def mutate(rng, data):
@@ -47,7 +54,27 @@ def mutate(rng, data):
     attrs, end = header(b)
     tiled = any(name == "tiles" for name, *_ in attrs)
     n = chunk_count(b, attrs, end)
-    kind = rng.choice(["attr", "attr", "offset", "leader", "leader", "data"])
+    kind = rng.choice(["attr", "attr", "offset", "leader", "leader", "data", "whole", "end"])
+    if kind == "whole" and attrs:
+        # An attribute deleted or given twice, or a string one's text edited.
+        name, typ, at, size = rng.choice(attrs)
+        first = at - 4 - len(typ) - 1 - len(name) - 1
+        whole = bytes(b[first:at + size])
+        action = rng.choice(["delete", "duplicate", "text"])
+        if action == "delete":
+            return bytes(b[:first] + b[at + size:])
+        if action == "duplicate":
+            return bytes(b[:at + size] + whole + b[at + size:])
+        if typ != "string" or size == 0:
+            return bytes(b)
+        i = at + rng.randrange(size)
+        b[i] = rng.choice([0, ord("x"), ord(" "), b[i] ^ 0x20])
+        return bytes(b)
+    if kind == "end":
+        # The file cut short past its header, or bytes added at its end.
+        if rng.random() < 0.5 and len(b) > end + 1:
+            return bytes(b[: rng.randrange(end + 1, len(b))])
+        return bytes(b) + bytes(rng.choice([0, 0xFF]) for _ in range(rng.choice([1, 8, 64])))
     if kind == "attr" and attrs:
         name, typ, at, size = rng.choice(attrs)
         if typ == "box2i":
@@ -105,15 +132,19 @@ def mutate(rng, data):
 def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
-    out, n = sys.argv[1], int(sys.argv[2])
+    args = sys.argv[1:]
+    salt = ""
+    if args[0] == "--salt":
+        salt, args = args[1], args[2:]
+    out, n = args[0], int(args[1])
     os.makedirs(out, exist_ok=True)
-    seeds = oracle.files(sys.argv[3:])
+    seeds = oracle.files(args[2:])
     written = 0
     for seed in seeds:
         data = open(seed, "rb").read()
         if data[:4] != b"\x76\x2f\x31\x01":
             continue
-        rng = random.Random(os.path.basename(seed))
+        rng = random.Random(salt + os.path.basename(seed))
         for k in range(n):
             b = data
             for _ in range(rng.randint(1, 3)):

@@ -1061,13 +1061,23 @@ mod exr_format {
                 "mutant-rle-to-none-leaders-swapped-2x2-m4",
                 "chunk 0's leader names [1] where [0]",
             ),
-            ("mutant-tile-flag-cleared-3x64-m8", "single-part tile flag"),
+            // Its version field is 0x102: bit 8 set, the tile flag (bit 9)
+            // cleared; with bit 8 cleared too, below.
+            (
+                "mutant-tile-flag-cleared-3x64-m8",
+                "version field 0x00000102",
+            ),
             (
                 "mutant-int-of-5-bytes-2x2-m7",
                 "psi.format of type int has 5 bytes",
             ),
             // The chunk's byte count one more than its zlib stream
             // (session 9; its entries were read right).
+            // Bit 8 of the version field, which OpenEXR does not know.
+            (
+                "mutant-version-flag-bit-8-33x17-m5",
+                "version field 0x00000302",
+            ),
             (
                 "mutant-zip-stream-ends-before-chunk-33x17-m8",
                 "chunk 0's zlib data end after 1015 of the chunk's 1016 bytes",
@@ -1076,6 +1086,11 @@ mod exr_format {
             let e = err(&std::fs::read(dir.join(name)).unwrap()).to_string();
             assert!(e.contains(needle), "{name}: {e}");
         }
+        let mut flag = std::fs::read(dir.join("mutant-tile-flag-cleared-3x64-m8")).unwrap();
+        assert_eq!(flag[4..8], [2, 1, 0, 0]);
+        flag[5] = 0;
+        let e = err(&flag).to_string();
+        assert!(e.contains("single-part tile flag"), "{e}");
         let dir =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/exr");
         // A PIZ chunk whose bytes the fuzzer changed: the `exr` crate's

@@ -396,6 +396,19 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     // tiled file loaded here).
     // (In a multi-part file, bit 12, the parts' types say it instead.)
     let flags = bytes.get(5).copied().unwrap_or(0);
+    // The version field: 2 in its low byte, then flags, of which OpenEXR
+    // knows bits 9 to 12 (tiles, long names, deep data, multi-part) and
+    // refuses a file with any other; the `exr` crate ignored them
+    // (fuzz/exr_mutants.py, session 9: bit 8 set).
+    let version = bytes
+        .get(4..8)
+        .map_or(0, |v| u32::from_le_bytes([v[0], v[1], v[2], v[3]]));
+    if version & !0x1E00 != 2 {
+        return Err(TableError::header(
+            "version",
+            format!("version field 0x{version:08x}: not version 2 with flags OpenEXR knows"),
+        ));
+    }
     let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
     if flags & 0x10 == 0 && (flags & 0x02 != 0) != tiled {
         return Err(TableError::header(
