@@ -826,12 +826,14 @@ impl XmlArrays {
                 }
                 Ok(Event::Text(t)) if keeping => {
                     let raw: &[u8] = &t;
-                    let at = end.checked_sub(raw.len());
-                    let unescaped = t.unescape();
+                    // Text without references is its own unescaping (one
+                    // SIMD search, not an unescape and a comparison over
+                    // what may be most of the file).
+                    let unescaped = memchr::memchr(b'&', raw).map(|_| t.unescape());
                     let (text, at) = match &unescaped {
-                        Ok(text) if text.as_bytes() == raw => (raw, at),
-                        Ok(text) => (text.as_bytes(), None),
-                        Err(_) => (raw, None),
+                        None => (raw, end.checked_sub(raw.len())),
+                        Some(Ok(text)) => (text.as_bytes(), None),
+                        Some(Err(_)) => (raw, None),
                     };
                     match open.last() {
                         Some(&TextOf::Counted(i)) => doc.count(i, text),
@@ -1139,11 +1141,16 @@ impl XmlArrays {
         let Some(a) = self.counted.get_mut(i) else {
             return;
         };
-        let chars = text.iter().filter(|b| !b.is_ascii_whitespace());
         if a.head.len() < 12 {
-            a.head.extend(chars.clone().take(12 - a.head.len()));
+            let chars = text.iter().filter(|b| !b.is_ascii_whitespace());
+            a.head.extend(chars.take(12 - a.head.len()));
         }
-        a.chars += chars.count() as u64;
+        // White space is rare in base64 text (VTK writes an array's on one
+        // line): counted with SIMD searches, the pass costs a few percent of
+        // reading the file (the XML syntax check refuses form feeds).
+        let spaces = memchr::memchr3_iter(b' ', b'\n', b'\r', text).count()
+            + memchr::memchr_iter(b'\t', text).count();
+        a.chars += (text.len() - spaces) as u64;
         a.pads += memchr::memchr_iter(b'=', text).count() as u64;
     }
 
