@@ -12,10 +12,15 @@ and the point-data scalar, all exactly. Prints one line per accepted file:
     DIFF      path  what differs
     VTKFAIL   path  VTK's first error line [how what VTK read anyway compares]
     VTKCRASH  path  the worker's exit status
+    KEYERROR  path  VTK's first error line
 
-and a count of each at the end. A DIFF is psi-render reading a mesh other
-than the one VTK reads: a silent wrong answer, unless VTK's reading is the
-wrong one. VTKFAIL is psi-render accepting what VTK refuses.
+and a count of each at the end. KEYERROR is VTK reporting only errors about
+an array's `InformationKey` metadata (a malformed `L2_NORM_RANGE`, which
+psi-render does not read) and reading the same mesh all the same: VTK's
+reader ignores the failure (`vtkXMLReader::CreateArray`), and so does
+psi-render. A DIFF is psi-render reading a mesh other than the one VTK
+reads: a silent wrong answer, unless VTK's reading is the wrong one.
+VTKFAIL is psi-render accepting what VTK refuses.
 
     cargo build --release -p psi-render --example mesh_json
     pip install vtk
@@ -117,7 +122,7 @@ def main():
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
     files = oracle.files(args.paths)
-    counts = {"SAME": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
+    counts = {"SAME": 0, "KEYERROR": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
     refused = 0
     reader = oracle.Worker(__file__)
     cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
@@ -133,7 +138,8 @@ def main():
         elif theirs["errors"]:
             # What VTK read despite the error, compared all the same.
             differs = compare(ours, theirs) if "points" in theirs else "no output"
-            kind = "VTKFAIL"
+            metadata = all("InformationKey" in e or "vtkInformation" in e for e in theirs["errors"])
+            kind = "KEYERROR" if metadata and not differs else "VTKFAIL"
             what = theirs["errors"][0].strip()[:200] + (
                 f"  [what VTK read: {differs}]" if differs else "  [what VTK read: the same]"
             )
