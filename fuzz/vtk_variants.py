@@ -10,10 +10,11 @@ Small tetrahedral meshes (1, 5, 1,024 and 2,045 cells: 1,024 cells fill
 whole 32 KiB compression blocks with their connectivity) with a "density"
 point array of every numeric type, points in float and double, and other
 arrays around it (vectors, normals, tensors, other point and cell arrays,
-the data set's field data, string arrays, the density as the active
-scalars), each written as `.vtu` (ASCII, binary, zlib, LZ4, appended raw
-and base64, raw zlib, UInt64 headers, big-endian, 64-byte blocks) and as
-legacy `.vtk` (4.2 and 5.1, ASCII and binary). The same bytes on every run.
+the data set's field data, string arrays of points, cells and the data
+set, the density as the active scalars), each written as `.vtu` (ASCII,
+binary, zlib, LZ4, appended raw and base64, raw zlib, UInt64 headers,
+big-endian, 64-byte blocks; some in 2 and 3 pieces) and as legacy `.vtk`
+(4.2 and 5.1, ASCII and binary). The same bytes on every run.
 """
 import os
 import random
@@ -53,7 +54,10 @@ EXTRAS = [
     ("vectors", "normals", "tensors", "before", "after", "celldata"),
     ("active", "fielddata"),
     ("strings", "active"),
+    ("strings", "cellstrings", "fieldstrings", "celldata", "fielddata"),
 ]
+# Multi-piece `.vtu` files (session 9): these meshes, in 2 and 3 pieces.
+PIECES = {"ntets": 5, "dtypes": ("f32", "f64", "i32"), "extras": (1, 2, 3, 4)}
 XML_MODES = ["ascii", "binary", "zlib", "lz4", "app-raw", "app-b64", "app-raw-zlib",
              "zlib-u64", "zlib-be", "zlib-blk64"]
 
@@ -101,19 +105,25 @@ def grid(ntets, dtype, points_double, extras):
         f = vtk.vtkFieldData()
         f.AddArray(array(rng, vtk.VTK_DOUBLE, "TimeValue", 1, 1))
         g.SetFieldData(f)
-    if "strings" in extras:
-        s = vtk.vtkStringArray()
-        s.SetName("labels")
-        for i in range(npts):
-            s.InsertNextValue(f"p{i}")
-        pd.AddArray(s)
+    for kind, data, name, n in (("strings", pd, "labels", npts),
+                                ("cellstrings", g.GetCellData(), "names", ntets),
+                                ("fieldstrings", g.GetFieldData(), "note", 1)):
+        if kind in extras:
+            s = vtk.vtkStringArray()
+            s.SetName(name)
+            for i in range(n):
+                s.InsertNextValue(f"{name[0]}{i}" * (i % 3 + 1))
+            data.AddArray(s)
     return g
 
 
-def write_xml(g, path, mode):
+def write_xml(g, path, mode, pieces=1):
     w = vtk.vtkXMLUnstructuredGridWriter()
     w.SetFileName(path)
     w.SetInputData(g)
+    if pieces > 1:
+        w.SetNumberOfPieces(pieces)
+        w.SetWritePiece(-1)
     w.SetDataModeToBinary()
     w.SetCompressorTypeToNone()
     if mode == "ascii":
@@ -166,6 +176,12 @@ def main():
                             continue
                         write_xml(g, os.path.join(out, f"{base}-{mode}.vtu"), mode)
                         n += 1
+                        if (ntets == PIECES["ntets"] and dname in PIECES["dtypes"]
+                                and k in PIECES["extras"]):
+                            for pieces in (2, 3):
+                                write_xml(g, os.path.join(out, f"{base}-{mode}-p{pieces}.vtu"),
+                                          mode, pieces)
+                                n += 1
                     for version in (42, 51):
                         for binary in (False, True):
                             kind = "bin" if binary else "asc"

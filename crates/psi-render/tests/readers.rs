@@ -829,6 +829,21 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-field-zero-tuples-1-i64-pd-x1-v42-asc-m0-m0.vtk",
             "the FIELD array \"quality\" has 1 components of 0 tuples",
         ),
+        // Multi-piece files whose pieces declare other arrays: VTK reads
+        // every piece into the first piece's arrays, by position (it read
+        // the Float32 densities' bits as Int32s; it crashed on the extra
+        // "velocity").
+        (
+            "vtu",
+            "mutant-piece-retyped-p2-appended-m204.vtu",
+            "piece 2 declares other arrays than the first piece (its \"density\" is \
+             Float32 where the first piece's is Int32)",
+        ),
+        (
+            "vtu",
+            "mutant-piece-extra-array-p2-appended-lz4-m34.vtu",
+            "(\"velocity\" where the first piece has \"labels\")",
+        ),
         // `COLOR_SCALARS density` → `LOOKUP_TABLE density`: a color table,
         // whose RGBA bytes vtkio gave as the point array "density".
         (
@@ -841,4 +856,50 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             mesh::from_bytes(&regression(target, name), target == "vtk", "density").unwrap_err();
         assert!(err.to_string().contains(needle), "{name}: {err}");
     }
+}
+
+#[test]
+fn multi_piece_files_read_as_one_mesh_and_their_pieces_must_agree() {
+    // Written by VTK 9.7.2 in 2 and 3 pieces (fuzz/vtk_variants.py), with
+    // String arrays of points, cells and the data set. VTK's writer asks
+    // its input for each piece, and a grid in memory gives all of itself:
+    // each piece holds the 5 tetrahedra, and VTK reads them all (the
+    // differential: the same mesh).
+    for (name, pieces) in [
+        ("vtk-pieces-5-f32-pf-x4-binary-p2.vtu", 2),
+        ("vtk-pieces-5-f64-pd-x2-app-raw-zlib-p3.vtu", 3),
+        ("vtk-pieces-5-i32-pf-x3-ascii-p2.vtu", 2),
+        ("vtk-pieces-5-f32-pd-x4-lz4-p3.vtu", 3),
+    ] {
+        let m = load("vtu", name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.tets.len(), 5 * pieces, "{name}");
+        assert_eq!(
+            m.tets[..5],
+            m.tets[5..10]
+                .iter()
+                .map(|t| t.map(|v| v - 8))
+                .collect::<Vec<_>>()[..],
+            "{name}"
+        );
+    }
+    // The last piece's density retyped: refused, whichever array is the
+    // scalar.
+    let text = std::fs::read_to_string(seed("vtu", "vtk-pieces-5-i32-pf-x3-ascii-p2.vtu")).unwrap();
+    let tag = r#"<DataArray type="Int32" Name="density""#;
+    let last = text.rfind(tag).unwrap();
+    assert_ne!(text.find(tag), Some(last));
+    let retyped = format!(
+        "{}{}{}",
+        &text[..last],
+        tag.replace("Int32", "Float64"),
+        &text[last + tag.len()..]
+    );
+    let err = mesh::from_bytes(retyped.as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string().contains(
+            "piece 2 declares other arrays than the first piece (its \"density\" is Float64 \
+             where the first piece's is Int32)"
+        ),
+        "{err}"
+    );
 }

@@ -546,6 +546,9 @@ pub(crate) struct XmlArrays {
     pending_unread: Option<usize>,
     /// The uncompressed `format="binary"` data arrays vtkio reads, counted.
     counted: Vec<CountedArray>,
+    /// Every array of a piece's point data, cell data, points and cells, in
+    /// the file's order.
+    piece_arrays: Vec<PieceArray>,
     /// Each `Piece`'s `NumberOfPoints` and `NumberOfCells`.
     piece_sizes: Vec<[Option<u64>; 2]>,
     /// Every `format="appended"` data array: its piece, holder, name, type
@@ -605,6 +608,17 @@ struct CountedArray {
     /// Base64 characters, and of them `=`.
     chars: u64,
     pads: u64,
+}
+
+/// An array of a piece, as [`XmlArrays::check_pieces`] compares them.
+struct PieceArray {
+    piece: usize,
+    holder: Holder,
+    name: String,
+    ty: String,
+    components: Option<u64>,
+    /// An `Array` element, not a `DataArray`.
+    abstract_array: bool,
 }
 
 /// An appended data array, as the file declares it.
@@ -848,7 +862,10 @@ impl XmlArrays {
             }
         }
         if doc.refusal.is_none() {
-            doc.refusal = doc.check_unread(xml).or_else(|| doc.check_counted());
+            doc.refusal = doc
+                .check_pieces()
+                .or_else(|| doc.check_unread(xml))
+                .or_else(|| doc.check_counted());
         }
         if let Some(error) = syntax.error {
             // Before any other refusal: VTK reads nothing of such a file.
@@ -885,6 +902,21 @@ impl XmlArrays {
         }
         let holder = frames.last().map_or(Holder::Other, |(h, _)| *h);
         let ty = types.first().cloned().unwrap_or_default();
+        if matches!(
+            holder,
+            Holder::PointData | Holder::CellData | Holder::Points | Holder::Cells
+        ) {
+            self.piece_arrays.push(PieceArray {
+                piece: self.pieces.saturating_sub(1),
+                holder,
+                name: name.clone(),
+                ty: ty.clone(),
+                components: values(attrs, "NumberOfComponents")
+                    .first()
+                    .map_or(Some(1), |c| c.trim().parse::<u64>().ok()),
+                abstract_array,
+            });
+        }
         let unread = match holder {
             Holder::FieldData => true,
             Holder::PointData | Holder::CellData => {
@@ -1134,6 +1166,76 @@ impl XmlArrays {
                 }
             }
         }
+    }
+
+    /// Refuse a file whose pieces do not declare the same arrays: in each
+    /// of point data, cell data, points and cells, the same names, types
+    /// and numbers of components, in the same order. VTK makes its output
+    /// arrays from the first piece's declarations and reads every piece's
+    /// data into them by position, so a later piece's `Int32` density was
+    /// read as its bits' floats, a `Float64` one rounded to `Float32`, and a
+    /// later piece's extra array made VTK 9.7.2 crash; vtkio reads each piece
+    /// by its own (fuzz/vtk_mutants.py on multi-piece files, session 9: of
+    /// 14,731 mutants, 11 read other values than VTK, 123 VTK refused and 48
+    /// crashed it). No writer gives pieces different arrays.
+    fn check_pieces(&self) -> Option<String> {
+        let key = |a: &PieceArray| {
+            (
+                a.holder,
+                a.name.clone(),
+                a.ty.clone(),
+                a.components,
+                a.abstract_array,
+            )
+        };
+        let of = |piece: usize| -> Vec<_> {
+            self.piece_arrays
+                .iter()
+                .filter(|a| a.piece == piece)
+                .map(key)
+                .collect()
+        };
+        let first = of(0);
+        for piece in 1..self.pieces {
+            let arrays = of(piece);
+            if arrays == first {
+                continue;
+            }
+            let at = arrays
+                .iter()
+                .zip(&first)
+                .position(|(a, b)| a != b)
+                .unwrap_or(arrays.len().min(first.len()));
+            let count = |c: Option<u64>| c.map_or("no valid".to_string(), |c| c.to_string());
+            let what = match (arrays.get(at), first.get(at)) {
+                (Some(a), Some(b)) if a.1 == b.1 && a.2 != b.2 => {
+                    format!(
+                        "its \"{}\" is {} where the first piece's is {}",
+                        a.1, a.2, b.2
+                    )
+                }
+                (Some(a), Some(b)) if a.1 == b.1 && a.3 != b.3 => format!(
+                    "its \"{}\" has {} components where the first piece's has {}",
+                    a.1,
+                    count(a.3),
+                    count(b.3)
+                ),
+                (Some(a), Some(b)) if a.1 == b.1 => {
+                    format!("its \"{}\" is another element or in another place", a.1)
+                }
+                (Some(a), Some(b)) => {
+                    format!("\"{}\" where the first piece has \"{}\"", a.1, b.1)
+                }
+                (Some(a), None) => format!("\"{}\", which the first piece does not have", a.1),
+                (None, _) => format!("{} arrays, the first piece {}", arrays.len(), first.len()),
+            };
+            return Some(format!(
+                "piece {} declares other arrays than the first piece ({what}); VTK reads \
+                 every piece into the first piece's arrays",
+                piece + 1
+            ));
+        }
+        None
     }
 
     /// Tally a text chunk of counted array `i`.
