@@ -213,7 +213,17 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                 None => None,
             };
             let data = repaired.as_deref().unwrap_or(data);
-            let vtk = Vtk::parse_xml(data).map_err(|e| e.to_string())?;
+            let vtk = Vtk::parse_xml(data).map_err(|e| {
+                let e = e.to_string();
+                if e.contains("MissingCompressionLibrary(LZMA)") {
+                    "its arrays are LZMA-compressed, which psi-render's VTK XML reader \
+                     (vtkio 0.7, built without LZMA) cannot read; save it with zlib or LZ4 \
+                     compression, or none"
+                        .to_string()
+                } else {
+                    e
+                }
+            })?;
             if let Some(doc) = &doc {
                 doc.check_dropped(&vtk)?;
                 doc.check_appended(data, &vtk)?;

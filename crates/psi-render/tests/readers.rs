@@ -147,7 +147,11 @@ fn every_layout_vtk_writes_loads_the_same_mesh() {
     }
     // LZMA is not compiled into vtkio here: a clear refusal.
     let err = load("vtu", "two-arrays-lzma.vtu").unwrap_err();
-    assert!(err.to_string().contains("LZMA"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("its arrays are LZMA-compressed, which psi-render's VTK XML reader"),
+        "{err}"
+    );
 }
 
 #[test]
