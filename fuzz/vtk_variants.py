@@ -13,7 +13,7 @@ arrays around it (vectors, normals, tensors, other point and cell arrays,
 the data set's field data, string arrays of points, cells and the data
 set, the density as the active scalars), each written as `.vtu` (ASCII,
 binary, zlib, LZ4, appended raw and base64, raw zlib, UInt64 headers,
-big-endian, 64-byte blocks; some in 2 and 3 pieces) and as legacy `.vtk`
+big-endian, 64-byte blocks, 32-bit cell ids; some in 2 and 3 pieces) and as legacy `.vtk`
 (4.2 and 5.1, ASCII and binary). The same bytes on every run.
 """
 import os
@@ -59,7 +59,7 @@ EXTRAS = [
 # Multi-piece `.vtu` files (session 9): these meshes, in 2 and 3 pieces.
 PIECES = {"ntets": 5, "dtypes": ("f32", "f64", "i32"), "extras": (1, 2, 3, 4)}
 XML_MODES = ["ascii", "binary", "zlib", "lz4", "app-raw", "app-b64", "app-raw-zlib",
-             "zlib-u64", "zlib-be", "zlib-blk64"]
+             "zlib-u64", "zlib-be", "zlib-blk64", "binary-ids32", "app-b64-ids32", "lz4-ids32"]
 
 
 def array(rng, dtype, name, comps, n):
@@ -130,11 +130,13 @@ def write_xml(g, path, mode, pieces=1):
         w.SetDataModeToAscii()
     if "zlib" in mode:
         w.SetCompressorTypeToZLib()
-    if mode == "lz4":
+    if mode.startswith("lz4"):
         w.SetCompressorTypeToLZ4()
     if mode.startswith("app"):
         w.SetDataModeToAppended()
-        w.SetEncodeAppendedData(mode == "app-b64")
+        w.SetEncodeAppendedData(mode.startswith("app-b64"))
+    if mode.endswith("ids32"):
+        w.SetIdTypeToInt32()
     if mode == "zlib-u64":
         w.SetHeaderTypeToUInt64()
     if mode == "zlib-be":
