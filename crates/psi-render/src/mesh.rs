@@ -239,7 +239,18 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let aliased = legacy_types::alias_types(data);
             let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
             let vtk = Vtk::parse_legacy_be(data).map_err(|e| {
-                legacy_types::unsupported_type(data).unwrap_or_else(|| e.to_string())
+                legacy_types::unsupported_type(data)
+                    // Where VTK's own reading fails, that (with its line)
+                    // says more than vtkio's parser error.
+                    .or_else(|| legacy_layout::check(&bytes, scalar).err())
+                    // VTK reads a grid without cells; vtkio does not. (Only
+                    // the message depends on this search.)
+                    .or_else(|| {
+                        memchr::memmem::find(data, b"\nCELLS ")
+                            .is_none()
+                            .then(|| "the mesh has no cells (the file has no CELLS section)".into())
+                    })
+                    .unwrap_or_else(|| e.to_string())
             })?;
             // vtkio read it; VTK must read it the same way.
             legacy_layout::check(&bytes, scalar)?;

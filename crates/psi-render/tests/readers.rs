@@ -907,3 +907,28 @@ fn multi_piece_files_read_as_one_mesh_and_their_pieces_must_agree() {
         "{err}"
     );
 }
+
+#[test]
+fn grids_without_cells_are_refused_as_such_in_every_encoding() {
+    // Written by VTK (tests/data/make_vtk_meshes.py): VTK writes an empty
+    // compressed array as 0 blocks, which vtkio cannot read, and a legacy
+    // grid without cells without a CELLS section, which vtkio cannot parse;
+    // the message says what the file holds, not how vtkio fails on it.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for grid in ["vtk-no-cells", "vtk-empty"] {
+        for encoding in [
+            "-ascii.vtu",
+            "-binary-zlib.vtu",
+            "-appended-raw.vtu",
+            ".vtk",
+        ] {
+            let path = dir.join(format!("{grid}{encoding}"));
+            let err = mesh::read(&path, "density").unwrap_err();
+            assert!(
+                err.to_string().contains("the mesh has no cells"),
+                "{}: {err}",
+                path.display()
+            );
+        }
+    }
+}

@@ -1462,6 +1462,11 @@ impl XmlArrays {
         if let Some(refusal) = &self.refusal {
             return Err(refusal.clone());
         }
+        // What a grid without cells is refused for, before its empty
+        // compressed arrays are (VTK writes them as 0 blocks).
+        if !self.piece_sizes.is_empty() && self.piece_sizes.iter().all(|s| s[1] == Some(0)) {
+            return Err("the mesh has no cells".to_string());
+        }
         if self.twice_in_point_data.iter().any(|n| n == name) {
             return Err(format!(
                 "a point-data element holds two arrays named \"{name}\"; name the scalar \

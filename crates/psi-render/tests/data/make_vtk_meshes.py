@@ -105,6 +105,22 @@ def small(out):
     conv.SetInputData(img)
     conv.Update()
     write_xml(conv.GetOutput(), f"{out}/vtk-hexahedra.vtu", "ascii", False)
+    # Grids without cells (4 points, and none at all), which psi-render
+    # refuses as such, whatever the encoding.
+    for name, n in (("vtk-no-cells", 4), ("vtk-empty", 0)):
+        e = vtk.vtkUnstructuredGrid()
+        pts = vtk.vtkPoints()
+        dens = vtk.vtkDoubleArray()
+        dens.SetName("density")
+        for i in range(n):
+            pts.InsertNextPoint(i, 0, 0)
+            dens.InsertNextValue(i)
+        e.SetPoints(pts)
+        e.GetPointData().AddArray(dens)
+        write_xml(e, f"{out}/{name}-ascii.vtu", "ascii", False)
+        write_xml(e, f"{out}/{name}-binary-zlib.vtu", "binary", True, header64=False)
+        write_xml(e, f"{out}/{name}-appended-raw.vtu", "appended-raw", False)
+        write_legacy(e, f"{out}/{name}.vtk", False)
 
 
 def bench(path, n):
