@@ -224,6 +224,44 @@ mod tests {
     use super::*;
 
     #[test]
+    fn numbers_are_read_correctly_rounded() {
+        // serde_json's default float parser reads about one 15–19-digit
+        // decimal in five one unit in the last place off (of 10⁶ random
+        // ones, 219,377; 130.65331632653061 read as 130.6533163265306);
+        // with `float_roundtrip` it reads each as Rust's `parse` does.
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut texts = vec!["130.65331632653061".to_string()];
+        for _ in 0..2000 {
+            let digits = 15 + (next() % 5) as usize;
+            let mut t = String::new();
+            for k in 0..digits {
+                t.push(char::from(b'0' + (next() % 10) as u8));
+                if k == 0 {
+                    t.push('.');
+                }
+            }
+            texts.push(format!("{t}e{}", (next() % 20) as i64 - 10));
+        }
+        for chunk in texts.chunks(500) {
+            let points: Vec<String> = chunk
+                .iter()
+                .map(|t| format!(r#"{{"scalar": 0, "color": [0,0,0], "attenuation": {t}}}"#))
+                .collect();
+            let file: TfFile =
+                serde_json::from_str(&format!(r#"{{"points": [{}]}}"#, points.join(","))).unwrap();
+            for (p, t) in file.points.iter().zip(chunk) {
+                assert_eq!(p.attenuation, t.parse::<f64>().unwrap(), "{t}");
+            }
+        }
+    }
+
+    #[test]
     fn parses_and_interpolates() {
         let tf = TransferFunction::parse(
             r#"{"points": [{"scalar": 0, "color": [0,0,0], "attenuation": 0},
