@@ -11,7 +11,9 @@ whole 32 KiB compression blocks with their connectivity) with a "density"
 point array of every numeric type, points in float and double, and other
 arrays around it (vectors, normals, tensors, other point and cell arrays,
 the data set's field data, string arrays of points, cells and the data
-set, the density as the active scalars), each written as `.vtu` (ASCII,
+set, the density as the active scalars with and without a lookup table,
+global and pedigree ids, texture coordinates, symmetric tensors, edge
+flags), each written as `.vtu` (ASCII,
 binary, zlib, LZ4, appended raw and base64, raw zlib, UInt64 headers,
 big-endian, 64-byte blocks, 32-bit cell ids; some in 2 and 3 pieces) and as legacy `.vtk`
 (4.2 and 5.1, ASCII and binary). The same bytes on every run.
@@ -55,6 +57,7 @@ EXTRAS = [
     ("active", "fielddata"),
     ("strings", "active"),
     ("strings", "cellstrings", "fieldstrings", "celldata", "fielddata"),
+    ("cellgids", "lut", "gids", "peds", "tcoords", "tensors6", "edgeflags"),
 ]
 # Multi-piece `.vtu` files (session 9): these meshes, in 2 and 3 pieces.
 PIECES = {"ntets": 5, "dtypes": ("f32", "f64", "i32"), "extras": (1, 2, 3, 4)}
@@ -97,6 +100,31 @@ def grid(ntets, dtype, points_double, extras):
         pd.SetScalars(density)
     else:
         pd.AddArray(density)
+    if "lut" in extras:
+        lut = vtk.vtkLookupTable()
+        lut.SetNumberOfTableValues(4)
+        lut.Build()
+        density.SetLookupTable(lut)
+        pd.SetScalars(density)
+    ids = {"gids": (pd, "SetGlobalIds", npts), "peds": (pd, "SetPedigreeIds", npts),
+           "cellgids": (g.GetCellData(), "SetGlobalIds", ntets)}
+    for kind, (data, setter, n) in ids.items():
+        if kind in extras:
+            a = vtk.vtkIdTypeArray()
+            a.SetName(kind)
+            for i in range(n):
+                a.InsertNextValue(7 * i)
+            getattr(data, setter)(a)
+    if "tcoords" in extras:
+        pd.SetTCoords(array(rng, vtk.VTK_FLOAT, "uv", 2, npts))
+    if "tensors6" in extras:
+        pd.SetTensors(array(rng, vtk.VTK_DOUBLE, "sym", 6, npts))
+    if "edgeflags" in extras:
+        e = vtk.vtkUnsignedCharArray()
+        e.SetName("edges")
+        for i in range(npts):
+            e.InsertNextValue(i % 2)
+        pd.SetAttribute(e, vtk.vtkDataSetAttributes.EDGEFLAG)
     if "after" in extras:
         pd.AddArray(array(rng, vtk.VTK_FLOAT, "temperature", 2, npts))
     if "celldata" in extras:

@@ -238,6 +238,18 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let data = stripped.as_deref().unwrap_or(&bytes);
             let aliased = legacy_types::alias_types(data);
             let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
+            let foreign = legacy_layout::foreign_sections(data);
+            let cut = (!foreign.is_empty()).then(|| {
+                let mut kept = Vec::with_capacity(data.len());
+                let mut at = 0;
+                for r in &foreign {
+                    kept.extend_from_slice(&data[at..r.start]);
+                    at = r.end;
+                }
+                kept.extend_from_slice(&data[at..]);
+                kept
+            });
+            let data = cut.as_deref().unwrap_or(data);
             let vtk = Vtk::parse_legacy_be(data).map_err(|e| {
                 legacy_types::unsupported_type(data)
                     // Where VTK's own reading fails, that (with its line)

@@ -848,6 +848,12 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-piece-extra-array-p2-appended-lz4-m34.vtu",
             "(\"velocity\" where the first piece has \"labels\")",
         ),
+        // `GLOBAL_IDS gids vtkIdType` → `string`: VTK reads it out of step.
+        (
+            "vtk",
+            "mutant-global-ids-string-1-f64-pd-x5-v42-asc-m19.vtk",
+            "a GLOBAL_IDS array of type string, which VTK does not read as numbers",
+        ),
         // `COLOR_SCALARS density` → `LOOKUP_TABLE density`: a color table,
         // whose RGBA bytes vtkio gave as the point array "density".
         (
@@ -929,6 +935,38 @@ fn grids_without_cells_are_refused_as_such_in_every_encoding() {
                 "{}: {err}",
                 path.display()
             );
+        }
+    }
+}
+
+#[test]
+fn legacy_sections_vtkio_does_not_know_are_read_past() {
+    // VTK-written files (fuzz/vtk_variants.py) with cell global ids before
+    // the point data, point global and pedigree ids, texture coordinates,
+    // a 6-component tensor (TENSORS6), edge flags and the density's own
+    // lookup table. vtkio 0.7 stopped at GLOBAL_IDS without a word (the
+    // point data were missing) and failed on TENSORS6; every encoding now
+    // reads the densities of the .vtu VTK wrote from the same mesh.
+    let want = load("vtu", "vtk-ids-5-f32-pf-x5-binary.vtu").unwrap();
+    for name in [
+        "vtk-ids-5-f32-pf-x5-v42-asc",
+        "vtk-ids-5-f32-pf-x5-v42-bin",
+        "vtk-ids-5-f32-pf-x5-v51-asc",
+        "vtk-ids-5-f32-pf-x5-v51-bin",
+    ] {
+        let text = std::fs::read(seed("vtk", name)).unwrap();
+        for keyword in ["GLOBAL_IDS", "PEDIGREE_IDS", "TENSORS6", "EDGE_FLAGS"] {
+            assert!(
+                text.windows(keyword.len()).any(|w| w == keyword.as_bytes()),
+                "{name}: {keyword}"
+            );
+        }
+        let m = load("vtk", name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.tets, want.tets, "{name}");
+        // VTK's ASCII legacy writer keeps 6 significant digits.
+        let tolerance = if name.ends_with("asc") { 5e-6 } else { 0.0 };
+        for (a, b) in m.scalars.iter().zip(&want.scalars) {
+            assert!((a - b).abs() <= tolerance * b.abs(), "{name}: {a} vs {b}");
         }
     }
 }

@@ -94,13 +94,21 @@ fn kind(word: &[u8]) -> Result<Kind, String> {
 /// and that point array `scalar` is not a bit array (VTK reads its values
 /// as 0 and 1, vtkio an ASCII file's numbers as written).
 pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<(), String> {
-    let mut w = Walker {
-        b: bytes,
-        pos: 0,
-        binary: false,
-        scalar,
-    };
-    w.walk()
+    Walker::new(bytes, scalar).walk()
+}
+
+/// The byte ranges of the attribute sections VTK reads and vtkio 0.7 cannot:
+/// `GLOBAL_IDS`, `PEDIGREE_IDS` and `EDGE_FLAGS`, at which vtkio stops
+/// reading without a word (so every array after one was missing: VTK's own
+/// files with cell global ids had no point data), and `TENSORS6`, which it
+/// fails on. Each range runs from the keyword to the end of the array's
+/// values and `METADATA` block; psi-render reads none of them, and cuts
+/// them from what it hands vtkio. (Found writing VTK's attribute kinds with
+/// VTK, session 9.) What VTK would refuse is left to [`check`].
+pub(crate) fn foreign_sections(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
+    let mut w = Walker::new(bytes, "");
+    let _ = w.walk();
+    w.foreign
 }
 
 struct Walker<'a> {
@@ -108,6 +116,8 @@ struct Walker<'a> {
     pos: usize,
     binary: bool,
     scalar: &'a str,
+    /// See [`foreign_sections`].
+    foreign: Vec<std::ops::Range<usize>>,
 }
 
 /// Which attribute section is being walked.
@@ -118,6 +128,16 @@ enum Section {
 }
 
 impl<'a> Walker<'a> {
+    fn new(b: &'a [u8], scalar: &'a str) -> Walker<'a> {
+        Walker {
+            b,
+            pos: 0,
+            binary: false,
+            scalar,
+            foreign: Vec::new(),
+        }
+    }
+
     fn walk(&mut self) -> Result<(), String> {
         // `vtkDataReader::ReadHeader`: version line, title line, file type.
         let first = self.line().ok_or("the file is empty")?;
@@ -149,7 +169,7 @@ impl<'a> Walker<'a> {
                 b"points" => {
                     let n = self.count("POINTS")?;
                     let ty = self.header_word("POINTS")?;
-                    self.array(ty, n, 3)?;
+                    self.data_array("POINTS", ty, n, 3)?;
                     points = Some(n);
                 }
                 b"cells" => {
@@ -185,7 +205,13 @@ impl<'a> Walker<'a> {
     ) -> Result<(), String> {
         let mut n = self.section_count(section, points, cells)?;
         while let Some(word) = self.word() {
-            match &word.to_ascii_lowercase()[..] {
+            let start = self.pos - word.len();
+            let lower = word.to_ascii_lowercase();
+            let foreign = matches!(
+                &lower[..],
+                b"global_ids" | b"pedigree_ids" | b"edge_flags" | b"tensors6"
+            );
+            match &lower[..] {
                 b"scalars" => {
                     let name = self.header_word("SCALARS")?;
                     let ty = self.header_word("SCALARS")?;
@@ -206,18 +232,18 @@ impl<'a> Walker<'a> {
                         return Err(self.unexpected(key, "LOOKUP_TABLE after SCALARS"));
                     }
                     self.header_word("LOOKUP_TABLE")?;
-                    self.array(ty, n, components)?;
+                    self.data_array("SCALARS", ty, n, components)?;
                 }
                 b"vectors" | b"normals" => {
                     self.header_word("VECTORS/NORMALS")?;
                     let ty = self.header_word("VECTORS/NORMALS")?;
-                    self.array(ty, n, 3)?;
+                    self.data_array("VECTORS/NORMALS", ty, n, 3)?;
                 }
                 b"tensors" | b"tensors6" => {
                     let components = if word.len() == 8 { 6 } else { 9 };
                     self.header_word("TENSORS")?;
                     let ty = self.header_word("TENSORS")?;
-                    self.array(ty, n, components)?;
+                    self.data_array("TENSORS", ty, n, components)?;
                 }
                 b"texture_coordinates" => {
                     self.header_word("TEXTURE_COORDINATES")?;
@@ -226,17 +252,23 @@ impl<'a> Walker<'a> {
                         return Err(self.at("TEXTURE_COORDINATES dimension is not 1, 2 or 3"));
                     }
                     let ty = self.header_word("TEXTURE_COORDINATES")?;
-                    self.array(ty, n, dim)?;
+                    self.data_array("TEXTURE_COORDINATES", ty, n, dim)?;
                 }
-                b"global_ids" | b"pedigree_ids" => {
-                    self.header_word("GLOBAL_IDS/PEDIGREE_IDS")?;
-                    let ty = self.header_word("GLOBAL_IDS/PEDIGREE_IDS")?;
+                b"global_ids" => {
+                    self.header_word("GLOBAL_IDS")?;
+                    let ty = self.header_word("GLOBAL_IDS")?;
+                    self.data_array("GLOBAL_IDS", ty, n, 1)?;
+                }
+                // Pedigree ids may be strings (`vtkAbstractArray`).
+                b"pedigree_ids" => {
+                    self.header_word("PEDIGREE_IDS")?;
+                    let ty = self.header_word("PEDIGREE_IDS")?;
                     self.array(ty, n, 1)?;
                 }
                 b"edge_flags" if section == Section::Point => {
                     self.header_word("EDGE_FLAGS")?;
                     let ty = self.header_word("EDGE_FLAGS")?;
-                    self.array(ty, n, 1)?;
+                    self.data_array("EDGE_FLAGS", ty, n, 1)?;
                 }
                 b"color_scalars" => {
                     self.header_word("COLOR_SCALARS")?;
@@ -273,6 +305,9 @@ impl<'a> Walker<'a> {
                     n = self.section_count(section, points, cells)?;
                 }
                 _ => return Err(self.unexpected(word, "an attribute keyword")),
+            }
+            if foreign {
+                self.foreign.push(start..self.pos);
             }
         }
         Ok(())
@@ -392,6 +427,27 @@ impl<'a> Walker<'a> {
             )));
         }
         Ok(())
+    }
+
+    /// An array VTK reads as a `vtkDataArray` (points and the attribute
+    /// sections other than `FIELD` and `PEDIGREE_IDS`): a string one it
+    /// does not take (the cast fails), and reads on out of step; a mutant's
+    /// `GLOBAL_IDS gids string` made VTK fail ("Unsupported cell attribute
+    /// type: 7") where psi-render read the file (session 9).
+    fn data_array(
+        &mut self,
+        what: &str,
+        ty: &[u8],
+        tuples: usize,
+        components: usize,
+    ) -> Result<(), String> {
+        if kind(ty) == Ok(Kind::Text) {
+            return Err(self.at(&format!(
+                "a {what} array of type {}, which VTK does not read as numbers",
+                String::from_utf8_lossy(ty)
+            )));
+        }
+        self.array(ty, tuples, components)
     }
 
     /// An array (`vtkDataReader::ReadArray`): its values, then any
