@@ -13,7 +13,7 @@ arrays around it (vectors, normals, tensors, other point and cell arrays,
 the data set's field data, string arrays of points, cells and the data
 set, the density as the active scalars with and without a lookup table,
 global and pedigree ids, texture coordinates, symmetric tensors, edge
-flags), each written as `.vtu` (ASCII,
+flags, bit arrays), each written as `.vtu` (ASCII,
 binary, zlib, LZ4, appended raw and base64, raw zlib, UInt64 headers,
 big-endian, 64-byte blocks, 32-bit cell ids; some in 2 and 3 pieces) and as legacy `.vtk`
 (4.2 and 5.1, ASCII and binary). The same bytes on every run.
@@ -58,6 +58,7 @@ EXTRAS = [
     ("strings", "active"),
     ("strings", "cellstrings", "fieldstrings", "celldata", "fielddata"),
     ("cellgids", "lut", "gids", "peds", "tcoords", "tensors6", "edgeflags"),
+    ("bits",),
 ]
 # Multi-piece `.vtu` files (session 9): these meshes, in 2 and 3 pieces.
 PIECES = {"ntets": 5, "dtypes": ("f32", "f64", "i32"), "extras": (1, 2, 3, 4)}
@@ -125,6 +126,14 @@ def grid(ntets, dtype, points_double, extras):
         for i in range(npts):
             e.InsertNextValue(i % 2)
         pd.SetAttribute(e, vtk.vtkDataSetAttributes.EDGEFLAG)
+    if "bits" in extras:
+        for data, name, comps, n in ((pd, "flags", 1, npts), (g.GetCellData(), "cflags", 3, ntets)):
+            b = vtk.vtkBitArray()
+            b.SetName(name)
+            b.SetNumberOfComponents(comps)
+            for i in range(comps * n):
+                b.InsertNextValue(i % 3 == 0)
+            data.AddArray(b)
     if "after" in extras:
         pd.AddArray(array(rng, vtk.VTK_FLOAT, "temperature", 2, npts))
     if "celldata" in extras:
