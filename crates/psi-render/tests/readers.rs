@@ -725,7 +725,7 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
         (
             "vtk",
             "mutant-information-data-count-1-i32-m2.vtk",
-            "DATA line does not hold the values it counts",
+            "DATA line does not hold the values VTK reads",
         ),
         // VTK reads a Bit array's bits, 0 and 1, as coordinates.
         ("vtu", "mutant-points-bit-1-i8-m2.vtu", "has type Bit"),
@@ -761,7 +761,7 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
         (
             "vtk",
             "mutant-information-vector-empty-1-f32-m19.vtk",
-            "DATA line does not hold the values it counts",
+            "DATA line does not hold the values VTK reads",
         ),
         (
             "vtu",
@@ -847,6 +847,20 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "vtu",
             "mutant-piece-extra-array-p2-appended-lz4-m34.vtu",
             "(\"velocity\" where the first piece has \"labels\")",
+        ),
+        // GUI_HIDE's DATA 1 → 2147483648: VTK's `>>` into an int fails, and
+        // VTK then reads nothing more (it had no density).
+        (
+            "vtk",
+            "mutant-information-int-overflow-meta-v42-asc-m63.vtk",
+            "an INFORMATION key whose DATA line does not hold the values VTK reads",
+        ),
+        // A blank line between SCALARS and LOOKUP_TABLE in a binary file:
+        // VTK skips it; vtkio read the densities a byte out of place.
+        (
+            "vtk",
+            "mutant-blank-line-before-lookup-table-5-i64-v51-bin-m15.vtk",
+            "2 line ends within SCALARS and its LOOKUP_TABLE line",
         ),
         // `GLOBAL_IDS gids vtkIdType` → `string`: VTK reads it out of step.
         (

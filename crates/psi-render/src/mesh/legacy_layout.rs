@@ -120,6 +120,17 @@ struct Walker<'a> {
     foreign: Vec<std::ops::Range<usize>>,
 }
 
+/// What an `INFORMATION` key's DATA line holds, for the keys VTK writes.
+#[derive(Clone, Copy, PartialEq)]
+enum KeyData {
+    /// A count and that many doubles.
+    Doubles,
+    /// One 32-bit integer.
+    Int,
+    /// A key psi-render does not know: one word, or a count and that many.
+    Any,
+}
+
 /// Which attribute section is being walked.
 #[derive(Clone, Copy, PartialEq)]
 enum Section {
@@ -216,9 +227,17 @@ impl<'a> Walker<'a> {
                     let name = self.header_word("SCALARS")?;
                     let ty = self.header_word("SCALARS")?;
                     self.not_bit_scalar(section == Section::Point, name, ty)?;
+                    // The header as VTK writes it and vtkio parses it:
+                    // `SCALARS name type [n]`, then `LOOKUP_TABLE table` on
+                    // the next line. VTK takes any white space between the
+                    // words; with a blank line before LOOKUP_TABLE vtkio
+                    // read a binary file's densities a byte out of place
+                    // (7.4e17 for 46; fuzz/vtk_mutants.py, session 9).
+                    let mut end = self.pos;
                     let mut key = self.header_word("SCALARS")?;
                     let mut components = 1;
                     if !key.eq_ignore_ascii_case(b"lookup_table") {
+                        self.lines_between(end, key, 0, "the SCALARS line")?;
                         components = self.number_word(
                             key,
                             "SCALARS' component count or its LOOKUP_TABLE line",
@@ -226,7 +245,11 @@ impl<'a> Walker<'a> {
                         if components == 0 {
                             return Err(self.at("SCALARS has 0 components"));
                         }
+                        end = self.pos;
                         key = self.header_word("SCALARS")?;
+                    }
+                    if key.eq_ignore_ascii_case(b"lookup_table") {
+                        self.lines_between(end, key, 1, "SCALARS and its LOOKUP_TABLE line")?;
                     }
                     if !key.eq_ignore_ascii_case(b"lookup_table") {
                         return Err(self.unexpected(key, "LOOKUP_TABLE after SCALARS"));
@@ -602,31 +625,47 @@ impl<'a> Walker<'a> {
                  the next lines as keys)",
             ));
         }
-        // The keys VTK writes as vectors (`vtkInformationDoubleVectorKey`):
-        // their DATA line is a count and that many values, never one word.
-        let vector = [
-            b"L2_NORM_RANGE".as_slice(),
-            b"L2_NORM_FINITE_RANGE",
-            b"COMPONENT_RANGE",
-        ]
-        .iter()
-        .any(|k| name.split(|&b| b == b' ').nth(1) == Some(k));
+        // The keys VTK itself writes on arrays, by name and location, and
+        // what their DATA holds: VTK reads it with `>>`, and a number that
+        // does not parse (or overflows) sets the stream's failbit, after
+        // which VTK reads nothing more of the file (a mutant's `GUI_HIDE`
+        // of 2147483648: VTK lost the point data after it, session 9).
+        // Vectors (`vtkInformationDoubleVectorKey`) hold a count and that
+        // many values, never one word.
+        let mut key = name.split(|&b| b == b' ').filter(|w| !w.is_empty());
+        let (id, location) = (
+            key.nth(1).unwrap_or_default(),
+            key.nth(1).unwrap_or_default(),
+        );
+        let holds = match (id, location) {
+            (b"L2_NORM_RANGE" | b"L2_NORM_FINITE_RANGE" | b"COMPONENT_RANGE", b"vtkDataArray")
+            | (b"DISCRETE_VALUE_SAMPLE_PARAMETERS", b"vtkAbstractArray") => KeyData::Doubles,
+            (b"GUI_HIDE" | b"MAX_DISCRETE_VALUES", b"vtkAbstractArray") => KeyData::Int,
+            _ => KeyData::Any,
+        };
         let data = self.line().map(trimmed).unwrap_or_default();
         let words: Vec<&[u8]> = data
             .split(|&b| b == b' ')
             .filter(|w| !w.is_empty())
             .collect();
-        match words[..] {
-            [b"DATA", _] if !vector => Ok(()),
-            [b"DATA", n, ref values @ ..]
-                if integer(n).is_some_and(|n| n == values.len() as i128) =>
-            {
-                Ok(())
+        let int = |w: &[u8]| integer(w).is_some_and(|v| i32::try_from(v).is_ok());
+        let fine = match (holds, &words[..]) {
+            (KeyData::Any, [b"DATA", _]) => true,
+            (KeyData::Int, [b"DATA", v]) => int(v),
+            (KeyData::Any | KeyData::Doubles, [b"DATA", n, values @ ..]) => {
+                int(n)
+                    && integer(n) == Some(values.len() as i128)
+                    && (holds == KeyData::Any || values.iter().all(|v| decimal(v, 8)))
             }
-            _ => Err(self.at(
-                "an INFORMATION key whose DATA line does not hold the values it counts \
-                 (VTK would read the next lines as its values)",
-            )),
+            _ => false,
+        };
+        if fine {
+            Ok(())
+        } else {
+            Err(self.at(
+                "an INFORMATION key whose DATA line does not hold the values VTK reads of \
+                 it (VTK would read the next lines as its values, or stop reading the file)",
+            ))
         }
     }
 
@@ -652,6 +691,26 @@ impl<'a> Walker<'a> {
             self.pos += 1;
         }
         (self.pos > start).then(|| &self.b[start..self.pos])
+    }
+
+    /// Refuse `word` (just read) unless exactly `want` line ends lie
+    /// between `from` and it.
+    fn lines_between(
+        &self,
+        from: usize,
+        word: &[u8],
+        want: usize,
+        what: &str,
+    ) -> Result<(), String> {
+        let start = self.pos - word.len();
+        let got = memchr::memchr_iter(b'\n', &self.b[from..start]).count();
+        if got == want {
+            return Ok(());
+        }
+        Err(self.at(&format!(
+            "{got} line ends within {what}, where VTK's writer puts {want} (vtkio 0.7 reads \
+             such a header otherwise)"
+        )))
     }
 
     /// A header's next word, which must exist and be at most 255 bytes.
