@@ -233,11 +233,11 @@ impl<'a> Walker<'a> {
                     // words; with a blank line before LOOKUP_TABLE vtkio
                     // read a binary file's densities a byte out of place
                     // (7.4e17 for 46; fuzz/vtk_mutants.py, session 9).
-                    let mut end = self.pos;
+                    let mut gaps = vec![(self.pos, 0, "the SCALARS line")];
                     let mut key = self.header_word("SCALARS")?;
                     let mut components = 1;
                     if !key.eq_ignore_ascii_case(b"lookup_table") {
-                        self.lines_between(end, key, 0, "the SCALARS line")?;
+                        gaps[0].1 = self.pos - key.len();
                         components = self.number_word(
                             key,
                             "SCALARS' component count or its LOOKUP_TABLE line",
@@ -245,14 +245,18 @@ impl<'a> Walker<'a> {
                         if components == 0 {
                             return Err(self.at("SCALARS has 0 components"));
                         }
-                        end = self.pos;
+                        gaps.push((self.pos, 0, "SCALARS and its LOOKUP_TABLE line"));
                         key = self.header_word("SCALARS")?;
-                    }
-                    if key.eq_ignore_ascii_case(b"lookup_table") {
-                        self.lines_between(end, key, 1, "SCALARS and its LOOKUP_TABLE line")?;
+                    } else {
+                        gaps[0].2 = "SCALARS and its LOOKUP_TABLE line";
                     }
                     if !key.eq_ignore_ascii_case(b"lookup_table") {
                         return Err(self.unexpected(key, "LOOKUP_TABLE after SCALARS"));
+                    }
+                    let last = gaps.len() - 1;
+                    gaps[last].1 = self.pos - key.len();
+                    for (k, &(from, to, what)) in gaps.iter().enumerate() {
+                        self.lines_between(from, to, usize::from(k == last), what)?;
                     }
                     self.header_word("LOOKUP_TABLE")?;
                     self.data_array("SCALARS", ty, n, components)?;
@@ -693,17 +697,10 @@ impl<'a> Walker<'a> {
         (self.pos > start).then(|| &self.b[start..self.pos])
     }
 
-    /// Refuse `word` (just read) unless exactly `want` line ends lie
-    /// between `from` and it.
-    fn lines_between(
-        &self,
-        from: usize,
-        word: &[u8],
-        want: usize,
-        what: &str,
-    ) -> Result<(), String> {
-        let start = self.pos - word.len();
-        let got = memchr::memchr_iter(b'\n', &self.b[from..start]).count();
+    /// Refuse the header unless exactly `want` line ends lie between
+    /// `from` and `to`.
+    fn lines_between(&self, from: usize, to: usize, want: usize, what: &str) -> Result<(), String> {
+        let got = memchr::memchr_iter(b'\n', &self.b[from..to]).count();
         if got == want {
             return Ok(());
         }
