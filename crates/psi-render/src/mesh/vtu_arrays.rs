@@ -1188,22 +1188,21 @@ impl XmlArrays {
                 a.abstract_array,
             )
         };
-        let of = |piece: usize| -> Vec<_> {
-            self.piece_arrays
-                .iter()
-                .filter(|a| a.piece == piece)
-                .map(key)
-                .collect()
-        };
-        let first = of(0);
-        for piece in 1..self.pieces {
-            let arrays = of(piece);
+        // One pass (a file may have many pieces).
+        let mut by_piece: Vec<Vec<_>> = vec![Vec::new(); self.pieces.max(1)];
+        for a in &self.piece_arrays {
+            if let Some(arrays) = by_piece.get_mut(a.piece) {
+                arrays.push(key(a));
+            }
+        }
+        let first = &by_piece[0];
+        for (piece, arrays) in by_piece.iter().enumerate().skip(1) {
             if arrays == first {
                 continue;
             }
             let at = arrays
                 .iter()
-                .zip(&first)
+                .zip(first)
                 .position(|(a, b)| a != b)
                 .unwrap_or(arrays.len().min(first.len()));
             let count = |c: Option<u64>| c.map_or("no valid".to_string(), |c| c.to_string());
