@@ -984,3 +984,40 @@ fn legacy_sections_vtkio_does_not_know_are_read_past() {
         }
     }
 }
+
+#[test]
+fn thousands_of_arrays_and_pieces_are_read_in_linear_time() {
+    // The reader's own bookkeeping compared every array with every other
+    // one of its piece, and every piece's arrays with every array: a 5 MB
+    // `.vtu` of 2 × 30,000 small arrays took 19.3 s (release build) before,
+    // 0.22 s after (session 9). Here 40,000 arrays and 2,000 pieces: the
+    // debug build takes about 2.5 s; the quadratic code took 13 s for half
+    // the arrays, and four times that for these.
+    let text = two_arrays_ascii();
+    let at = text.find("<PointData").unwrap();
+    let at = at + text[at..].find('>').unwrap() + 1;
+    let values = "0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8";
+    let arrays: String = (0..40_000)
+        .map(|i| {
+            format!(
+                "<DataArray type=\"Float32\" Name=\"a{i}\" format=\"ascii\">{values}</DataArray>\n"
+            )
+        })
+        .collect();
+    let many = format!("{}{arrays}{}", &text[..at], &text[at..]);
+    let start = std::time::Instant::now();
+    let m = mesh::from_bytes(many.as_bytes(), false, "density").unwrap();
+    assert_eq!(m.scalars.len(), 8);
+    let piece_at = text.find("<Piece").unwrap();
+    let piece_end = text.find("</Piece>").unwrap() + "</Piece>".len();
+    let pieces = format!(
+        "{}{}{}",
+        &text[..piece_at],
+        text[piece_at..piece_end].repeat(2_000),
+        &text[piece_end..]
+    );
+    let m = mesh::from_bytes(pieces.as_bytes(), false, "density").unwrap();
+    assert_eq!(m.scalars.len(), 8 * 2_000);
+    let took = start.elapsed();
+    assert!(took.as_secs_f64() < 20.0, "{took:?}");
+}

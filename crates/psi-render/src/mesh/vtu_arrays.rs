@@ -22,6 +22,7 @@
 
 use base64::Engine as _;
 use rayon::prelude::*;
+use std::collections::{HashMap, HashSet};
 
 mod unread;
 
@@ -763,7 +764,7 @@ impl XmlArrays {
         let mut open: Vec<TextOf> = Vec::new();
         // For every open element: which it is, and the names of the data
         // arrays it holds so far.
-        let mut frames: Vec<(Holder, Vec<String>)> = Vec::new();
+        let mut frames: Vec<(Holder, HashSet<String>)> = Vec::new();
         let mut run = Run::default();
         let mut syntax = super::xml_syntax::Document::default();
         if let Some(at) = super::xml_syntax::first_non_char(xml) {
@@ -804,7 +805,7 @@ impl XmlArrays {
                         root_seen = true;
                         doc.encoding(&attrs);
                         open.push(TextOf::Nothing);
-                        frames.push((Holder::Other, Vec::new()));
+                        frames.push((Holder::Other, HashSet::new()));
                     } else {
                         let local = e.local_name();
                         if local.as_ref() == b"DataArray" {
@@ -831,7 +832,7 @@ impl XmlArrays {
                             b"Cells" => Holder::Cells,
                             _ => Holder::Other,
                         };
-                        frames.push((holder, Vec::new()));
+                        frames.push((holder, HashSet::new()));
                     }
                 }
                 Ok(Event::End(_)) => {
@@ -879,7 +880,7 @@ impl XmlArrays {
     fn data_array(
         &mut self,
         attrs: &[(String, String)],
-        frames: &mut [(Holder, Vec<String>)],
+        frames: &mut [(Holder, HashSet<String>)],
         abstract_array: bool,
     ) {
         let owned = |k| -> Vec<String> { values(attrs, k).iter().map(|v| v.to_string()).collect() };
@@ -1042,7 +1043,7 @@ impl XmlArrays {
                 _ => None,
             };
             self.refusal = self.refusal.take().or(refusal);
-            held.push(name);
+            held.insert(name);
         }
         self.refusal = self.refusal.take().or(refusal);
     }
@@ -1380,17 +1381,24 @@ impl XmlArrays {
         let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
             return Ok(()); // refused by name when the mesh is taken
         };
-        let names = |attrs: &[Attribute]| -> Vec<String> {
+        fn names(attrs: &[vtkio::model::Attribute]) -> Vec<&str> {
+            use vtkio::model::Attribute;
             attrs
                 .iter()
                 .flat_map(|a| match a {
-                    Attribute::DataArray(d) => vec![d.name.clone()],
+                    Attribute::DataArray(d) => vec![d.name.as_str()],
                     Attribute::Field { data_array, .. } => {
-                        data_array.iter().map(|f| f.name.clone()).collect()
+                        data_array.iter().map(|f| f.name.as_str()).collect()
                     }
                 })
                 .collect()
-        };
+        }
+        let mut declared_by_piece: HashMap<usize, Vec<&DeclaredArray>> = HashMap::new();
+        for a in &self.attribute_arrays {
+            if !matches!(a.ty.as_str(), "String" | "Bit") {
+                declared_by_piece.entry(a.piece).or_default().push(a);
+            }
+        }
         for (i, piece) in pieces.iter().enumerate() {
             let Piece::Inline(piece) = piece else {
                 continue;
@@ -1418,22 +1426,23 @@ impl XmlArrays {
                     }
                 }
             }
-            let (point, cell) = (names(&piece.data.point), names(&piece.data.cell));
-            let declared: Vec<&DeclaredArray> = self
-                .attribute_arrays
-                .iter()
-                .filter(|a| a.piece == i && !matches!(a.ty.as_str(), "String" | "Bit"))
-                .collect();
-            for a in &declared {
-                // By count, not name: of two arrays of one name, vtkio may
-                // have dropped one (fuzz/vtk_mutants.py).
-                let read = if a.point { &point } else { &cell };
-                let kept = read.iter().filter(|n| **n == a.name).count();
-                let named = declared
-                    .iter()
-                    .filter(|d| d.point == a.point && d.name == a.name)
-                    .count();
-                if kept >= named {
+            // Counted by (point data?, name): of two arrays of one name,
+            // vtkio may have dropped one (fuzz/vtk_mutants.py). In maps, not
+            // by a search per array: a file may declare thousands.
+            let mut kept: HashMap<(bool, &str), usize> = HashMap::new();
+            for (point, attrs) in [(true, &piece.data.point), (false, &piece.data.cell)] {
+                for n in names(attrs) {
+                    *kept.entry((point, n)).or_default() += 1;
+                }
+            }
+            let declared = declared_by_piece.get(&i).map_or(&[][..], Vec::as_slice);
+            let mut named: HashMap<(bool, &str), usize> = HashMap::new();
+            for a in declared {
+                *named.entry((a.point, a.name.as_str())).or_default() += 1;
+            }
+            for a in declared {
+                let key = (a.point, a.name.as_str());
+                if kept.get(&key).copied().unwrap_or(0) >= named[&key] {
                     continue;
                 }
                 let (kind, count) = if a.point {
