@@ -68,6 +68,13 @@ fn name(s: &[u8]) -> Option<usize> {
 
 /// A start tag's content between `<` and `>` (without a closing `/`):
 /// `Name (S Attribute)* S?`, attribute names unique (§3.1).
+/// Most attributes a start tag may have. quick-xml, which vtkio reads with,
+/// checks every attribute's name against every other's, and so does this
+/// check: a 1 MB `.vtu` whose one start tag had 100,000 attributes took
+/// 19.8 s to refuse or read (session 9). VTK writes at most 7 plus one
+/// `ComponentName` per named component.
+const MAX_ATTRIBUTES: usize = 256;
+
 pub(crate) fn start_tag(raw: &[u8]) -> Result<(), String> {
     let bad = |what: &str| {
         let shown: String = String::from_utf8_lossy(&raw[..raw.len().min(60)])
@@ -95,6 +102,12 @@ pub(crate) fn start_tag(raw: &[u8]) -> Result<(), String> {
             return bad("an attribute without a name");
         };
         let key = &raw[i..i + n];
+        if seen.len() == MAX_ATTRIBUTES {
+            return bad(&format!(
+                "more than {MAX_ATTRIBUTES} attributes (VTK's writers give a dozen or \
+                 so; the XML reader vtkio uses compares each with all the others)"
+            ));
+        }
         if seen.contains(&key) {
             return bad(&format!(
                 "attribute {} given twice",
@@ -318,6 +331,11 @@ mod tests {
             ("a b=\"c\"d=\"e\"", "no white space"),
             ("a b=\"c", "unterminated"),
             ("a b=\"<\"", "'<'"),
+            (
+                &(String::from("a")
+                    + &(0..257).map(|i| format!(" x{i}=\"1\"")).collect::<String>()),
+                "more than 256 attributes",
+            ),
             ("a b=\"&x;\"", "undefined entity"),
             ("a b=\"1\" b=\"2\"", "given twice"),
             ("a 0.2 b=\"1\"", "without a name"),
