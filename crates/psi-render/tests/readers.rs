@@ -833,6 +833,15 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-field-zero-tuples-1-i64-pd-x1-v42-asc-m0-m0.vtk",
             "the FIELD array \"quality\" has 1 components of 0 tuples",
         ),
+        // A compressed field-data String array whose block list claims a
+        // byte more than its base64 holds: the check of arrays vtkio skips
+        // sliced past the decoded blocks and panicked (AFL++, session 9;
+        // caught, as "the VTK reader gave up").
+        (
+            "vtu",
+            "field-string-blocks-shorter-than-header-x4-zlib.vtu",
+            "the field-data array \"note\" ends before the compressed blocks its header gives",
+        ),
         // Multi-piece files whose pieces declare other arrays: VTK reads
         // every piece into the first piece's arrays, by position (it read
         // the Float32 densities' bits as Int32s; it crashed on the extra

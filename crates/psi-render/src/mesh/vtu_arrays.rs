@@ -862,7 +862,8 @@ impl XmlArrays {
                 Ok(_) => {}
             }
         }
-        if doc.refusal.is_none() {
+        // (VTK reads nothing of a file that is not well-formed.)
+        if doc.refusal.is_none() && syntax.error.is_none() {
             doc.refusal = doc
                 .check_pieces()
                 .or_else(|| doc.check_unread(xml))

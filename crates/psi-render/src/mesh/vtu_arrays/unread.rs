@@ -170,8 +170,12 @@ impl XmlArrays {
         let mut scratch = vec![0u8; 1 << 15];
         let mut out = Vec::new();
         for (i, &size) in header.sizes.iter().enumerate() {
-            // Within `blocks`: their sizes sum to its length.
-            let block = &blocks[start..start + size];
+            // Padding inside the text decodes to fewer bytes than the sizes
+            // sum to (AFL++, session 9: this slice had been taken unchecked).
+            let block = start
+                .checked_add(size)
+                .and_then(|end| blocks.get(start..end))
+                .ok_or("ends before the compressed blocks its header gives")?;
             start += size;
             let want = header.block_size(i);
             let decoded = if *codec == Compressor::Lz4 {
