@@ -1027,6 +1027,37 @@ fn thousands_of_arrays_and_pieces_are_read_in_linear_time() {
     );
     let m = mesh::from_bytes(pieces.as_bytes(), false, "density").unwrap();
     assert_eq!(m.scalars.len(), 8 * 2_000);
+    // The same number of appended arrays (all at offset 0: 8 floats after
+    // their byte count), whose header check also searched every array by
+    // name: 2.4 s for 30,000 in the release build before, 0.15 s after.
+    let block = {
+        use base64::Engine as _;
+        let mut bytes = 32u32.to_le_bytes().to_vec();
+        for v in [0.1f32, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        base64::engine::general_purpose::STANDARD.encode(bytes)
+    };
+    let appended: String = (0..40_000)
+        .map(|i| {
+            format!(
+                "<DataArray type=\"Float32\" Name=\"b{i}\" format=\"appended\" offset=\"0\"/>\n"
+            )
+        })
+        .collect();
+    // Uncompressed (the root names zlib, as VTK writes even ASCII files).
+    let text = text.replace(r#" compressor="vtkZLibDataCompressor""#, "");
+    let at = text.find("<PointData").unwrap();
+    let at = at + text[at..].find('>').unwrap() + 1;
+    let end = text.rfind("</VTKFile>").unwrap();
+    let with_appended = format!(
+        "{}{appended}{}<AppendedData encoding=\"base64\">_{block}</AppendedData>\n{}",
+        &text[..at],
+        &text[at..end],
+        &text[end..]
+    );
+    let m = mesh::from_bytes(with_appended.as_bytes(), false, "density").unwrap();
+    assert_eq!(m.scalars.len(), 8);
     let took = start.elapsed();
     assert!(took.as_secs_f64() < 20.0, "{took:?}");
 }

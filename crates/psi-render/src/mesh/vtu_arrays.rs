@@ -1302,7 +1302,7 @@ impl XmlArrays {
     /// the base64 text psi-render hands vtkio (raw appended data is
     /// re-encoded before), for the point, cell and `Points`/`Cells` arrays.
     pub(crate) fn check_appended(&self, xml: &[u8], vtk: &vtkio::model::Vtk) -> Result<(), String> {
-        use vtkio::model::{Attribute, DataSet, Piece, VertexNumbers};
+        use vtkio::model::{DataSet, Piece, VertexNumbers};
         if !self.compressors.is_empty() || self.appended_arrays.is_empty() {
             return Ok(());
         }
@@ -1313,6 +1313,27 @@ impl XmlArrays {
             return Ok(()); // vtkio refuses it
         };
         let hb: usize = if self.header64 { 8 } else { 4 };
+        // Each piece's point- and cell-data array lengths by name (the first
+        // of a name), in maps: a file may have thousands of arrays.
+        let lengths: Vec<[HashMap<&str, usize>; 2]> = pieces
+            .iter()
+            .map(|piece| {
+                fn by_name(attrs: &[vtkio::model::Attribute]) -> HashMap<&str, usize> {
+                    use vtkio::model::Attribute;
+                    let mut m = HashMap::new();
+                    for x in attrs {
+                        if let Attribute::DataArray(d) = x {
+                            m.entry(d.name.as_str()).or_insert(d.data.len());
+                        }
+                    }
+                    m
+                }
+                match piece {
+                    Piece::Inline(p) => [by_name(&p.data.point), by_name(&p.data.cell)],
+                    _ => [HashMap::new(), HashMap::new()],
+                }
+            })
+            .collect();
         for a in &self.appended_arrays {
             if a.offset >= blob.len() {
                 return Err(format!(
@@ -1329,16 +1350,12 @@ impl XmlArrays {
             let Some(size) = type_size(&a.ty) else {
                 continue;
             };
-            let in_attrs = |attrs: &[Attribute]| {
-                attrs.iter().find_map(|x| match x {
-                    Attribute::DataArray(d) if d.name == a.name => Some(d.data.len()),
-                    _ => None,
-                })
-            };
+            let lengths = &lengths[a.piece];
+            let in_attrs = |point: bool| lengths[usize::from(!point)].get(a.name.as_str()).copied();
             let count = match (a.holder, a.name.as_str(), &piece.cells.cell_verts) {
                 // Field data, String and Bit arrays: `unread`.
-                (Holder::PointData, ..) => in_attrs(&piece.data.point),
-                (Holder::CellData, ..) => in_attrs(&piece.data.cell),
+                (Holder::PointData, ..) => in_attrs(true),
+                (Holder::CellData, ..) => in_attrs(false),
                 (Holder::Points, ..) => Some(piece.points.len()),
                 (Holder::Cells, "types", _) => Some(piece.cells.types.len()),
                 (Holder::Cells, "offsets", VertexNumbers::XML { offsets, .. }) => {
