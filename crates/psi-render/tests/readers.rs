@@ -871,6 +871,14 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-blank-line-before-lookup-table-5-i64-v51-bin-m15.vtk",
             "2 line ends within SCALARS and its LOOKUP_TABLE line",
         ),
+        // A meshio-written file with its CELL_DATA line doubled: VTK fails
+        // at the second ("Unsupported cell attribute type") and reads no
+        // more arrays.
+        (
+            "vtk",
+            "mutant-cell-data-twice-meshio-float32-vtk42-bin-m35.vtk",
+            "an attribute keyword",
+        ),
         // `GLOBAL_IDS gids vtkIdType` → `string`: VTK reads it out of step.
         (
             "vtk",

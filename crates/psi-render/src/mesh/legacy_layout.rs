@@ -323,12 +323,17 @@ impl<'a> Walker<'a> {
                     self.values(ty, values)?;
                 }
                 b"field" => self.field(section == Section::Point)?,
-                b"point_data" | b"cell_data" => {
-                    section = if word.len() == 10 {
-                        Section::Point
-                    } else {
-                        Section::Cell
-                    };
+                // `ReadPointData` goes on into cell data and `ReadCellData`
+                // into point data; neither knows its own keyword again
+                // ("Unsupported cell attribute type: cell_data", after which
+                // VTK reads no more arrays: a mutant's doubled CELL_DATA
+                // line, meshio's files, session 9).
+                b"point_data" if section == Section::Cell => {
+                    section = Section::Point;
+                    n = self.section_count(section, points, cells)?;
+                }
+                b"cell_data" if section == Section::Point => {
+                    section = Section::Cell;
                     n = self.section_count(section, points, cells)?;
                 }
                 _ => return Err(self.unexpected(word, "an attribute keyword")),
