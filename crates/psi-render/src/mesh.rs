@@ -785,32 +785,56 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     Ok(Some(out))
 }
 
-/// Refuse XML that is not UTF-8 unless its declaration names another
-/// encoding: VTK writes ASCII, and expat, VTK's XML parser, refuses bytes
-/// that are not of the document's encoding anywhere, while quick-xml passes
-/// them where it does not decode text (in comments, say). Raw appended data
-/// is base64 by the time this runs.
+/// Refuse a file whose text VTK's XML parser (expat) does not read in the
+/// encoding it declares: without a declaration, or declaring UTF-8, it
+/// must be UTF-8; declaring US-ASCII, every byte below 0x80; ISO-8859-1
+/// takes any byte. expat knows no other name, and VTK reads nothing of a
+/// file that declares one ("UTF8", "latin1", "ascii", "windows-1252":
+/// each tried with VTK 9.7.2, session 9; psi-render had read them), nor
+/// of an 8-bit file declared UTF-16, which psi-render does not read either.
 fn check_utf8(xml: &[u8]) -> Result<(), String> {
-    let Err(e) = std::str::from_utf8(xml) else {
-        return Ok(());
-    };
-    let declaration = xml
+    let text = xml.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(xml);
+    let declaration = text
         .strip_prefix(b"<?xml")
         .and_then(|rest| find(rest, b"?>").map(|end| &rest[..end]));
-    if let Some(declaration) = declaration {
-        let declaration = String::from_utf8_lossy(declaration).to_ascii_lowercase();
-        if let Some(at) = declaration.find("encoding") {
-            let value = declaration[at + "encoding".len()..]
-                .trim_start_matches([' ', '\t', '\r', '\n', '=', '"', '\'']);
-            if !value.starts_with("utf-8") && !value.starts_with("utf8") {
-                return Ok(());
-            }
-        }
+    let encoding = declaration.and_then(|d| {
+        let d = String::from_utf8_lossy(d).into_owned();
+        let at = d.find("encoding")?;
+        let rest = d[at + "encoding".len()..].trim_start_matches([' ', '\t', '\r', '\n']);
+        let rest = rest
+            .strip_prefix('=')?
+            .trim_start_matches([' ', '\t', '\r', '\n']);
+        let quote = rest.chars().next().filter(|q| matches!(q, '"' | '\''))?;
+        let value = &rest[1..];
+        Some(value[..value.find(quote)?].to_ascii_lowercase())
+    });
+    match encoding.as_deref() {
+        None | Some("utf-8") => match std::str::from_utf8(xml) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(format!(
+                "the file is not UTF-8 text (byte {} is not), as VTK's XML files are",
+                e.valid_up_to()
+            )),
+        },
+        Some("us-ascii") => match xml.iter().position(|&b| b >= 0x80) {
+            None => Ok(()),
+            Some(at) => Err(format!(
+                "byte {at} (0x{:02x}) is not US-ASCII, which the file declares; VTK's XML \
+                 parser (expat) refuses it",
+                xml[at]
+            )),
+        },
+        Some("iso-8859-1") => Ok(()),
+        Some(utf16) if utf16.starts_with("utf-16") => Err(format!(
+            "the file declares the encoding \"{utf16}\", which psi-render does not read \
+             (save it as UTF-8)"
+        )),
+        Some(other) => Err(format!(
+            "the file declares the encoding \"{other}\", which VTK's XML parser (expat) \
+             does not know (it knows UTF-8, US-ASCII, ISO-8859-1 and UTF-16); VTK reads \
+             nothing of such a file"
+        )),
     }
-    Err(format!(
-        "the file is not UTF-8 text (byte {} is not), as VTK's XML files are",
-        e.valid_up_to()
-    ))
 }
 
 /// A legacy file without the data set's own field data, or `None` if it has

@@ -231,6 +231,28 @@ fn xml_that_is_not_utf8_is_refused_unless_it_declares_its_encoding() {
     .concat();
     let err = mesh::from_bytes(&says_utf8, false, "density").unwrap_err();
     assert!(err.to_string().contains("not UTF-8 text"), "{err}");
+    // The names expat knows, as VTK 9.7.2 read them (session 9): US-ASCII
+    // files must be ASCII (a fuzzed one had 0xFF bytes), and VTK reads
+    // nothing of a file declaring a name expat does not know.
+    let declare = |encoding: &str, body: &[u8]| {
+        [
+            format!("<?xml version=\"1.0\" encoding=\"{encoding}\"?>").as_bytes(),
+            &body["<?xml version=\"1.0\"?>".len()..],
+        ]
+        .concat()
+    };
+    let ascii = text.as_bytes();
+    assert!(mesh::from_bytes(&declare("US-ASCII", ascii), false, "density").is_ok());
+    let err = mesh::from_bytes(&declare("us-ascii", &latin1), false, "density").unwrap_err();
+    assert!(err.to_string().contains("(0xe9) is not US-ASCII"), "{err}");
+    for unknown in ["UTF8", "latin1", "ascii", "windows-1252"] {
+        let err = mesh::from_bytes(&declare(unknown, ascii), false, "density").unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("which VTK's XML parser (expat) does not know"),
+            "{unknown}: {err}"
+        );
+    }
 }
 
 #[test]
@@ -841,6 +863,12 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "vtu",
             "field-string-blocks-shorter-than-header-x4-zlib.vtu",
             "the field-data array \"note\" ends before the compressed blocks its header gives",
+        ),
+        // A fuzzed `header_type="UInt48"`: VTK refuses it.
+        (
+            "vtu",
+            "header-type-uint48-1d65a815.vtu",
+            "header_type \"UInt48\" is not UInt32 or UInt64",
         ),
         // Multi-piece files whose pieces declare other arrays: VTK reads
         // every piece into the first piece's arrays, by position (it read

@@ -1124,6 +1124,16 @@ impl XmlArrays {
     /// is `Float64`) and `ByteOrder` read them; nothing if no compressor.
     fn encoding(&mut self, root: &[(String, String)]) {
         self.header64 = values(root, "header_type").first() == Some(&"UInt64");
+        // VTK reads 32- and 64-bit headers only ("Unsupported header_type",
+        // and nothing of the file; a fuzzed `UInt48`, session 9).
+        if let Some(other) = values(root, "header_type")
+            .into_iter()
+            .find(|t| !matches!(*t, "UInt32" | "UInt64"))
+        {
+            self.refusal = self.refusal.take().or(Some(format!(
+                "header_type \"{other}\" is not UInt32 or UInt64 (VTK refuses the file)"
+            )));
+        }
         self.big_endian_root = values(root, "byte_order").first() == Some(&"BigEndian");
         for v in values(root, "compressor") {
             let c = match v {
