@@ -238,7 +238,20 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let data = stripped.as_deref().unwrap_or(&bytes);
             let aliased = legacy_types::alias_types(data);
             let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
-            let foreign = legacy_layout::foreign_sections(data);
+            // Walked for them only if one may be there (a second walk of a
+            // large ASCII file costs a fifth of its reading).
+            // (As VTK writes them, and in lower case.)
+            let keywords: [&[u8]; 6] = [
+                b"_IDS", b"_ids", b"_FLAGS", b"_flags", b"ENSORS6", b"ensors6",
+            ];
+            let maybe = keywords
+                .iter()
+                .any(|k| memchr::memmem::find(data, k).is_some());
+            let foreign = if maybe {
+                legacy_layout::foreign_sections(data)
+            } else {
+                Vec::new()
+            };
             let cut = (!foreign.is_empty()).then(|| {
                 let mut kept = Vec::with_capacity(data.len());
                 let mut at = 0;
