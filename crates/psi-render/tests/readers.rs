@@ -907,6 +907,13 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "mutant-cell-data-twice-meshio-float32-vtk42-bin-m35.vtk",
             "an attribute keyword",
         ),
+        // `LOOKUP_TABLE l\x81okup_table` before binary densities: vtkio read
+        // the line as the values (AFL++, session 9).
+        (
+            "vtk",
+            "afl-lookup-table-name-not-ascii-4520.vtk",
+            "has a byte that is not ASCII",
+        ),
         // `GLOBAL_IDS gids vtkIdType` → `string`: VTK reads it out of step.
         (
             "vtk",

@@ -533,6 +533,16 @@ impl<'a> Walker<'a> {
                      feed between its words",
                 ));
             }
+            // Nor a byte that is not ASCII: vtkio's line failed to parse on
+            // `LOOKUP_TABLE l\x81okup_table`, and it read the line as the
+            // densities (AFL++, session 9: 54,345,004 for 0.0039). VTK's
+            // writer %-encodes such bytes in names.
+            if !line.is_ascii() {
+                return Err(self.at(
+                    "the header line before binary values has a byte that is not ASCII \
+                     (VTK's writer encodes such bytes as %XX)",
+                ));
+            }
             self.pos += 1;
             let len = match kind {
                 Kind::Bit => Some(values.div_ceil(8)),
