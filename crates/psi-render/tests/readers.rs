@@ -914,6 +914,14 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
             "afl-lookup-table-name-not-ascii-4520.vtk",
             "has a byte that is not ASCII",
         ),
+        // A METADATA block without its blank line, binary values after it:
+        // VTK ends the block at the line starting with a NUL byte and meets
+        // the next METADATA as a keyword (libFuzzer, session 9).
+        (
+            "vtk",
+            "libfuzzer-metadata-ended-by-binary-2474844.vtk",
+            "found \"METADATA\" where an attribute keyword belongs",
+        ),
         // `GLOBAL_IDS gids vtkIdType` → `string`: VTK reads it out of step.
         (
             "vtk",

@@ -607,8 +607,19 @@ impl<'a> Walker<'a> {
         self.line(); // METADATA
         let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
         while let Some(line) = self.line().map(trimmed) {
-            if line.is_empty() {
+            // VTK reads the block's lines into a 256-byte buffer
+            // (`getline`, which fails on a longer one and leaves the stream
+            // failed) and ends the block at one whose `strlen` is 0: empty,
+            // or starting with a NUL byte, as binary values after a block
+            // without its blank line do (libFuzzer, session 9: VTK then met
+            // "METADATA" as a keyword and read no more arrays).
+            if line.first().is_none_or(|&b| b == 0) {
                 break;
+            }
+            if line.len() > 255 {
+                return Err(
+                    self.at("a METADATA line of more than 255 bytes (VTK's reading fails on it)")
+                );
             }
             let lower = line.to_ascii_lowercase();
             if lower.starts_with(b"component_names") {
