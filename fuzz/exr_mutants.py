@@ -19,7 +19,6 @@ Another `--salt` gives other mutants.
 import os
 import random
 import struct
-import sys
 
 import oracle
 
@@ -130,15 +129,7 @@ def mutate(rng, data):
 
 
 def main():
-    if len(sys.argv) < 4:
-        sys.exit(__doc__)
-    args = sys.argv[1:]
-    salt = ""
-    if args[0] == "--salt":
-        salt, args = args[1], args[2:]
-    out, n = args[0], int(args[1])
-    os.makedirs(out, exist_ok=True)
-    seeds = oracle.files(args[2:])
+    salt, out, n, seeds = oracle.mutant_args(__doc__)
     written = 0
     for seed in seeds:
         data = open(seed, "rb").read()

@@ -51,6 +51,20 @@ def serve(answer):
         protocol.flush()
 
 
+def mutant_args(doc):
+    """A mutant generator's command line, `[--salt S] OUT_DIR N SEEDS...`:
+    the salt (empty by default), the output directory (made) and count, and
+    the seed files."""
+    args = sys.argv[1:]
+    salt = ""
+    if args[:1] == ["--salt"] and len(args) > 1:
+        salt, args = args[1], args[2:]
+    if len(args) < 3:
+        sys.exit(doc)
+    os.makedirs(args[0], exist_ok=True)
+    return salt, args[0], int(args[1]), files(args[2:])
+
+
 def files(paths):
     """The files named, directories expanded (sorted; their regular files
     only: an AFL++ queue holds a `.state` directory)."""

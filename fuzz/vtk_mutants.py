@@ -32,7 +32,6 @@ import base64
 import os
 import random
 import re
-import sys
 
 import oracle
 
@@ -263,15 +262,7 @@ def mutate_vtk(rng, b):
 
 
 def main():
-    if len(sys.argv) < 4:
-        sys.exit(__doc__)
-    args = sys.argv[1:]
-    salt = ""
-    if args[0] == "--salt":
-        salt, args = args[1], args[2:]
-    out, n = args[0], int(args[1])
-    os.makedirs(out, exist_ok=True)
-    seeds = oracle.files(args[2:])
+    salt, out, n, seeds = oracle.mutant_args(__doc__)
     written = 0
     for seed in seeds:
         legacy = seed.endswith(".vtk")
