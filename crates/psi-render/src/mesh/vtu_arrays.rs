@@ -227,6 +227,25 @@ impl BlockHeader {
         })
     }
 
+    /// The array's compressed blocks, base64-decoded from its `text` after
+    /// the header, and where each starts (`nb + 1` offsets, the last their
+    /// end); `None` if the text or its decoding is shorter than the sizes
+    /// the header lists.
+    fn blocks(&self, text: &[u8]) -> Option<(Vec<u8>, Vec<usize>)> {
+        let total = self
+            .sizes
+            .iter()
+            .try_fold(0usize, |a, &n| a.checked_add(n))?;
+        let b64 = text.get(self.chars..self.chars.checked_add(b64_len(total))?)?;
+        let data = BASE64.decode(b64).ok()?;
+        let mut starts = Vec::with_capacity(self.nb + 1);
+        starts.push(0usize);
+        for &n in &self.sizes {
+            starts.push(starts[starts.len() - 1] + n); // ≤ total, which did not overflow
+        }
+        (total <= data.len()).then_some((data, starts))
+    }
+
     /// Size of block `i` before compression, as VTK reads it.
     fn block_size(&self, i: usize) -> usize {
         if i + 1 == self.nb && self.np != 0 {
@@ -256,33 +275,11 @@ impl BlockHeader {
 /// writer's meaning allows (VTK's full block, or vtkio's empty one).
 /// Blocks vtkio could not even slice are left to it.
 fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Result<bool, String> {
-    let Some(total) = header
-        .sizes
-        .iter()
-        .try_fold(0usize, |a, &n| a.checked_add(n))
-    else {
+    // vtkio leaves blocks it cannot slice to its own checks, and so does
+    // this.
+    let Some((data, starts)) = header.blocks(array.text) else {
         return Ok(false);
     };
-    let Some(b64) = array
-        .text
-        .get(header.chars..header.chars.saturating_add(b64_len(total)))
-    else {
-        return Ok(false);
-    };
-    let Ok(data) = BASE64.decode(b64) else {
-        return Ok(false);
-    };
-    // Where each block starts; vtkio leaves blocks it cannot slice to its
-    // own checks, and so does this.
-    let mut starts = Vec::with_capacity(header.nb + 1);
-    starts.push(0usize);
-    for &n in &header.sizes {
-        let end = starts[starts.len() - 1] + n; // ≤ total, which did not overflow
-        starts.push(end);
-    }
-    if starts[header.nb] > data.len() {
-        return Ok(false);
-    }
     // The blocks are independent: inflate them on rayon's threads, and
     // report the first corrupt one (the same one at any thread count).
     let inflated: Vec<Result<usize, String>> = (0..header.nb)

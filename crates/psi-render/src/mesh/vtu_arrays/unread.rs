@@ -158,25 +158,15 @@ impl XmlArrays {
         }
         check_block_header(text, *layout, limit, file_len)?;
         let header = BlockHeader::read(text, *layout).ok_or("has no readable block header")?;
-        let total = header
-            .sizes
-            .iter()
-            .try_fold(0usize, |a, &n| a.checked_add(n))
-            .and_then(|t| text.get(header.chars..header.chars.checked_add(b64_len(t))?));
-        let blocks = total
-            .and_then(|b| BASE64.decode(b).ok())
+        // (Padding inside the text decodes to fewer bytes than the sizes sum
+        // to: AFL++, session 9, when these slices were taken unchecked.)
+        let (blocks, starts) = header
+            .blocks(text)
             .ok_or("ends before the compressed blocks its header gives")?;
-        let mut start = 0usize;
         let mut scratch = vec![0u8; 1 << 15];
         let mut out = Vec::new();
-        for (i, &size) in header.sizes.iter().enumerate() {
-            // Padding inside the text decodes to fewer bytes than the sizes
-            // sum to (AFL++, session 9: this slice had been taken unchecked).
-            let block = start
-                .checked_add(size)
-                .and_then(|end| blocks.get(start..end))
-                .ok_or("ends before the compressed blocks its header gives")?;
-            start += size;
+        for i in 0..header.nb {
+            let block = &blocks[starts[i]..starts[i + 1]];
             let want = header.block_size(i);
             let decoded = if *codec == Compressor::Lz4 {
                 out.clear();
