@@ -407,15 +407,13 @@ impl<'s> Frame<'s> {
                 });
             }
         }
-        // Insertion sort: a handful of hits.
-        let h = &mut hits[start..];
-        for i in 1..h.len() {
-            let mut j = i;
-            while j > 0 && h[j - 1].t > h[j].t {
-                h.swap(j - 1, j);
-                j -= 1;
-            }
-        }
+        // Usually a handful of hits, but as many as the cells a ray crosses
+        // in a mesh of disjoint cells: the insertion sort this was took
+        // quadratic time in them (4,096 tetrahedra stacked along the view
+        // took 3.9 s at 64², 16,384 over 40 s; fuzz/scale.py, session 10).
+        // A stable sort keeps the insertion sort's order of equal t (the
+        // t are finite and positive, so total_cmp is `<`).
+        hits[start..].sort_by(|a, b| a.t.total_cmp(&b.t));
     }
 
     /// Ray direction of pixel (i, j) as f32.

@@ -155,3 +155,51 @@ fn transfer_function_with_overflowing_slope_is_refused() {
     let err = TransferFunction::parse(&text).unwrap_err();
     assert!(err.to_string().contains("too close"), "{err}");
 }
+
+/// `n` disjoint tetrahedra, one behind the other along z, each covering the
+/// square [0, 1]² as seen from +z, in the given order of their z.
+fn stacked(n: usize, order: impl Iterator<Item = usize>) -> mesh::TetMesh {
+    let (mut points, mut tets, mut scalars) = (Vec::new(), Vec::new(), Vec::new());
+    for i in order {
+        let (z, h) = (2.0 * i as f64 / n as f64, 1.0 / n as f64);
+        let v = points.len() as u32;
+        points.extend([
+            [0.0, 0.0, z],
+            [1.0, 0.0, z],
+            [0.0, 1.0, z],
+            [0.3, 0.3, z + h],
+        ]);
+        scalars.extend([0.2, 0.4, 0.6, 0.8]);
+        tets.push([v, v + 1, v + 2, v + 3]);
+    }
+    mesh::TetMesh::new(points, tets, scalars, "density").unwrap()
+}
+
+#[test]
+fn rays_crossing_many_disjoint_cells_take_time_linear_in_them() {
+    // Each ray meets every cell's boundary: 16,384 entering hits to sort.
+    // The insertion sort they had took quadratic time (fuzz/scale.py,
+    // session 10: 4,096 cells at 64² took 3.1 s, 16,384 over 40 s in the
+    // release build). The debug build took 320 s for the two renders
+    // here (16 rays each) with the insertion sort, 1.9 s without.
+    use psi_render::{camera::Camera, integrate, traverse::Scene};
+    let n = 16_384;
+    let tf = TransferFunction::parse(
+        r#"{"points": [{"scalar": 0, "color": [1, 0.5, 0], "attenuation": 0.5},
+                       {"scalar": 1, "color": [0, 0.5, 1], "attenuation": 2}]}"#,
+    )
+    .unwrap();
+    let cam = Camera::new([0.3, 0.3, 10.0], [0.3, 0.3, 0.0], [0.0, 1.0, 0.0], 2.0).unwrap();
+    let table = psi_lookup::PsiTable::embedded();
+    let start = Instant::now();
+    let image = |m: &mesh::TetMesh| {
+        let scene = Scene::new(m).unwrap();
+        integrate::render(&scene, &tf, &cam, 4, 4, table).unwrap().0
+    };
+    // Nearest cells first, and farthest first: the same picture.
+    let (near_first, far_first) = (image(&stacked(n, (0..n).rev())), image(&stacked(n, 0..n)));
+    let took = start.elapsed();
+    assert_eq!(near_first.max_abs_diff(&far_first), Some(0.0));
+    assert!(near_first.pixels.iter().all(|p| p[0] > 0.0));
+    assert!(took < Duration::from_secs(8), "{took:?}");
+}
