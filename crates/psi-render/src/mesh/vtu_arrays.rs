@@ -285,13 +285,13 @@ fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Resu
     let inflated: Vec<Result<usize, String>> = (0..header.nb)
         .into_par_iter()
         .map_init(
-            || vec![0u8; 1 << 15],
-            |scratch, i| {
+            || (flate2::Decompress::new(true), vec![0u8; 1 << 15]),
+            |(z, scratch), i| {
                 let want = header.block_size(i);
                 let block = &data[starts[i]..starts[i + 1]];
                 let decoded = match codec {
                     Compressor::Lz4 => lz4_block_size(block, want, None),
-                    _ => inflate(block, want, scratch, &mut |_| {}),
+                    _ => inflate(z, block, want, scratch, &mut |_| {}),
                 };
                 match decoded {
                     Ok(size) if size == want => Ok(size),
@@ -410,15 +410,18 @@ fn lz4_block_size(src: &[u8], max: usize, mut out: Option<&mut Vec<u8>>) -> Resu
 /// Inflate one zlib stream to its end, checking its Adler-32 checksum, and
 /// return its size; an error if it is corrupt, ends early, or holds more
 /// than `max` bytes. What it inflates is handed to `sink`, a scratch's
-/// length at a time.
+/// length at a time. `z` is reset first: one decompressor serves many
+/// blocks (allocating and clearing miniz_oxide's 43 KB state per block had
+/// been 40 % of the load of a file of a million small blocks; session 10).
 fn inflate(
+    z: &mut flate2::Decompress,
     block: &[u8],
     max: usize,
     scratch: &mut [u8],
     sink: &mut dyn FnMut(&[u8]),
 ) -> Result<usize, String> {
-    use flate2::{Decompress, FlushDecompress, Status};
-    let mut z = Decompress::new(true);
+    use flate2::{FlushDecompress, Status};
+    z.reset(true);
     loop {
         let (in_before, out_before) = (z.total_in(), z.total_out());
         let input = block.get(in_before as usize..).unwrap_or_default();

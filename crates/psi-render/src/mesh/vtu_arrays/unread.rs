@@ -164,6 +164,7 @@ impl XmlArrays {
             .blocks(text)
             .ok_or("ends before the compressed blocks its header gives")?;
         let mut scratch = vec![0u8; 1 << 15];
+        let mut z = flate2::Decompress::new(true);
         let mut out = Vec::new();
         for i in 0..header.nb {
             let block = &blocks[starts[i]..starts[i + 1]];
@@ -174,7 +175,9 @@ impl XmlArrays {
                 held.add(&out);
                 n
             } else {
-                inflate(block, want, &mut scratch, &mut |bytes| held.add(bytes))
+                inflate(&mut z, block, want, &mut scratch, &mut |bytes| {
+                    held.add(bytes)
+                })
             };
             match decoded {
                 Ok(n) if n == want => {}
