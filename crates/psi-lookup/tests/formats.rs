@@ -1155,6 +1155,51 @@ mod exr_format {
         }
     }
 
+    #[test]
+    fn exr_headers_of_more_than_1024_attributes_are_refused_before_reading() {
+        // fuzz/scale.py, session 10: the `exr` crate took 2.4 GB for a
+        // header of 2²⁰ one-byte strings, 113 bytes per byte of file.
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let end = find(&b, b"screenWindowWidth\0float\0") + 18 + 6 + 4 + 4;
+        let with = |extra: usize| {
+            let attrs: Vec<u8> = (0..extra)
+                .flat_map(|i| {
+                    let mut a = format!("x{i}\0string\0").into_bytes();
+                    a.extend_from_slice(&1i32.to_le_bytes());
+                    a.push(b'v');
+                    a
+                })
+                .collect();
+            let mut out = b[..end].to_vec();
+            out.extend_from_slice(&attrs);
+            out.extend_from_slice(&b[end..]);
+            // The offset table (8 rows) follows the header's closing 0.
+            for row in 0..8 {
+                let at = end + attrs.len() + 1 + 8 * row;
+                let moved = u64_at(&out, at) + attrs.len() as u64;
+                set_u64(&mut out, at, moved);
+            }
+            out
+        };
+        // The writer's own (exr_attributes_are_sorted_and_bytes_stable
+        // names them).
+        let own = 14;
+        assert_same(
+            &decode(&with(psi_lookup::format::exr::MAX_ATTRIBUTES - own)).unwrap(),
+            &t,
+        );
+        for extra in [psi_lookup::format::exr::MAX_ATTRIBUTES - own + 1, 1 << 16] {
+            match err(&with(extra)) {
+                TableError::BadHeader { field, detail } => {
+                    assert_eq!(field, "attributes");
+                    assert_eq!(detail, "more than 1024 header attributes");
+                }
+                e => panic!("{extra}: {e}"),
+            }
+        }
+    }
+
     /// The EXR writer is deterministic (attributes sorted by name).
     #[test]
     fn exr_attributes_are_sorted_and_bytes_stable() {

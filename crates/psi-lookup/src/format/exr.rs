@@ -40,6 +40,13 @@ use crate::table::PsiTable;
 /// The channel name the writer uses (any single channel is accepted).
 pub const CHANNEL: &str = "Y";
 
+/// Most header attributes a file may have, over all its parts; a Ψ table
+/// has 14. The `exr` crate keeps each in about 2.3 KB whatever its size:
+/// a 21 MB header of 1,048,576 one-byte strings took 2.4 GB and 10 s to
+/// refuse, 113 bytes of memory per byte of file (`fuzz/scale.py`, session
+/// 10). OpenEXR 3.5.3 took 232 s over a quarter as many.
+pub const MAX_ATTRIBUTES: usize = 1024;
+
 enum Value<'a> {
     Int(i32),
     Double(f64),
@@ -371,10 +378,56 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
         .map_err(|_| TableError::Exr("the decoder failed on malformed data".into()))
 }
 
+/// Refuse a file whose headers hold more than [`MAX_ATTRIBUTES`]
+/// attributes, counted as the file lays them out (`name\0type\0size
+/// value`; a multi-part file's headers follow one another to an empty
+/// one), before the `exr` crate reads them. A walk that meets the end of
+/// the file stops: the crate reports that.
+fn attributes_within_cap(bytes: &[u8]) -> Result<(), TableError> {
+    let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);
+    let (mut at, mut count) = (8usize, 0usize);
+    let skip_string = |at: usize| Some(at + bytes.get(at..)?.iter().position(|&b| b == 0)? + 1);
+    loop {
+        match bytes.get(at) {
+            None => return Ok(()),
+            // The end of a header: of the last one, unless a multi-part
+            // file's next header starts here.
+            Some(0) => {
+                at += 1;
+                if !multi_part || bytes.get(at).is_none_or(|&b| b == 0) {
+                    return Ok(());
+                }
+                continue;
+            }
+            Some(_) => {}
+        }
+        count += 1;
+        if count > MAX_ATTRIBUTES {
+            return Err(TableError::header(
+                "attributes",
+                format!("more than {MAX_ATTRIBUTES} header attributes"),
+            ));
+        }
+        let Some(after_type) = skip_string(at).and_then(skip_string) else {
+            return Ok(());
+        };
+        let Some(size) = bytes
+            .get(after_type..after_type + 4)
+            .map(|s| i32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+            .and_then(|s| usize::try_from(s).ok())
+        else {
+            return Ok(());
+        };
+        at = after_type.saturating_add(4).saturating_add(size);
+    }
+}
+
 /// Decode an OpenEXR Ψ table.
 pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     // The header first: the exr crate has no allocation cap of its own, so
-    // dimensions and layout are checked before any pixel is read.
+    // the number of attributes, and then dimensions and layout, are checked
+    // before the crate reads them or any pixel.
+    attributes_within_cap(bytes)?;
     let meta = contained(|| exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), true))?
         .map_err(exr_error)?;
     if meta.headers.len() != 1 {
