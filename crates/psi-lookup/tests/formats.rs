@@ -1156,18 +1156,19 @@ mod exr_format {
     }
 
     #[test]
-    fn exr_headers_of_more_than_1024_attributes_are_refused_before_reading() {
+    fn exr_headers_of_more_than_1024_attributes_or_16_mib_are_refused_before_reading() {
         // fuzz/scale.py, session 10: the `exr` crate took 2.4 GB for a
         // header of 2²⁰ one-byte strings, 113 bytes per byte of file.
         let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
         let b = psi_exr::encode(&t);
         let end = find(&b, b"screenWindowWidth\0float\0") + 18 + 6 + 4 + 4;
-        let with = |extra: usize| {
+        // `extra` string attributes of `len` bytes each.
+        let with_long = |extra: usize, len: usize| {
             let attrs: Vec<u8> = (0..extra)
                 .flat_map(|i| {
                     let mut a = format!("x{i}\0string\0").into_bytes();
-                    a.extend_from_slice(&1i32.to_le_bytes());
-                    a.push(b'v');
+                    a.extend_from_slice(&(len as i32).to_le_bytes());
+                    a.resize(a.len() + len, b'v');
                     a
                 })
                 .collect();
@@ -1182,6 +1183,7 @@ mod exr_format {
             }
             out
         };
+        let with = |extra| with_long(extra, 1);
         // The writer's own (exr_attributes_are_sorted_and_bytes_stable
         // names them).
         let own = 14;
@@ -1197,6 +1199,17 @@ mod exr_format {
                 }
                 e => panic!("{extra}: {e}"),
             }
+        }
+        // And at most 16 MiB of headers (a `stringvector` takes about 22
+        // times its bytes in the crate).
+        let cap = psi_lookup::format::exr::MAX_HEADER_BYTES;
+        assert_same(&decode(&with_long(2, cap / 4)).unwrap(), &t);
+        match err(&with_long(1, cap)) {
+            TableError::BadHeader { field, detail } => {
+                assert_eq!(field, "attributes");
+                assert_eq!(detail, "headers of more than 16777216 bytes");
+            }
+            e => panic!("{e}"),
         }
     }
 

@@ -47,6 +47,13 @@ pub const CHANNEL: &str = "Y";
 /// 10). OpenEXR 3.5.3 took 232 s over a quarter as many.
 pub const MAX_ATTRIBUTES: usize = 1024;
 
+/// Most bytes the headers may take, from the magic number to the offset
+/// table. The `exr` crate keeps a `stringvector` in about 110 bytes per
+/// entry of 5 (a 5 MB header took 138 MB; `fuzz/scale.py`, session 10), so
+/// this bounds what reading any header can take to about 200 MB; a
+/// 1024 × 1024 preview image fits four times over.
+pub const MAX_HEADER_BYTES: usize = 16 << 20;
+
 enum Value<'a> {
     Int(i32),
     Double(f64),
@@ -379,11 +386,11 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
 }
 
 /// Refuse a file whose headers hold more than [`MAX_ATTRIBUTES`]
-/// attributes, counted as the file lays them out (`name\0type\0size
-/// value`; a multi-part file's headers follow one another to an empty
-/// one), before the `exr` crate reads them. A walk that meets the end of
-/// the file stops: the crate reports that.
-fn attributes_within_cap(bytes: &[u8]) -> Result<(), TableError> {
+/// attributes or take more than [`MAX_HEADER_BYTES`], walked as the file
+/// lays them out (`name\0type\0size value`; a multi-part file's headers
+/// follow one another to an empty one), before the `exr` crate reads them.
+/// A walk that meets the end of the file stops: the crate reports that.
+fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
     let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);
     let (mut at, mut count) = (8usize, 0usize);
     let skip_string = |at: usize| Some(at + bytes.get(at..)?.iter().position(|&b| b == 0)? + 1);
@@ -419,15 +426,22 @@ fn attributes_within_cap(bytes: &[u8]) -> Result<(), TableError> {
             return Ok(());
         };
         at = after_type.saturating_add(4).saturating_add(size);
+        // (An attribute past the file's end is the crate's to report.)
+        if at > MAX_HEADER_BYTES && at <= bytes.len() {
+            return Err(TableError::header(
+                "attributes",
+                format!("headers of more than {MAX_HEADER_BYTES} bytes"),
+            ));
+        }
     }
 }
 
 /// Decode an OpenEXR Ψ table.
 pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     // The header first: the exr crate has no allocation cap of its own, so
-    // the number of attributes, and then dimensions and layout, are checked
-    // before the crate reads them or any pixel.
-    attributes_within_cap(bytes)?;
+    // the headers' attribute count and size, then dimensions and layout,
+    // are checked before the crate reads them or any pixel.
+    header_within_caps(bytes)?;
     let meta = contained(|| exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), true))?
         .map_err(exr_error)?;
     if meta.headers.len() != 1 {
