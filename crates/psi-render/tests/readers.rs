@@ -705,6 +705,36 @@ fn xml_that_is_not_well_formed_is_refused_as_expat_refuses_it() {
         let m = mesh::from_bytes(file.as_bytes(), false, "density").unwrap();
         assert_eq!(m.scalars.len(), 8);
     }
+    // An entity the file's DTD declares: expat expands it and VTK reads
+    // the file, so the refusal says it is psi-render's own (session 10:
+    // the message had said VTK refuses it). A DTD without entities reads.
+    let dtd = |subset: &str, body: &str| {
+        format!(
+            "{}<!DOCTYPE VTKFile [{subset}]>{}",
+            &text[..decl_end],
+            &text[decl_end..]
+        )
+        .replacen(
+            "<UnstructuredGrid>",
+            &format!("<UnstructuredGrid>{body}"),
+            1,
+        )
+    };
+    let err = mesh::from_bytes(
+        dtd("<!ENTITY a \"ha\">", "<Foo x=\"&a;\"/>").as_bytes(),
+        false,
+        "density",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("an undefined entity &a;, byte 2")
+            && err.contains("which psi-render does not expand")
+            && err.contains("VTK's parser would read it"),
+        "{err}"
+    );
+    let m = mesh::from_bytes(dtd("", "<Foo/>").as_bytes(), false, "density").unwrap();
+    assert_eq!(m.scalars.len(), 8);
 }
 
 #[test]

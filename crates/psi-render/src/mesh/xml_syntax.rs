@@ -256,6 +256,9 @@ pub(crate) fn comment(raw: &[u8]) -> Result<(), String> {
 pub(crate) struct Document {
     depth: usize,
     root_closed: bool,
+    /// The document type declaration declares entities (expat expands
+    /// them; this check does not).
+    declares_entities: bool,
     /// The first rule broken.
     pub(crate) error: Option<String>,
 }
@@ -298,9 +301,24 @@ impl Document {
             Event::Text(t) => char_data(t),
             Event::CData(_) if outside => Err("CDATA outside the root element".to_string()),
             Event::Comment(c) => comment(c),
+            Event::DocType(d) => {
+                self.declares_entities |= memchr::memmem::find(d, b"<!ENTITY").is_some();
+                Ok(())
+            }
             _ => Ok(()),
         };
         if let Err(e) = result {
+            // An entity the file's DTD may declare: expat reads it, so the
+            // refusal is psi-render's own (fuzz/scale.py, session 10: the
+            // message had said VTK refuses such files, and VTK read them).
+            if e.contains("an undefined entity") && self.declares_entities {
+                self.error = Some(format!(
+                    "the XML uses an entity its document type declaration may declare \
+                     ({e}, byte {start}), which psi-render does not expand; VTK files have \
+                     no DTD, and VTK's parser would read it"
+                ));
+                return;
+            }
             self.error = Some(format!(
                 "the XML is not well-formed: {e} (byte {start}); VTK's parser (expat) \
                  refuses the file"
