@@ -50,7 +50,7 @@ pub const MAX_ATTRIBUTES: usize = 1024;
 /// Most bytes the headers may take, from the magic number to the offset
 /// table. The `exr` crate keeps a `stringvector` in about 110 bytes per
 /// entry of 5 (a 5 MB header took 138 MB; `fuzz/scale.py`, session 10), so
-/// this bounds what reading any header can take to about 200 MB; a
+/// this bounds what reading any header can take to about 400 MB; a
 /// 1024 × 1024 preview image fits four times over.
 pub const MAX_HEADER_BYTES: usize = 16 << 20;
 
