@@ -316,14 +316,14 @@ impl<'s> Frame<'s> {
             .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32]);
             let id = faces.len() as u32;
             faces.push(BFace { e, tet: c, face: f });
-            let proj = k.map(|v| camera.project(scene.mesh_points[v as usize], width, height));
+            let world = k.map(|v| scene.mesh_points[v as usize]);
             let near = 1e-9 * diag.max(f64::MIN_POSITIVE);
-            if proj.iter().all(|p| p.2 <= near) {
+            let Some(proj) = front_part(camera, world, near, width, height) else {
                 continue; // wholly behind the eye
-            }
+            };
             if proj
                 .iter()
-                .any(|p| p.2 <= near || !p.0.is_finite() || !p.1.is_finite())
+                .any(|p| p.2 <= 0.0 || !p.0.is_finite() || !p.1.is_finite())
             {
                 global_faces.push(id);
                 continue;
@@ -421,6 +421,45 @@ impl<'s> Frame<'s> {
         let d = self.camera.ray_dir(i, j, self.width, self.height);
         [d[0] as f32, d[1] as f32, d[2] as f32]
     }
+}
+
+/// The projections (pixel x, y and depth) of the part of triangle `tri`
+/// in front of the plane at depth `2·near` before `camera`: the triangle's
+/// own three when it lies wholly there, else the corners of the triangle
+/// clipped at that plane (up to four, two of them on it); `None` when no
+/// part of it is there. Binning a face by these instead of testing it for
+/// every ray (as faces reaching behind the eye had been: 65,536 such cells
+/// took 4.19 s at 64², `fuzz/scale.py`, session 10) misses only hits
+/// within 2·near (2e-9 of the mesh's diagonal) of the eye's plane, the
+/// band faces wholly within it were already culled for.
+fn front_part(
+    camera: &Camera,
+    tri: [V3; 3],
+    near: f64,
+    width: usize,
+    height: usize,
+) -> Option<Vec<(f64, f64, f64)>> {
+    let proj = tri.map(|p| camera.project(p, width, height));
+    if proj.iter().all(|p| p.2 > near) {
+        return Some(proj.to_vec());
+    }
+    let cut = 2.0 * near;
+    let mut out = Vec::with_capacity(4);
+    for a in 0..3 {
+        let b = (a + 1) % 3;
+        let (da, db) = (proj[a].2, proj[b].2);
+        if da > cut {
+            out.push(proj[a]);
+        }
+        if (da > cut) != (db > cut) {
+            // The edge's crossing of the plane (depth is affine in the
+            // point, so the crossing is at this fraction of the edge).
+            let s = (da - cut) / (da - db);
+            let q: V3 = std::array::from_fn(|i| tri[a][i] + s * (tri[b][i] - tri[a][i]));
+            out.push(camera.project(q, width, height));
+        }
+    }
+    (!out.is_empty()).then_some(out)
 }
 
 fn bounds(p: &[V3]) -> (V3, V3) {
@@ -557,6 +596,65 @@ impl Frame<'_> {
                 st.t = t_exit;
                 st.s = s_exit;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Disjoint tetrahedra around the eye's plane z = 10, some of them
+    /// reaching behind it, in view of a wide camera among them.
+    fn around_the_eye() -> TetMesh {
+        let (mut points, mut tets, mut scalars) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..64 {
+            let a = i as f64 * 0.7;
+            let (x, y, z) = (3.0 * a.cos(), 3.0 * a.sin(), 8.5 + (i % 5) as f64 * 0.6);
+            let v = points.len() as u32;
+            points.extend([[x, y, z], [x + 1.0, y, z], [x, y + 1.0, z], [x, y, z + 2.0]]);
+            scalars.extend([0.2, 0.4, 0.6, 0.8]);
+            tets.push([v, v + 1, v + 2, v + 3]);
+        }
+        TetMesh::new(points, tets, scalars, "density").unwrap()
+    }
+
+    #[test]
+    fn faces_reaching_behind_the_eye_are_binned_without_losing_a_hit() {
+        let scene = Scene::new(&around_the_eye()).unwrap();
+        for (eye, at, angle) in [
+            ([0.0, 0.0, 10.0], [0.0, 0.0, 0.0], 150.0),
+            ([2.9, 0.3, 10.0], [3.5, 0.5, 0.0], 100.0),
+            ([0.5, -0.5, 9.9], [4.0, 1.0, 11.0], 120.0),
+        ] {
+            let cam = Camera::new(eye, at, [0.0, 1.0, 0.0], angle).unwrap();
+            let binned = Frame::new(&scene, &cam, 48, 40).unwrap();
+            // The same frame with every entering face tested for every ray,
+            // as faces reaching behind the eye had been.
+            let mut every = Frame::new(&scene, &cam, 48, 40).unwrap();
+            every.global_faces = (0..every.faces.len() as u32).collect();
+            every.bin_faces.clear();
+            every.bin_start.iter_mut().for_each(|b| *b = 0);
+            assert!(binned.global_faces.len() < every.global_faces.len());
+            let (mut hits, mut all) = (0, 0);
+            for tile in 0..binned.tiles_x * binned.tiles_y {
+                crate::integrate::for_tile_pixels(&binned, tile, |i, j| {
+                    let dir = binned.dir(i, j);
+                    let (mut a, mut b) = (Vec::new(), Vec::new());
+                    binned.boundary_hits(tile, dir, &mut a);
+                    every.boundary_hits(tile, dir, &mut b);
+                    let key = |h: &Hit| (h.t.to_bits(), h.tet, h.face);
+                    assert_eq!(
+                        a.iter().map(key).collect::<Vec<_>>(),
+                        b.iter().map(key).collect::<Vec<_>>(),
+                        "{eye:?}: pixel ({i}, {j})"
+                    );
+                    hits += a.len();
+                    all += 1;
+                });
+            }
+            assert!(hits > all / 4, "{eye:?}: {hits} hits over {all} rays");
         }
     }
 }
