@@ -288,9 +288,10 @@ def exr_attr(name, typ, value):
     return name.encode() + b"\0" + typ.encode() + b"\0" + struct.pack("<i", len(value)) + value
 
 
-def exr_file(side, extra=b"", tile=None, channels=None):
+def exr_file(side, extra=b"", tile=None, channels=None, levels=0):
     """A side x side FLOAT table, uncompressed, scanline (one line per
-    chunk) or tiled; `extra` attributes go into the header."""
+    chunk) or tiled (`levels`: 0 one level, 1 mipmap, 2 ripmap, rounded
+    down); `extra` attributes go into the header."""
     if channels is None:
         channels = b"Y\0" + struct.pack("<iBBBBii", 2, 0, 0, 0, 0, 1, 1) + b"\0"
     box = struct.pack("<iiii", 0, 0, side - 1, side - 1)
@@ -311,17 +312,24 @@ def exr_file(side, extra=b"", tile=None, channels=None):
     ]
     version = 2
     if tile:
-        attrs.append(exr_attr("tiles", "tiledesc", struct.pack("<IIB", tile, tile, 0)))
+        attrs.append(exr_attr("tiles", "tiledesc", struct.pack("<IIB", tile, tile, levels)))
         version |= 0x200
     head = struct.pack("<ii", 20000630, version) + b"".join(attrs) + extra + b"\0"
     value = lambda x, y: struct.pack("<f", 1.0 / (1.0 + x + y))
     chunks = []
     if tile:
-        per = side // tile
-        for ty in range(per):
-            for tx in range(per):
-                px = b"".join(value(tx * tile + i, ty * tile + j) for j in range(tile) for i in range(tile))
-                chunks.append(struct.pack("<iiiii", tx, ty, 0, 0, len(px)) + px)
+        count = side.bit_length() if levels else 1  # floor(log2 side) + 1
+        if levels == 2:
+            level_list = [(lx, ly) for ly in range(count) for lx in range(count)]
+        else:
+            level_list = [(l, l) for l in range(count)]
+        for lx, ly in level_list:
+            w, h = max(side >> lx, 1), max(side >> ly, 1)
+            for ty in range(-(-h // tile)):
+                for tx in range(-(-w // tile)):
+                    tw, th = min(tile, w - tx * tile), min(tile, h - ty * tile)
+                    px = b"".join(value(tx * tile + i, ty * tile + j) for j in range(th) for i in range(tw))
+                    chunks.append(struct.pack("<iiiii", tx, ty, lx, ly, len(px)) + px)
     else:
         for y in range(side):
             px = b"".join(value(x, y) for x in range(side))
@@ -339,6 +347,35 @@ def exr_channels(n):
     return exr_file(4, channels=ch)
 
 
+def exr_parts(n):
+    """A multi-part file of n one-line scanline parts: refused (one part
+    only), after its headers are walked."""
+    box = struct.pack("<iiii", 0, 0, 1, 0)
+    heads = []
+    for i in range(n):
+        attrs = [
+            exr_attr("channels", "chlist", b"Y\0" + struct.pack("<iBBBBii", 2, 0, 0, 0, 0, 1, 1) + b"\0"),
+            exr_attr("compression", "compression", b"\0"),
+            exr_attr("dataWindow", "box2i", box),
+            exr_attr("displayWindow", "box2i", box),
+            exr_attr("lineOrder", "lineOrder", b"\0"),
+            exr_attr("name", "string", f"p{i}".encode()),
+            exr_attr("pixelAspectRatio", "float", struct.pack("<f", 1.0)),
+            exr_attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0)),
+            exr_attr("screenWindowWidth", "float", struct.pack("<f", 1.0)),
+            exr_attr("type", "string", b"scanlineimage"),
+        ]
+        heads.append(b"".join(attrs) + b"\0")
+    head = struct.pack("<ii", 20000630, 2 | 0x1000) + b"".join(heads) + b"\0"
+    at = len(head) + 8 * n
+    chunks = [struct.pack("<iii", i, 0, 8) + struct.pack("<ff", 1.0, 0.5) for i in range(n)]
+    offsets, pos = [], at
+    for c in chunks:
+        offsets.append(struct.pack("<Q", pos))
+        pos += len(c)
+    return head + b"".join(offsets) + b"".join(chunks)
+
+
 EXR = {
     "exr-attributes": lambda n: exr_file(4, b"".join(exr_attr(f"a{i}", "string", b"x") for i in range(n))),
     "exr-attribute-value": lambda n: exr_file(4, exr_attr("comments", "string", b"x" * n)),
@@ -347,6 +384,9 @@ EXR = {
     "exr-scanline-chunks": lambda n: exr_file(min(n, 8192)),
     "exr-tiles": lambda n: exr_file(max(2, int(math.isqrt(n))), tile=1),
     "exr-channels": exr_channels,
+    "exr-mipmap-tiles": lambda n: exr_file(max(2, math.isqrt(n)), tile=1, levels=1),
+    "exr-ripmap-tiles": lambda n: exr_file(max(2, math.isqrt(n // 4)), tile=1, levels=2),
+    "exr-parts": exr_parts,
 }
 
 # ---------------------------------------------------------- transfer function
