@@ -412,7 +412,7 @@ fn lz4_block_size(src: &[u8], max: usize, mut out: Option<&mut Vec<u8>>) -> Resu
 /// than `max` bytes. What it inflates is handed to `sink`, a scratch's
 /// length at a time. `z` is reset first: one decompressor serves many
 /// blocks (allocating and clearing miniz_oxide's 43 KB state per block had
-/// been 40 % of the load of a file of a million small blocks; session 10).
+/// been a third of the load of a file of 262,144 small blocks; session 10).
 fn inflate(
     z: &mut flate2::Decompress,
     block: &[u8],
