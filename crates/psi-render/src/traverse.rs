@@ -318,9 +318,10 @@ impl<'s> Frame<'s> {
             faces.push(BFace { e, tet: c, face: f });
             let world = k.map(|v| scene.mesh_points[v as usize]);
             let near = 1e-9 * diag.max(f64::MIN_POSITIVE);
-            let Some(proj) = front_part(camera, world, near, width, height) else {
+            let Some((corners, n)) = front_part(camera, world, near, width, height) else {
                 continue; // wholly behind the eye
             };
+            let proj = &corners[..n];
             if proj
                 .iter()
                 .any(|p| p.2 <= 0.0 || !p.0.is_finite() || !p.1.is_finite())
@@ -410,7 +411,7 @@ impl<'s> Frame<'s> {
         // Usually a handful of hits, but as many as the cells a ray crosses
         // in a mesh of disjoint cells: the insertion sort this was took
         // quadratic time in them (4,096 tetrahedra stacked along the view
-        // took 3.9 s at 64², 16,384 over 40 s; fuzz/scale.py, session 10).
+        // took 3.1 s at 64², 16,384 over 40 s; fuzz/scale.py, session 10).
         // A stable sort keeps the insertion sort's order of equal t (the
         // t are finite and positive, so total_cmp is `<`).
         hits[start..].sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -422,6 +423,9 @@ impl<'s> Frame<'s> {
         [d[0] as f32, d[1] as f32, d[2] as f32]
     }
 }
+
+/// A point's pixel x, y and depth, as [`Camera::project`] gives them.
+type Projected = (f64, f64, f64);
 
 /// The projections (pixel x, y and depth) of the part of triangle `tri`
 /// in front of the plane at depth `2·near` before `camera`: the triangle's
@@ -438,28 +442,33 @@ fn front_part(
     near: f64,
     width: usize,
     height: usize,
-) -> Option<Vec<(f64, f64, f64)>> {
+) -> Option<([Projected; 4], usize)> {
     let proj = tri.map(|p| camera.project(p, width, height));
     if proj.iter().all(|p| p.2 > near) {
-        return Some(proj.to_vec());
+        return Some(([proj[0], proj[1], proj[2], proj[2]], 3));
     }
     let cut = 2.0 * near;
-    let mut out = Vec::with_capacity(4);
+    // (A triangle cut by a plane keeps at most four corners.)
+    let (mut out, mut n) = ([(0.0, 0.0, 0.0); 4], 0);
+    let mut push = |p| {
+        out[n] = p;
+        n += 1;
+    };
     for a in 0..3 {
         let b = (a + 1) % 3;
         let (da, db) = (proj[a].2, proj[b].2);
         if da > cut {
-            out.push(proj[a]);
+            push(proj[a]);
         }
         if (da > cut) != (db > cut) {
             // The edge's crossing of the plane (depth is affine in the
             // point, so the crossing is at this fraction of the edge).
             let s = (da - cut) / (da - db);
             let q: V3 = std::array::from_fn(|i| tri[a][i] + s * (tri[b][i] - tri[a][i]));
-            out.push(camera.project(q, width, height));
+            push(camera.project(q, width, height));
         }
     }
-    (!out.is_empty()).then_some(out)
+    (n > 0).then_some((out, n))
 }
 
 fn bounds(p: &[V3]) -> (V3, V3) {

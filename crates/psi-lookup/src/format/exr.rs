@@ -288,31 +288,62 @@ fn zlib_fills(chunk: &[u8], raw: usize, out: &mut Vec<u8>) -> Result<(), String>
 /// A `box2i` attribute: its name and (x min, y min, x max, y max).
 type NamedBox<'a> = (&'a [u8], [i32; 4]);
 
-/// The header's attributes as the file lays them out (`name\0type\0size
-/// value`, to an empty name; the header has parsed already): where the
-/// offset table starts, after the header's closing 0 byte, and every
-/// `box2i` value with its name.
+/// One header's attributes as the file lays them out (`name\0type\0size
+/// value`, to an empty name), from byte `at`: each as (name, type, where
+/// its value starts, its size). When it ends, `at` is past the header's
+/// closing 0 byte (`closed`), or where the walk met the end of the file.
+struct RawAttributes<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    closed: bool,
+}
+
+impl<'a> RawAttributes<'a> {
+    fn from(bytes: &'a [u8], at: usize) -> Self {
+        RawAttributes {
+            bytes,
+            at,
+            closed: false,
+        }
+    }
+}
+
+impl<'a> Iterator for RawAttributes<'a> {
+    type Item = (&'a [u8], &'a [u8], usize, usize);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let bytes = self.bytes;
+        let name_len = bytes.get(self.at..)?.iter().position(|&b| b == 0)?;
+        if name_len == 0 {
+            self.at += 1;
+            self.closed = true;
+            return None;
+        }
+        let name = &bytes[self.at..self.at + name_len];
+        self.at += name_len + 1;
+        let type_len = bytes.get(self.at..)?.iter().position(|&b| b == 0)?;
+        let kind = &bytes[self.at..self.at + type_len];
+        self.at += type_len + 1;
+        let size = bytes
+            .get(self.at..self.at + 4)
+            .map(|s| i32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+            .and_then(|s| usize::try_from(s).ok())?;
+        let value = self.at + 4;
+        self.at = value.saturating_add(size);
+        Some((name, kind, value, size))
+    }
+}
+
+/// The header's attributes as the file lays them out (the header has
+/// parsed already): where the offset table starts, after the header's
+/// closing 0 byte, and every `box2i` value with its name.
 fn raw_attributes(bytes: &[u8]) -> Result<(usize, Vec<NamedBox<'_>>), TableError> {
     let i32_at = |at: usize| -> Option<i32> {
         Some(i32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
     };
     let mut boxes = Vec::new();
-    let mut at = 8; // magic number and version
-    while let Some(name_len) = bytes.get(at..).and_then(|r| r.iter().position(|&b| b == 0)) {
-        if name_len == 0 {
-            return Ok((at + 1, boxes));
-        }
-        let name = &bytes[at..at + name_len];
-        at += name_len + 1;
-        let Some(type_len) = bytes.get(at..).and_then(|r| r.iter().position(|&b| b == 0)) else {
-            break;
-        };
-        let kind = &bytes[at..at + type_len];
-        at += type_len + 1;
-        let Some(size) = i32_at(at).and_then(|s| usize::try_from(s).ok()) else {
-            break;
-        };
-        at += 4;
+    let mut walk = RawAttributes::from(bytes, 8); // after magic number and version
+    for (name, kind, at, size) in walk.by_ref() {
         // Attributes of a fixed size have it, as OpenEXR requires ("Invalid
         // or missing attribute"); the `exr` crate reads an `int` of 5
         // bytes as its first 4 and the next attribute's name a byte late
@@ -343,9 +374,8 @@ fn raw_attributes(bytes: &[u8]) -> Result<(usize, Vec<NamedBox<'_>>), TableError
                 boxes.push((name, [a, b, c, d]));
             }
         }
-        at = at.saturating_add(size);
     }
-    Ok((at, boxes))
+    Ok((walk.at, boxes))
 }
 
 /// Refuse a data or display window whose maximum lies below its minimum,
@@ -393,45 +423,30 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
 fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
     let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);
     let (mut at, mut count) = (8usize, 0usize);
-    let skip_string = |at: usize| Some(at + bytes.get(at..)?.iter().position(|&b| b == 0)? + 1);
     loop {
-        match bytes.get(at) {
-            None => return Ok(()),
-            // The end of a header: of the last one, unless a multi-part
-            // file's next header starts here.
-            Some(0) => {
-                at += 1;
-                if !multi_part || bytes.get(at).is_none_or(|&b| b == 0) {
-                    return Ok(());
-                }
-                continue;
+        let mut walk = RawAttributes::from(bytes, at);
+        for (_, _, value, size) in walk.by_ref() {
+            count += 1;
+            if count > MAX_ATTRIBUTES {
+                return Err(TableError::header(
+                    "attributes",
+                    format!("more than {MAX_ATTRIBUTES} header attributes"),
+                ));
             }
-            Some(_) => {}
+            // (An attribute past the file's end is the crate's to report.)
+            let end = value.saturating_add(size);
+            if end > MAX_HEADER_BYTES && end <= bytes.len() {
+                return Err(TableError::header(
+                    "attributes",
+                    format!("headers of more than {MAX_HEADER_BYTES} bytes"),
+                ));
+            }
         }
-        count += 1;
-        if count > MAX_ATTRIBUTES {
-            return Err(TableError::header(
-                "attributes",
-                format!("more than {MAX_ATTRIBUTES} header attributes"),
-            ));
-        }
-        let Some(after_type) = skip_string(at).and_then(skip_string) else {
+        // The end of a header, or of the file: of the last header, unless a
+        // multi-part file's next one starts here.
+        at = walk.at;
+        if !walk.closed || !multi_part || bytes.get(at).is_none_or(|&b| b == 0) {
             return Ok(());
-        };
-        let Some(size) = bytes
-            .get(after_type..after_type + 4)
-            .map(|s| i32::from_le_bytes([s[0], s[1], s[2], s[3]]))
-            .and_then(|s| usize::try_from(s).ok())
-        else {
-            return Ok(());
-        };
-        at = after_type.saturating_add(4).saturating_add(size);
-        // (An attribute past the file's end is the crate's to report.)
-        if at > MAX_HEADER_BYTES && at <= bytes.len() {
-            return Err(TableError::header(
-                "attributes",
-                format!("headers of more than {MAX_HEADER_BYTES} bytes"),
-            ));
         }
     }
 }
