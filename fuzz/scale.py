@@ -199,10 +199,14 @@ VTU = {
     "vtu-empty-pieces": lambda n: vtu(
         "!" + EMPTY_PIECE * n + vtu("").split(b"<UnstructuredGrid>")[1].split(b"</UnstructuredGrid>")[0].decode()
     ),
+    # VTK's layout: the values, then the keys (vtkio reads an array's first
+    # text only, VTK its text before the first key: keys first, both refuse
+    # the array; session 10's grower put them first and measured that
+    # refusal).
     "vtu-info-keys": lambda n: vtu(
-        '<DataArray type="Float32" Name="k" format="ascii">'
-        + '<InformationKey name="RANGE" location="vtkDataArray" length="2"><Value index="0">1</Value><Value index="1">2</Value></InformationKey>' * n
-        + "1 2 3 4</DataArray>"
+        '<DataArray type="Float32" Name="k" format="ascii">1 2 3 4'
+        + '<InformationKey name="L2_NORM_RANGE" location="vtkDataArray" length="2"><Value index="0">1</Value><Value index="1">4</Value></InformationKey>' * n
+        + "</DataArray>"
     ),
     "vtu-nesting": nested,
     "vtu-siblings": lambda n: vtu("", grid_extra="<Foo/>" * n),
@@ -332,7 +336,7 @@ def exr_file(side, extra=b"", tile=None, channels=None, levels=0):
                     chunks.append(struct.pack("<iiiii", tx, ty, lx, ly, len(px)) + px)
     else:
         for y in range(side):
-            px = b"".join(value(x, y) for x in range(side))
+            px = struct.pack(f"<{side}f", *(1.0 / (1.0 + x + y) for x in range(side)))
             chunks.append(struct.pack("<ii", y, len(px)) + px)
     at = len(head) + 8 * len(chunks)
     table = []
@@ -456,6 +460,191 @@ def legacy_binary_from(cells):
     return b"".join(b)
 
 
+# ------------------------------------- session 11: the structures not yet grown
+
+
+def vtu_polyhedron(n):
+    """One polyhedron (VTK type 42) of n triangular faces, in `faces` and
+    `faceoffsets`: refused as not a tetrahedron once its arrays are read."""
+    faces = " ".join(["{}".format(n)] + ["3 0 1 2"] * n)
+    cells = (
+        '<DataArray type="Int64" Name="connectivity" format="ascii">0 1 2 3</DataArray>'
+        '<DataArray type="Int64" Name="offsets" format="ascii">4</DataArray>'
+        '<DataArray type="UInt8" Name="types" format="ascii">42</DataArray>'
+        f'<DataArray type="Int64" Name="faces" format="ascii">{faces}</DataArray>'
+        f'<DataArray type="Int64" Name="faceoffsets" format="ascii">{4 * n + 1}</DataArray>'
+    )
+    doc = vtu("").decode()
+    start, end = doc.index("<Cells>") + len("<Cells>"), doc.index("</Cells>")
+    return (doc[:start] + cells + doc[end:]).encode()
+
+
+def with_ghosts(n):
+    """n disjoint tetrahedra with a `vtkGhostType` array on cells and on
+    points (VTK's ghost marks, which psi-render does not use)."""
+    doc = vtu_mesh(*soup(n)).decode()
+    cell = '<CellData><DataArray type="UInt8" Name="vtkGhostType" format="ascii">' + " 0" * n + "</DataArray></CellData>\n"
+    point = '<DataArray type="UInt8" Name="vtkGhostType" format="ascii">' + " 0" * (4 * n) + "</DataArray>\n"
+    doc = doc.replace("<Points>", cell + "<Points>", 1).replace("<PointData>", "<PointData>" + point, 1)
+    return doc.encode()
+
+
+def legacy_v5(cells, binary=False):
+    """A version 5.1 legacy file: cells as OFFSETS and CONNECTIVITY."""
+    pts, conn, dens = cells
+    n, c = len(pts), len(conn)
+    offs = [4 * k for k in range(c + 1)]
+    ids = [i for t in conn for i in t]
+    flat = [x for p in pts for x in p]
+    head = f"# vtk DataFile Version 5.1\nscale\n{'BINARY' if binary else 'ASCII'}\nDATASET UNSTRUCTURED_GRID\n"
+    if binary:
+        return b"".join([
+            head.encode(),
+            f"POINTS {n} float\n".encode() + struct.pack(f">{3 * n}f", *flat) + b"\n",
+            f"CELLS {c + 1} {4 * c}\nOFFSETS vtktypeint64\n".encode() + struct.pack(f">{c + 1}q", *offs) + b"\n",
+            b"CONNECTIVITY vtktypeint64\n" + struct.pack(f">{4 * c}q", *ids) + b"\n",
+            f"CELL_TYPES {c}\n".encode() + struct.pack(f">{c}i", *([10] * c)) + b"\n",
+            f"POINT_DATA {n}\nSCALARS density float 1\nLOOKUP_TABLE default\n".encode() + struct.pack(f">{n}f", *dens) + b"\n",
+        ])
+    return "".join([
+        head,
+        f"POINTS {n} float\n" + " ".join(map(repr, flat)) + "\n",
+        f"CELLS {c + 1} {4 * c}\nOFFSETS vtktypeint64\n" + " ".join(map(str, offs)) + "\n",
+        "CONNECTIVITY vtktypeint64\n" + " ".join(map(str, ids)) + "\n",
+        f"CELL_TYPES {c}\n" + "10\n" * c,
+        f"POINT_DATA {n}\nSCALARS density float 1\nLOOKUP_TABLE default\n" + " ".join(f"{d:g}" for d in dens) + "\n",
+    ]).encode()
+
+
+def exr_written(n, compression, constant=False):
+    """A side x side FLOAT table (side = √n, at most 4,096) written by
+    OpenEXR with this compression; entries random in [0, 1), or all 0.5
+    (`constant`: the largest ratio of pixels to bytes, a decompression
+    bomb bounded by the table's limits). Needs the OpenEXR Python binding
+    (as `exr_variants.py`)."""
+    import tempfile
+
+    import numpy as np
+    import OpenEXR
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from exr_variants import header
+
+    side = min(max(2, math.isqrt(n)), 4096)
+    px = np.full((side, side), 0.5, np.float32) if constant else np.random.default_rng(11).random((side, side), np.float32)
+    hdr = header(compression, (0, 0), (side, side), OpenEXR.scanlineimage, OpenEXR.INCREASING_Y)
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "t.exr")
+        OpenEXR.File(hdr, {"Y": px}).write(path)
+        with open(path, "rb") as f:
+            return f.read()
+
+
+NEW_VTU = {
+    "vtu-polyhedron-faces": vtu_polyhedron,
+    "vtu-ghost-arrays": with_ghosts,
+    # A key VTK does not know (it warns and reads the array) of n values.
+    "vtu-info-key-values": lambda n: vtu(
+        '<DataArray type="Float32" Name="k" format="ascii">1 2 3 4'
+        + f'<InformationKey name="MY_KEY" location="vtkDataArray" length="{n}">'
+        + "".join(f'<Value index="{i}">{i}</Value>' for i in range(n))
+        + "</InformationKey></DataArray>"
+    ),
+}
+NEW_VTK = {
+    "vtk-cells-v5": lambda n: legacy_v5(soup(n)),
+    "vtk-cells-v5-binary": lambda n: legacy_v5(soup(n), binary=True),
+    "vtk-info-key-values": lambda n: legacy(
+        "SCALARS k float 1\nLOOKUP_TABLE default\n1 2 3 4\nMETADATA\nINFORMATION 1\n"
+        + f"NAME COMPONENT_RANGE LOCATION vtkDataArray\nDATA {n}"
+        + " 0.5" * n
+        + "\n\n"
+    ),
+    "vtk-info-string-vector": lambda n: legacy(
+        "SCALARS k float 1\nLOOKUP_TABLE default\n1 2 3 4\nMETADATA\nINFORMATION 1\n"
+        + f"NAME NAMES LOCATION vtkMine\nDATA {n}\n"
+        + "name\n" * n
+        + "\n"
+    ),
+}
+NEW_EXR = {
+    "exr-zip-random": lambda n: exr_written(n, "ZIP"),
+    "exr-piz-random": lambda n: exr_written(n, "PIZ"),
+    "exr-rle-random": lambda n: exr_written(n, "RLE"),
+    "exr-zip-constant": lambda n: exr_written(n, "ZIP", constant=True),
+    "exr-piz-constant": lambda n: exr_written(n, "PIZ", constant=True),
+    "exr-rle-constant": lambda n: exr_written(n, "RLE", constant=True),
+}
+
+
+# ----------------------------------------- the mutants' edits, at scale
+
+
+def edit(data, old, new):
+    """`data` with the first `old` replaced by `new` (which must be there:
+    a grower whose edit misses would measure the unedited file)."""
+    if isinstance(old, str):
+        old, new = old.encode(), new.encode()
+    assert old in data, old
+    return data.replace(old, new, 1)
+
+
+def cut(data, fraction=0.6):
+    return data[: int(len(data) * fraction)]
+
+
+def appended_block_size(n, size):
+    """The appended .vtu of n cells with its first block's byte count set
+    to `size`."""
+    data = vtu_mesh(*soup(n), fmt="appended")
+    at = data.index(b'encoding="raw">_') + len(b'encoding="raw">_')
+    return data[:at] + struct.pack("<Q", size) + data[at + 8 :]
+
+
+def exr_side(n):
+    return min(max(2, math.isqrt(n)), 4096)
+
+
+def exr_chunk_size(n):
+    """An uncompressed scanline table whose last line claims 2³¹ − 1 bytes."""
+    side = exr_side(n)
+    data = exr_file(side)
+    last = len(data) - (8 + 4 * side)
+    return data[:last] + struct.pack("<ii", side - 1, 2**31 - 1) + data[last + 8 :]
+
+
+def exr_offset(n):
+    """An uncompressed scanline table whose first offset points past the end."""
+    data = exr_file(exr_side(n))
+    head_end = len(data) - exr_side(n) * (8 + 8 + 4 * exr_side(n))
+    return data[:head_end] + struct.pack("<Q", 2**62) + data[head_end + 8 :]
+
+
+EDITS = {
+    "edit-vtu-points-claim": (lambda n: edit(vtu_mesh(*soup(n), fmt="appended"), f'NumberOfPoints="{4 * n}"', 'NumberOfPoints="1099511627776"'), ".vtu"),
+    "edit-vtu-cells-claim": (lambda n: edit(vtu_mesh(*soup(n), fmt="appended"), f'NumberOfCells="{n}"', f'NumberOfCells="{16 * n}"'), ".vtu"),
+    "edit-vtu-block-size": (lambda n: appended_block_size(n, 2**62), ".vtu"),
+    "edit-vtu-block-size-short": (lambda n: appended_block_size(n, 4 * (4 * n) - 4), ".vtu"),
+    "edit-vtu-truncated": (lambda n: cut(vtu_mesh(*soup(n), fmt="appended")), ".vtu"),
+    "edit-vtu-ascii-truncated": (lambda n: cut(vtu_mesh(*soup(n))), ".vtu"),
+    "edit-vtk-points-claim": (lambda n: edit(legacy_binary_from(soup(n)), f"POINTS {4 * n} float", f"POINTS {64 * n} float"), ".vtk"),
+    "edit-vtk-cells-claim": (lambda n: edit(legacy_binary_from(soup(n)), f"CELLS {n} {5 * n}", f"CELLS {n} {50 * n}"), ".vtk"),
+    "edit-vtk-v5-offsets-claim": (lambda n: edit(legacy_v5(soup(n), binary=True), f"CELLS {n + 1} {4 * n}", f"CELLS {16 * n + 1} {4 * n}"), ".vtk"),
+    "edit-vtk-truncated": (lambda n: cut(legacy_binary_from(soup(n))), ".vtk"),
+    "edit-vtk-ascii-truncated": (lambda n: cut(legacy(cells=soup(n))), ".vtk"),
+    "edit-exr-window": (lambda n: edit(exr_file(exr_side(n)), struct.pack("<iiii", 0, 0, exr_side(n) - 1, exr_side(n) - 1), struct.pack("<iiii", 0, 0, 4095, 4095)), ".exr"),
+    "edit-exr-chunk-size": (exr_chunk_size, ".exr"),
+    "edit-exr-offset": (exr_offset, ".exr"),
+    "edit-exr-truncated": (lambda n: cut(exr_file(exr_side(n))), ".exr"),
+    "edit-exr-zip-truncated": (lambda n: cut(exr_written(n, "ZIP")), ".exr"),
+    "edit-exr-piz-truncated": (lambda n: cut(exr_written(n, "PIZ")), ".exr"),
+}
+
+VTU.update(NEW_VTU)
+VTK.update(NEW_VTK)
+EXR.update(NEW_EXR)
+
+
 # ---------------------------------------------------------------- harness
 
 
@@ -564,6 +753,11 @@ def main():
         commands[name] = (EXR[name], ".exr", lambda p: [bake, "info", p])
     for name in TF:
         commands[name] = (TF[name], ".json", lambda p: [render, "render", "--size", "1", "--threads", "1", "--scalar", "density", "--tf", p, "-o", png, small])
+    for name, (make, ext) in EDITS.items():
+        if ext == ".exr":
+            commands[name] = (make, ext, lambda p: [bake, "info", p])
+        else:
+            commands[name] = (make, ext, lambda p: [render, "render", "--size", "1", "--threads", "1", "--scalar", "density", "-o", png, p])
     for name in RENDER:
         view = ["--camera-position", "0.3,0.3,10", "--focal-point", "0.3,0.3,0"]
         if name == "render-fan":

@@ -208,7 +208,8 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let repaired = match &doc {
                 Some(doc) => {
                     doc.check_arrays(scalar)?;
-                    doc.check_compressed(data)?
+                    let repaired = doc.check_compressed(data)?;
+                    doc.blank_foreign_cells(repaired, data)
                 }
                 None => None,
             };

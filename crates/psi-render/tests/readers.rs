@@ -155,6 +155,63 @@ fn every_layout_vtk_writes_loads_the_same_mesh() {
 }
 
 #[test]
+fn cells_arrays_other_than_the_three_are_ignored_as_vtk_ignores_them() {
+    // VTK 9.7 writes a polyhedron with four more Cells arrays, VTK before
+    // 9.4 with two ("faces", "faceoffsets"); vtkio 0.7 refused any of them
+    // with "Cells data arrays must contain three DataArrays named
+    // connectivity, offsets and types", false of such a file (finding 48,
+    // session 11). Now the polyhedron is refused by its type, in every
+    // encoding, as the legacy reader refuses it.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for name in [
+        "vtk-polyhedron-ascii.vtu",
+        "vtk-polyhedron-binary-zlib.vtu",
+        "vtk-polyhedron-appended-raw.vtu",
+        "vtk-polyhedron.vtk",
+    ] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        let err = mesh::from_bytes(&bytes, name.ends_with(".vtk"), "density").unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("cell 1 is a Polyhedron (VTK cell type 42)"),
+            "{name}: {err}"
+        );
+    }
+    // A mesh of tetrahedra with such arrays (or any other: VTK reads the
+    // three by name and ignores the rest) reads as VTK reads it, whatever
+    // the arrays' format, empty or not.
+    let reference = load("vtu", "two-arrays-ascii.vtu").unwrap();
+    let extras = [
+        r#"<DataArray type="Int64" Name="faces" format="ascii">1 3 0 1 2</DataArray>"#,
+        r#"<DataArray type="Int64" Name="faceoffsets" format="ascii"/>"#,
+        r#"<DataArray type="String" Name="note" format="ascii">104 105 0</DataArray>"#,
+        r#"<DataArray type="Float32" format="binary">AAAAAA==</DataArray>"#,
+        r#"<Array type="Int32" Name="tags" format="ascii">1</Array>"#,
+    ];
+    for (stem, target) in [
+        ("two-arrays-ascii.vtu", "vtu"),
+        ("two-arrays-zlib.vtu", "vtu"),
+        ("two-arrays-appended-raw.vtu", "vtu"),
+    ] {
+        let text = std::fs::read(seed(target, stem)).unwrap();
+        let at = text.windows(7).position(|w| w == b"<Cells>").unwrap() + 7;
+        for extra in extras {
+            for (i, place) in [at, text.windows(8).position(|w| w == b"</Cells>").unwrap()]
+                .into_iter()
+                .enumerate()
+            {
+                let file = [&text[..place], extra.as_bytes(), &text[place..]].concat();
+                let m = mesh::from_bytes(&file, false, "density")
+                    .unwrap_or_else(|e| panic!("{stem}, {extra} at {i}: {e}"));
+                assert_eq!(m.points, reference.points, "{stem}, {extra}");
+                assert_eq!(m.tets, reference.tets, "{stem}, {extra}");
+                assert_eq!(m.scalars, reference.scalars, "{stem}, {extra}");
+            }
+        }
+    }
+}
+
+#[test]
 fn the_second_piece_s_cells_refer_to_its_own_points() {
     // Piece 2 is piece 1 moved by +1 in x with densities +1.
     let m = load("vtu", "two-pieces-ascii.vtu").unwrap();

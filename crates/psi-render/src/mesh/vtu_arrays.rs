@@ -576,7 +576,14 @@ pub(crate) struct XmlArrays {
     offsets: Vec<(usize, String)>,
     /// Trimmed text runs of `AppendedData`, past the leading `_`.
     appended: Vec<KeptRun>,
+    /// Where the arrays of `Cells` elements other than the three vtkio
+    /// reads are, start tag to end tag ([`XmlArrays::blank_foreign_cells`]).
+    foreign_cells: Vec<std::ops::Range<usize>>,
 }
+
+/// The arrays of a `Cells` element that vtkio 0.7 reads; it refuses a
+/// `Cells` element holding any other.
+const CELL_ARRAYS: [&str; 3] = ["connectivity", "offsets", "types"];
 
 /// An array vtkio does not read and VTK does, with its text, to be
 /// checked as VTK reads it ([`unread`]): every array of a `FieldData`
@@ -775,6 +782,9 @@ impl XmlArrays {
             ));
         }
         let bom = xml.starts_with(b"\xEF\xBB\xBF");
+        // A foreign `Cells` array being read: where its start tag began, and
+        // how many elements were open outside it.
+        let mut foreign: Option<(usize, usize)> = None;
         loop {
             let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
             // Borrowing from `xml`; the same tokenizer as the buffered
@@ -808,6 +818,16 @@ impl XmlArrays {
                         frames.push((Holder::Other, HashSet::new()));
                     } else {
                         let local = e.local_name();
+                        let array = matches!(local.as_ref(), b"DataArray" | b"Array");
+                        if array
+                            && foreign.is_none()
+                            && frames.last().is_some_and(|(h, _)| *h == Holder::Cells)
+                            && !values(&attrs, "Name")
+                                .first()
+                                .is_some_and(|n| CELL_ARRAYS.contains(n))
+                        {
+                            foreign = Some((start, open.len()));
+                        }
                         if local.as_ref() == b"DataArray" {
                             doc.data_array(&attrs, &mut frames, false);
                         } else if local.as_ref() == b"Array" {
@@ -838,6 +858,10 @@ impl XmlArrays {
                 Ok(Event::End(_)) => {
                     open.pop();
                     frames.pop();
+                    if let Some((from, _)) = foreign.filter(|&(_, d)| d == open.len()) {
+                        doc.foreign_cells.push(from..end);
+                        foreign = None;
+                    }
                 }
                 Ok(Event::Text(t)) if keeping => {
                     let raw: &[u8] = &t;
@@ -1017,26 +1041,31 @@ impl XmlArrays {
                      first, vtkio 0.7 another)"
                         .to_string(),
                 ),
-                Holder::Cells if twice => Some(format!(
+                Holder::Cells if twice && CELL_ARRAYS.contains(&name.as_str()) => Some(format!(
                     "the Cells element holds two arrays named \"{name}\" (VTK reads the \
                      first, vtkio 0.7 another)"
                 )),
                 // VTK makes no coordinates or connectivity of a String or
                 // Bit array (bits: 0 and 1); vtkio reads either as Float64.
-                Holder::Points | Holder::Cells if matches!(ty, "String" | "Bit") => Some(format!(
-                    "the {} array \"{name}\" has type {ty}, which VTK does not read \
+                Holder::Points | Holder::Cells
+                    if matches!(ty, "String" | "Bit")
+                        && (*holder == Holder::Points || CELL_ARRAYS.contains(&name.as_str())) =>
+                {
+                    Some(format!(
+                        "the {} array \"{name}\" has type {ty}, which VTK does not read \
                          as {} (vtkio 0.7 would read it as Float64)",
-                    if *holder == Holder::Points {
-                        "Points"
-                    } else {
-                        "Cells"
-                    },
-                    if *holder == Holder::Points {
-                        "coordinates"
-                    } else {
-                        "connectivity"
-                    },
-                )),
+                        if *holder == Holder::Points {
+                            "Points"
+                        } else {
+                            "Cells"
+                        },
+                        if *holder == Holder::Points {
+                            "coordinates"
+                        } else {
+                            "connectivity"
+                        },
+                    ))
+                }
                 Holder::PointData if twice => {
                     self.twice_in_point_data.push(name.clone());
                     None
@@ -1395,6 +1424,32 @@ impl XmlArrays {
             }
         }
         Ok(())
+    }
+
+    /// Blank out (with spaces, which keep every byte's offset) the arrays of
+    /// `Cells` elements other than `connectivity`, `offsets` and `types`,
+    /// in `xml` or, when it is `None`, a copy of `file`; `None` when there
+    /// are none. VTK reads those three and, for polyhedra, `faces` and
+    /// `faceoffsets` (VTK before 9.4) or `face_connectivity`,
+    /// `face_offsets`, `polyhedron_to_faces` and `polyhedron_offsets` (as
+    /// VTK 9.7 writes them), and ignores any other array there. vtkio 0.7
+    /// refuses any fourth array with "Cells data arrays must contain three
+    /// DataArrays named connectivity, offsets and types", which is false of
+    /// such a file (finding 48, session 11: every polyhedral mesh VTK
+    /// writes got that message). Blanked, a polyhedral mesh reads and is
+    /// refused by its cell types, as any mesh that is not all tetrahedra
+    /// is, and a mesh of tetrahedra reads as VTK reads it.
+    pub(crate) fn blank_foreign_cells(&self, xml: Option<Vec<u8>>, file: &[u8]) -> Option<Vec<u8>> {
+        if self.foreign_cells.is_empty() {
+            return xml;
+        }
+        let mut out = xml.unwrap_or_else(|| file.to_vec());
+        for r in &self.foreign_cells {
+            if let Some(bytes) = out.get_mut(r.clone()) {
+                bytes.fill(b' ');
+            }
+        }
+        Some(out)
     }
 
     /// Refuse a file with a point- or cell-data array vtkio 0.7 dropped:

@@ -121,6 +121,29 @@ def small(out):
         write_xml(e, f"{out}/{name}-binary-zlib.vtu", "binary", True, header64=False)
         write_xml(e, f"{out}/{name}-appended-raw.vtu", "appended-raw", False)
         write_legacy(e, f"{out}/{name}.vtk", False)
+    # A tetrahedron and a polyhedron (a tetrahedron given by its faces),
+    # which VTK 9.7 writes with four more Cells arrays (face_connectivity,
+    # face_offsets, polyhedron_to_faces, polyhedron_offsets): psi-render
+    # refuses the polyhedron by its type (session 11).
+    p = vtk.vtkUnstructuredGrid()
+    pts = vtk.vtkPoints()
+    for x in [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]:
+        pts.InsertNextPoint(*x)
+    p.SetPoints(pts)
+    p.InsertNextCell(vtk.VTK_TETRA, 4, [0, 1, 2, 3])
+    faces = vtk.vtkCellArray()
+    for f in [(1, 2, 3), (1, 2, 4), (1, 3, 4), (2, 3, 4)]:
+        faces.InsertNextCell(3, f)
+    p.InsertNextCell(vtk.VTK_POLYHEDRON, 4, [1, 2, 3, 4], faces)
+    dens = vtk.vtkDoubleArray()
+    dens.SetName("density")
+    for i in range(5):
+        dens.InsertNextValue(i / 4.0)
+    p.GetPointData().AddArray(dens)
+    write_xml(p, f"{out}/vtk-polyhedron-ascii.vtu", "ascii", False)
+    write_xml(p, f"{out}/vtk-polyhedron-binary-zlib.vtu", "binary", True)
+    write_xml(p, f"{out}/vtk-polyhedron-appended-raw.vtu", "appended-raw", False)
+    write_legacy(p, f"{out}/vtk-polyhedron.vtk", False)
 
 
 def bench(path, n):
