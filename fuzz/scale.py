@@ -540,6 +540,61 @@ def exr_written(n, compression, constant=False):
             return f.read()
 
 
+def packed_bits(fields):
+    """(value, bits) pairs, most significant bit first, as PIZ packs them."""
+    acc, n, out = 0, 0, bytearray()
+    for v, k in fields:
+        acc, n = (acc << k) | v, n + k
+        while n >= 8:
+            n -= 8
+            out.append((acc >> n) & 0xFF)
+        acc &= (1 << n) - 1
+    if n:
+        out.append((acc << (8 - n)) & 0xFF)
+    return bytes(out)
+
+
+def exr_piz_search(n):
+    """A 1024-wide FLOAT PIZ table of max(1, n/1024) chunks of 32 lines (n =
+    2^20 would pass the 2^24 entries), each a Huffman code of 65,536
+    symbols at 30 bits (all under the 14-bit prefix 0) and the run symbol
+    at 15, and data that decode in full: the last-but-one
+    long code and a run of 6, over and over. The exr crate's decoder
+    compares each of these codes with up to 65,537 others (finding 49)."""
+    width, chunks = 1024, max(1, n // 1024)
+    words = width * 32 * 2
+    table = packed_bits([(30, 6)] * 65536 + [(15, 6)])
+    runs, rest = divmod(words, 7)
+    # Canonical codes (OpenEXR's hufCanonicalCodeTable): the 30-bit ones
+    # are 0…65,535, the run symbol's is the 15-bit 2.
+    fields = [(65535, 30), (2, 15), (6, 8)] * runs + [(65535, 30)] * rest
+    data = packed_bits(fields)
+    huffman = struct.pack("<IIIII", 0, 65536, len(table), sum(k for _, k in fields), 0) + table + data
+    payload = struct.pack("<HHB", 0, 0, 0) + struct.pack("<i", len(huffman)) + huffman
+    assert len(payload) < width * 32 * 4
+    box = struct.pack("<iiii", 0, 0, width - 1, 32 * chunks - 1)
+    ch = b"Y\0" + struct.pack("<iBBBBii", 2, 0, 0, 0, 0, 1, 1) + b"\0"
+    attrs = [
+        exr_attr("channels", "chlist", ch),
+        exr_attr("compression", "compression", b"\4"),
+        exr_attr("dataWindow", "box2i", box),
+        exr_attr("displayWindow", "box2i", box),
+        exr_attr("lineOrder", "lineOrder", b"\0"),
+        exr_attr("pixelAspectRatio", "float", struct.pack("<f", 1.0)),
+        exr_attr("psi.format", "int", struct.pack("<i", 1)),
+        exr_attr("psi.mapping.back", "string", b"power:0.25,scale=2"),
+        exr_attr("psi.mapping.front", "string", b"power:0.5,scale=3"),
+        exr_attr("psi.maxErrorEstimate", "double", struct.pack("<d", 1e-3)),
+        exr_attr("psi.tolerance", "double", struct.pack("<d", 1e-13)),
+        exr_attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0)),
+        exr_attr("screenWindowWidth", "float", struct.pack("<f", 1.0)),
+    ]
+    head = struct.pack("<ii", 20000630, 2) + b"".join(attrs) + b"\0"
+    first, size = len(head) + 8 * chunks, 8 + len(payload)
+    table_bytes = b"".join(struct.pack("<Q", first + c * size) for c in range(chunks))
+    return head + table_bytes + b"".join(struct.pack("<ii", 32 * c, len(payload)) + payload for c in range(chunks))
+
+
 NEW_VTU = {
     "vtu-polyhedron-faces": vtu_polyhedron,
     "vtu-ghost-arrays": with_ghosts,
@@ -574,6 +629,7 @@ NEW_EXR = {
     "exr-zip-constant": lambda n: exr_written(n, "ZIP", constant=True),
     "exr-piz-constant": lambda n: exr_written(n, "PIZ", constant=True),
     "exr-rle-constant": lambda n: exr_written(n, "RLE", constant=True),
+    "exr-piz-search": exr_piz_search,
 }
 
 

@@ -1155,6 +1155,85 @@ mod exr_format {
         }
     }
 
+    /// Bits, most significant first, as PIZ packs its Huffman data.
+    fn pack(fields: &[(u32, usize)]) -> Vec<u8> {
+        let (mut out, mut acc, mut n) = (Vec::new(), 0u64, 0);
+        for &(v, k) in fields {
+            acc = (acc << k) | u64::from(v);
+            n += k;
+            while n >= 8 {
+                n -= 8;
+                out.push((acc >> n) as u8);
+            }
+            acc &= (1 << n) - 1;
+        }
+        if n > 0 {
+            out.push((acc << (8 - n)) as u8);
+        }
+        out
+    }
+
+    #[test]
+    fn piz_codes_that_would_make_the_decoder_search_are_refused_before_decoding() {
+        // fuzz/scale.py, session 11 (finding 49): the exr crate finds a
+        // Huffman code longer than 14 bits by comparing it with every such
+        // code under its first 14 bits. A table may put all 65,537 there;
+        // a crafted 254 KB file took 25.8 s, a 64 MiB one would take hours.
+        let t = table(64, 32, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let end = find(&b, b"screenWindowWidth\0float\0") + 18 + 6 + 4 + 4;
+        let mut head = b[..=end].to_vec();
+        let compression = find(&head, b"compression\0compression\0") + 24 + 4;
+        head[compression] = 4; // PIZ
+                               // One chunk of 32 lines: an empty bitmap, then `codes` codes of
+                               // `length` bits for symbols 0, 1, …, and `data` bytes of data.
+        let file = |codes: usize, length: u32, data: usize| -> Vec<u8> {
+            let table = pack(&vec![(length, 6); codes]);
+            let mut huffman = Vec::new();
+            for v in [0, codes as u32 - 1, table.len() as u32, 8 * data as u32, 0] {
+                huffman.extend_from_slice(&v.to_le_bytes());
+            }
+            huffman.extend_from_slice(&table);
+            huffman.resize(huffman.len() + data, 0);
+            let mut payload = vec![0, 0, 0, 0, 0];
+            payload.extend_from_slice(&(huffman.len() as i32).to_le_bytes());
+            payload.extend_from_slice(&huffman);
+            let mut out = head.clone();
+            out.extend_from_slice(&(head.len() as u64 + 8).to_le_bytes());
+            out.extend_from_slice(&0i32.to_le_bytes());
+            out.extend_from_slice(&(payload.len() as i32).to_le_bytes());
+            out.extend_from_slice(&payload);
+            out
+        };
+        // 4,096 codes of 26 bits, all under prefix 0: 32,000 bits could
+        // take 2,133 searches of 4,096 comparisons, for 4,096 values.
+        let started = std::time::Instant::now();
+        match err(&file(4096, 26, 4000)) {
+            TableError::Exr(m) => assert!(
+                m.contains("chunk 0's PIZ Huffman code could take 8736768 comparisons to decode its 4096 values, more than 64 a value"),
+                "{m}"
+            ),
+            e => panic!("{e}"),
+        }
+        assert!(started.elapsed().as_secs_f64() < 1.0);
+        // The same number of 12-bit codes (a lookup each): not this refusal.
+        if let Err(e) = decode(&file(4096, 12, 4000)) {
+            assert!(!e.to_string().contains("PIZ Huffman"), "{e}");
+        }
+        // Every PIZ table OpenEXR wrote among the fuzz seeds still loads.
+        let seeds = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/exr");
+        let mut read = 0;
+        for entry in std::fs::read_dir(seeds).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if name.starts_with("seed-") && name.contains("-piz") && !name.contains("map-") {
+                decode(&std::fs::read(&path).unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
+                read += 1;
+            }
+        }
+        assert!(read >= 6, "{read}");
+    }
+
     #[test]
     fn exr_headers_of_more_than_1024_attributes_or_16_mib_are_refused_before_reading() {
         // fuzz/scale.py, session 10: the `exr` crate took 2.4 GB for a

@@ -196,6 +196,7 @@ fn check_chunks(
             | exr::compression::Compression::ZIP16
             | exr::compression::Compression::PXR24
     );
+    let piz = header.compression == exr::compression::Compression::PIZ;
     let mut inflated = Vec::new();
     for (k, block) in blocks.iter().enumerate() {
         if block.level_index != Vec2(0, 0) {
@@ -255,8 +256,118 @@ fn check_chunks(
             )
             .map_err(|why| TableError::Exr(format!("chunk {k}'s zlib data {why}")))?;
         }
+        if piz && size < raw {
+            let start = offset + 4 * (leader + 1);
+            let chunk = &bytes[start..start + size as usize];
+            let values = raw as u64 / 2;
+            if let Some(bound) = piz_comparisons(chunk) {
+                if bound > PIZ_COMPARISONS_PER_VALUE * values + (1 << 16) {
+                    return Err(TableError::Exr(format!(
+                        "chunk {k}'s PIZ Huffman code could take {bound} comparisons to \
+                         decode its {values} values, more than {PIZ_COMPARISONS_PER_VALUE} \
+                         a value (too many long codes share a 14-bit prefix; the exr crate's \
+                         decoder compares a long code with each in turn)"
+                    )));
+                }
+            }
+        }
     }
     Ok(())
+}
+
+/// Long-code comparisons per decoded value allowed in a PIZ chunk
+/// ([`piz_comparisons`]). OpenEXR-written tables need far fewer: 4096²
+/// random entries, the worst case for a Huffman code, need 15 (a bound of
+/// 5.1e8 over the file's 3.4e7 values), a Ψ table none.
+const PIZ_COMPARISONS_PER_VALUE: u64 = 64;
+
+/// An upper bound on the comparisons the `exr` crate's PIZ Huffman decoder
+/// (`piz::huffman::decode_with_tables`, as OpenEXR's `hufDecode`) makes on
+/// one chunk, `None` when the chunk's code table does not parse (the crate
+/// refuses it). The decoder looks a code up by its first 14 bits; a longer
+/// code is found by comparing it with every code longer than 14 bits under
+/// that prefix, one by one. A code table is free to put all 65,537 codes
+/// there (length 30: 65,536 · 2⁻³⁰ fits under one 2⁻¹⁴ prefix), and then
+/// each value costs up to 65,537 comparisons: fuzz/scale.py's crafted
+/// 254 KB file took 25.8 s, a 64 MiB one would take hours (finding 49,
+/// session 11). Each long code takes at least 15 of the chunk's data bits,
+/// so the decoder makes at most `bits / 15` searches of at most the most
+/// codes under one prefix each.
+///
+/// The chunk: the bitmap's first and last byte (u16 each) and the bitmap,
+/// the Huffman data's length (i32), then the Huffman header (the first and
+/// last symbol, the table's length, the data's bit count, a reserved word:
+/// u32 each), the code lengths (6 bits each, 59–62 a run of 2–5 zero
+/// lengths, 63 and 8 bits a run of 6–261), and the data; codes are
+/// canonical (OpenEXR's `hufCanonicalCodeTable`): the longest first, from
+/// code 0, in symbol order within a length.
+fn piz_comparisons(chunk: &[u8]) -> Option<u64> {
+    let u16_at = |at: usize| -> Option<usize> {
+        Some(usize::from(u16::from_le_bytes(
+            chunk.get(at..at + 2)?.try_into().ok()?,
+        )))
+    };
+    let u32_at = |at: usize| -> Option<usize> {
+        usize::try_from(u32::from_le_bytes(chunk.get(at..at + 4)?.try_into().ok()?)).ok()
+    };
+    let (low, high) = (u16_at(0)?, u16_at(2)?);
+    let huffman = 4 + if low <= high { high - low + 1 } else { 0 } + 4;
+    let (first, last, bits) = (
+        u32_at(huffman)?,
+        u32_at(huffman + 4)?,
+        u32_at(huffman + 12)?,
+    );
+    const SYMBOLS: usize = (1 << 16) + 1;
+    if first >= SYMBOLS || last >= SYMBOLS {
+        return None;
+    }
+    let packed = chunk.get(huffman + 20..)?;
+    let mut lengths = vec![0u8; SYMBOLS];
+    let (mut at_bit, mut symbol) = (0usize, first);
+    let mut take = |n: usize| -> Option<usize> {
+        let mut v = 0;
+        for _ in 0..n {
+            let byte = *packed.get(at_bit / 8)?;
+            v = (v << 1) | usize::from((byte >> (7 - at_bit % 8)) & 1);
+            at_bit += 1;
+        }
+        Some(v)
+    };
+    while symbol <= last {
+        match take(6)? {
+            63 => symbol += take(8)? + 6,
+            run @ 59..=62 => symbol += run - 57,
+            length => {
+                lengths[symbol] = length as u8;
+                symbol += 1;
+            }
+        }
+    }
+    let data_bits = 8 * (packed.len() - at_bit.div_ceil(8));
+    let mut next = [0u64; 59];
+    for &l in &lengths {
+        next[usize::from(l)] += 1;
+    }
+    let mut code = 0u64;
+    for n in next.iter_mut().rev() {
+        let lowest = (code + *n) >> 1;
+        *n = code;
+        code = lowest;
+    }
+    let mut under = vec![0u32; 1 << 14];
+    for &l in &lengths {
+        let l = usize::from(l);
+        let code = next[l];
+        next[l] += 1;
+        if l > 14 {
+            // (A code too long for its length: the crate refuses the table.)
+            under[usize::try_from(code >> (l - 14))
+                .ok()
+                .filter(|&p| p < 1 << 14)?] += 1;
+        }
+    }
+    let most = u64::from(under.iter().copied().max().unwrap_or(0));
+    Some((bits.min(data_bits) / 15) as u64 * most)
 }
 
 /// Check that `chunk` is one zlib stream that ends where the chunk does and
