@@ -22,6 +22,18 @@ psi-render. A DIFF is psi-render reading a mesh other than the one VTK
 reads: a silent wrong answer, unless VTK's reading is the wrong one.
 VTKFAIL is psi-render accepting what VTK refuses.
 
+`--refused` (session 11) asks the reverse of every file psi-render refuses:
+a line
+
+    VTKREADS  path  psi-render's message
+
+for each that VTK reads without an error as a mesh of tetrahedra (type 10
+only, every index a point's) with a one-component point array of the
+scalar's name, one value a point. Such a refusal is psi-render being stricter than VTK: by design
+where vtkio would read the file another way (the message says so), a fault
+where the message is wrong (finding 48: every polyhedral `.vtu` got
+vtkio's false "Cells data arrays must contain three DataArrays").
+
     cargo build --release -p psi-render --example mesh_json
     pip install vtk
     python3 fuzz/vtk_differential.py --dump target/release/examples/mesh_json \\
@@ -119,19 +131,25 @@ def main():
     ap.add_argument("--dump", required=True, help="psi-render's mesh_json example")
     ap.add_argument("--legacy", action="store_true")
     ap.add_argument("--scalar", default="density")
+    ap.add_argument("--refused", action="store_true", help="also ask VTK of the files psi-render refuses")
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
     files = oracle.files(args.paths)
     counts = {"SAME": 0, "KEYERROR": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
-    refused = 0
+    refused = vtk_reads = 0
     reader = oracle.Worker(__file__)
     cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
     for ours in oracle.ours(cmd, files):
-        if not ours["ok"]:
-            refused += 1
-            continue
         path = ours["path"]
         legacy = args.legacy or path.lower().endswith(".vtk")
+        if not ours["ok"]:
+            refused += 1
+            if args.refused:
+                theirs, _ = reader.ask({"path": path, "legacy": legacy, "scalar": args.scalar})
+                if reads_a_mesh(theirs):
+                    vtk_reads += 1
+                    print(f"VTKREADS  {path}  {ours['error'][:300]}", flush=True)
+            continue
         theirs, code = reader.ask({"path": path, "legacy": legacy, "scalar": args.scalar})
         if theirs is None:
             kind, what = "VTKCRASH", f"exit status {code}"
@@ -148,6 +166,22 @@ def main():
             kind = "DIFF" if what else "SAME"
         oracle.tally(counts, kind, path, what)
     oracle.summary(counts, f"{len(files)} files", refused, "psi-render")
+    if args.refused:
+        print(f"{vtk_reads} of the {refused} refused files VTK reads as a mesh of tetrahedra")
+
+
+def reads_a_mesh(theirs):
+    """VTK read, without an error, tetrahedra with the scalar, one a point."""
+    return (
+        theirs is not None
+        and not theirs["errors"]
+        and theirs.get("types") == [10]
+        and theirs.get("components") == 1
+        and theirs.get("scalars") is not None
+        and 3 * len(theirs["scalars"]) == len(theirs.get("points", []))
+        # (VTK does not check a cell's point indices when it reads.)
+        and all(0 <= i < len(theirs["scalars"]) for i in theirs.get("tets", []))
+    )
 
 
 if __name__ == "__main__":

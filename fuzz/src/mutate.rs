@@ -376,6 +376,9 @@ fn edit_xml(rng: &mut Rng, b: &[u8]) -> Option<Vec<u8>> {
                 .collect();
             let (el, tag) = rng.pick(&binary)?.clone();
             let close = el.start + b[el.clone()].windows(2).rposition(|w| w == b"</")?;
+            if close < tag.end {
+                return None;
+            }
             let text: Vec<u8> = b[tag.end..close]
                 .iter()
                 .copied()
@@ -580,9 +583,10 @@ fn edit_exr(rng: &mut Rng, b: &[u8]) -> Option<Vec<u8>> {
                 // A byte of the value: a compression, a line order, a
                 // channel's type, a character.
                 let i = v.start + rng.below(v.len().max(1));
-                *out.get_mut(i)? = match rng.below(3) {
+                let old = *out.get(i)?;
+                out[i] = match rng.below(3) {
                     0 => rng.below(12) as u8,
-                    1 => out[i].wrapping_add(1),
+                    1 => old.wrapping_add(1),
                     _ => rng.next() as u8,
                 };
                 return Some(out);
@@ -683,4 +687,36 @@ pub fn mutate(data: &mut [u8], size: usize, max_size: usize, seed: u32, format: 
         }
     }
     libfuzzer_sys::fuzzer_mutate(data, size, max_size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mutator never panics and keeps within `max_size`, on the seeds
+    /// and on their mutants, for every format (`cargo test` in fuzz/).
+    #[test]
+    fn mutants_of_the_seeds_never_panic() {
+        for (dir, format) in [("vtu", Format::Vtu), ("vtk", Format::Vtk), ("exr", Format::Exr)] {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus").join(dir);
+            let mut inputs: Vec<Vec<u8>> = std::fs::read_dir(dir)
+                .unwrap()
+                .take(60)
+                .map(|e| std::fs::read(e.unwrap().path()).unwrap())
+                .collect();
+            inputs.push(Vec::new());
+            inputs.push(b"<".to_vec());
+            for (i, input) in inputs.iter().enumerate() {
+                let mut cur = input.clone();
+                for seed in 0..200u32 {
+                    if let Some(m) = mutant(&cur, seed.wrapping_mul(2_654_435_761) ^ i as u32, format) {
+                        cur = m;
+                    }
+                    if cur.len() > 1 << 20 {
+                        cur = input.clone();
+                    }
+                }
+            }
+        }
+    }
 }

@@ -537,6 +537,102 @@ fn arrays_vtk_reads_and_vtkio_skips_must_hold_their_values() {
     }
 }
 
+/// One tetrahedron with these point-data arrays before "density" and this
+/// field data.
+fn one_tet(point_data: &str, field: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">
+ <UnstructuredGrid>{field}
+  <Piece NumberOfPoints="4" NumberOfCells="1">
+   <PointData>{point_data}
+    <DataArray type="Float32" Name="density" format="ascii">0.1 0.2 0.3 0.4</DataArray>
+   </PointData>
+   <Points><DataArray type="Float32" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0 0 0 1</DataArray></Points>
+   <Cells>
+    <DataArray type="Int32" Name="connectivity" format="ascii">0 1 2 3</DataArray>
+    <DataArray type="Int32" Name="offsets" format="ascii">4</DataArray>
+    <DataArray type="UInt8" Name="types" format="ascii">10</DataArray>
+   </Cells>
+  </Piece>
+ </UnstructuredGrid>
+</VTKFile>
+"#
+    )
+}
+
+#[test]
+fn arrays_vtkio_skips_may_hold_more_than_vtk_reads_of_them() {
+    // VTK 9.7.2 reads the values it wants of such an array and ignores what
+    // follows; fewer it refuses (field data: it reads nothing of the file).
+    // psi-render had refused the first kind too, saying VTK could not read
+    // the file (session 11, `vtk_differential.py --refused` on the
+    // structure-aware mutator's files; each case read with VTK).
+    let field = |ty: &str, tuples: u32, format: &str, text: &str| {
+        format!(
+            r#"<FieldData><DataArray type="{ty}" Name="f" NumberOfTuples="{tuples}" format="{format}">{text}</DataArray></FieldData>"#
+        )
+    };
+    let point = |element: &str, ty: &str, format: &str, text: &str| {
+        format!(r#"<{element} type="{ty}" Name="a" format="{format}">{text}</{element}>"#)
+    };
+    let reads = [
+        one_tet("", &field("Float32", 1, "ascii", "1 2")),
+        one_tet("", &field("Float32", 1, "ascii", "1 junk")),
+        // A header of 8 bytes for 4 wanted; of 2³⁰ for the 4 there are.
+        one_tet(
+            "",
+            &field("Float32", 1, "binary", "CAAAAAAAAAAAAIA/AAAAQA=="),
+        ),
+        one_tet("", &field("Float32", 1, "binary", "AAAAQAAAAAAAAIA/")),
+        one_tet(&point("DataArray", "Bit", "ascii", "1 0 1 1 0 1"), ""),
+        one_tet(&point("DataArray", "Bit", "binary", "AwAAAAAAAAAFAAA="), ""),
+        // Four strings, then a word that is no number: VTK stops there.
+        one_tet(
+            &point("Array", "String", "ascii", "97 0 98 0 99 0 100 0 Int16"),
+            "",
+        ),
+    ];
+    for file in &reads {
+        let m = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(m.scalars, [0.1f32, 0.2, 0.3, 0.4].map(f64::from));
+    }
+    for (file, want) in [
+        (
+            one_tet("", &field("Float32", 2, "ascii", "1")),
+            "the field-data array \"f\" holds 1 numbers, where NumberOfTuples × \
+             NumberOfComponents = 2 (VTK reads nothing of such a file)",
+        ),
+        (
+            one_tet(
+                "",
+                &field("Float32", 2, "binary", "BAAAAAAAAAAAAIA/AAAAQA=="),
+            ),
+            "the field-data array \"f\" holds 4 bytes of 4-byte values",
+        ),
+        (
+            one_tet("", &field("Float32", 2, "ascii", "1 junk 2")),
+            "the field-data array \"f\" holds \"junk\", not a number",
+        ),
+        // Five strings for four points: VTK crashes, as on three.
+        (
+            one_tet(
+                &point("Array", "String", "ascii", "97 0 98 0 99 0 100 0 101 0"),
+                "",
+            ),
+            "the point-data array \"a\" holds 5 strings",
+        ),
+        (
+            one_tet(&point("Array", "String", "ascii", "97 0 98 0 99 0"), ""),
+            "the point-data array \"a\" holds 3 strings",
+        ),
+    ] {
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{file}: {err}");
+    }
+}
+
 #[test]
 fn arrays_vtk_and_vtkio_would_read_differently_are_refused() {
     // Found by comparing with VTK: of two "offsets" arrays VTK reads the

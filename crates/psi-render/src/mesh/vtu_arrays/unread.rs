@@ -55,7 +55,7 @@ impl XmlArrays {
                 continue;
             };
             let held = match (a.format.as_str(), a.offset) {
-                ("ascii", _) => ascii(a),
+                ("ascii", _) => ascii(a, wanted),
                 ("binary", _) => self.binary(&base64_chars(&a.text), xml.len(), limit),
                 ("appended", Some(offset)) => match blob.map(|b| b.get(offset..)) {
                     Some(Some(text)) => self.binary(text, xml.len(), limit),
@@ -139,15 +139,26 @@ impl XmlArrays {
                 .and_then(|c| BASE64.decode(c).ok())
                 .filter(|h| h.len() >= hb)
                 .ok_or("has no readable binary header")?;
+            // VTK reads the bytes it wants where the header gives at least
+            // as many and the text holds them: a header that gives more than
+            // the text holds is no fault of itself (session 11: VTK 9.7.2
+            // read a field array whose header gave 2³⁰ bytes for its 4).
             let bytes = header_number(&header[..hb], self.big_endian_root);
-            let data = usize::try_from(bytes)
+            let claimed = usize::try_from(bytes)
                 .ok()
-                .and_then(|n| text.get(..b64_len(hb.checked_add(n)?)))
-                .ok_or_else(|| format!("ends before the {bytes} bytes its binary header gives"))?;
+                .and_then(|n| hb.checked_add(n))
+                .map_or(usize::MAX, b64_len);
+            let mut end = claimed.min(text.len());
+            // The array's own base64 ends at its padding (appended data
+            // hold one stream per array).
+            if let Some(pad) = text[..end].iter().position(|&c| c == b'=') {
+                end = end.min((pad / 4 + 1) * 4);
+            }
             let decoded = BASE64
-                .decode(data)
+                .decode(&text[..end / 4 * 4])
                 .map_err(|_| "is not base64".to_string())?;
-            held.add(decoded.get(hb..hb + bytes as usize).unwrap_or_default());
+            let present = decoded.len().saturating_sub(hb) as u64;
+            held.add(&decoded[hb.min(decoded.len())..hb + bytes.min(present) as usize]);
             return Ok(Some(held));
         }
         let ([layout], [codec]) = (self.layouts.as_slice(), self.compressors.as_slice()) else {
@@ -202,11 +213,17 @@ impl XmlArrays {
 }
 
 /// Count the numbers of an ASCII array, each read whole as C++'s `>>`
-/// reads it (as for legacy files). The bytes of a `String` array VTK reads
-/// as `short`s and keeps the low byte of: a number outside −32768..=32767
-/// fails (VTK 9.7.2 crashes on it), and every multiple of 256 ends a
-/// string (tried with VTK: 256 and −32768 end one, 1000 and −1000 do not).
-fn ascii(a: &UnreadArray) -> Result<Option<Held>, String> {
+/// reads it (as for legacy files), up to the `wanted` values VTK reads: it
+/// reads no further, so what follows them is not looked at (session 11,
+/// `vtk_differential.py --refused`: VTK 9.7.2 read arrays with numbers, or
+/// a word, after their last value, which psi-render had refused as files
+/// VTK cannot read). The bytes of a `String` array VTK reads as `short`s
+/// and keeps the low byte of: a number outside −32768..=32767 fails (VTK
+/// 9.7.2 crashes on it), and every multiple of 256 ends a string (tried
+/// with VTK: 256 and −32768 end one, 1000 and −1000 do not). VTK reads a
+/// string array's numbers to the first word that is not one, and crashes
+/// when they hold more strings than wanted, as when they hold fewer.
+fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
     let size = type_size(&a.ty).unwrap_or(1);
     let float = a.ty.starts_with("Float");
     let string = a.ty == "String";
@@ -216,6 +233,9 @@ fn ascii(a: &UnreadArray) -> Result<Option<Held>, String> {
         .split(u8::is_ascii_whitespace)
         .filter(|w| !w.is_empty())
     {
+        if !string && held.items == wanted {
+            break;
+        }
         let (number, zero) = if float {
             (super::super::legacy_layout::decimal(word, size), false)
         } else {
@@ -223,6 +243,9 @@ fn ascii(a: &UnreadArray) -> Result<Option<Held>, String> {
             let v = v.filter(|v| !string || i16::try_from(*v).is_ok());
             (v.is_some(), v.is_some_and(|v| v % 256 == 0))
         };
+        if !number && string && held.zeros == wanted {
+            break;
+        }
         if !number {
             let shown = String::from_utf8_lossy(&word[..word.len().min(20)]);
             let what = if string {
@@ -239,19 +262,27 @@ fn ascii(a: &UnreadArray) -> Result<Option<Held>, String> {
 }
 
 /// Whether an array holds the `wanted` values of its type; if not, what
-/// it holds.
+/// it holds. VTK reads the values it wants and ignores any after them
+/// (VTK 9.7.2, session 11: more numbers, more bytes, a header giving more
+/// bytes than the text holds); fewer it refuses. Strings must be exactly
+/// as many: VTK crashes on more, as on fewer.
 fn held_right(a: &UnreadArray, held: &Held, wanted: u64) -> Result<(), String> {
     let ascii = a.format == "ascii";
     match (a.ty.as_str(), type_size(&a.ty)) {
         ("String", _) if held.zeros != wanted => Err(format!("holds {} strings", held.zeros)),
-        ("Bit", _) if ascii && held.items != wanted => Err(format!("holds {} numbers", held.items)),
-        ("Bit", _) if !ascii && held.items != wanted.div_ceil(8) => {
+        ("Bit", _) if ascii && held.items < wanted => Err(format!("holds {} numbers", held.items)),
+        ("Bit", _) if !ascii && held.items < wanted.div_ceil(8) => {
             Err(format!("holds {} bytes of bits", held.items))
         }
-        (_, Some(_)) if ascii && held.items != wanted => {
+        (_, Some(_)) if ascii && held.items < wanted => {
             Err(format!("holds {} numbers", held.items))
         }
-        (_, Some(size)) if !ascii && Some(held.items) != wanted.checked_mul(size as u64) => {
+        (_, Some(size))
+            if !ascii
+                && wanted
+                    .checked_mul(size as u64)
+                    .is_none_or(|w| held.items < w) =>
+        {
             Err(format!("holds {} bytes of {size}-byte values", held.items))
         }
         _ => Ok(()),
