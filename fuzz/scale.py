@@ -292,16 +292,14 @@ def exr_attr(name, typ, value):
     return name.encode() + b"\0" + typ.encode() + b"\0" + struct.pack("<i", len(value)) + value
 
 
-def exr_file(side, extra=b"", tile=None, channels=None, levels=0):
-    """A side x side FLOAT table, uncompressed, scanline (one line per
-    chunk) or tiled (`levels`: 0 one level, 1 mipmap, 2 ripmap, rounded
-    down); `extra` attributes go into the header."""
+def table_attributes(width, height, compression=b"\0", channels=None):
+    """A Ψ table's header attributes (one FLOAT channel by default)."""
     if channels is None:
         channels = b"Y\0" + struct.pack("<iBBBBii", 2, 0, 0, 0, 0, 1, 1) + b"\0"
-    box = struct.pack("<iiii", 0, 0, side - 1, side - 1)
-    attrs = [
+    box = struct.pack("<iiii", 0, 0, width - 1, height - 1)
+    return [
         exr_attr("channels", "chlist", channels),
-        exr_attr("compression", "compression", b"\0"),
+        exr_attr("compression", "compression", compression),
         exr_attr("dataWindow", "box2i", box),
         exr_attr("displayWindow", "box2i", box),
         exr_attr("lineOrder", "lineOrder", b"\0"),
@@ -314,6 +312,13 @@ def exr_file(side, extra=b"", tile=None, channels=None, levels=0):
         exr_attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0)),
         exr_attr("screenWindowWidth", "float", struct.pack("<f", 1.0)),
     ]
+
+
+def exr_file(side, extra=b"", tile=None, channels=None, levels=0):
+    """A side x side FLOAT table, uncompressed, scanline (one line per
+    chunk) or tiled (`levels`: 0 one level, 1 mipmap, 2 ripmap, rounded
+    down); `extra` attributes go into the header."""
+    attrs = table_attributes(side, side, channels=channels)
     version = 2
     if tile:
         attrs.append(exr_attr("tiles", "tiledesc", struct.pack("<IIB", tile, tile, levels)))
@@ -572,23 +577,7 @@ def exr_piz_search(n):
     huffman = struct.pack("<IIIII", 0, 65536, len(table), sum(k for _, k in fields), 0) + table + data
     payload = struct.pack("<HHB", 0, 0, 0) + struct.pack("<i", len(huffman)) + huffman
     assert len(payload) < width * 32 * 4
-    box = struct.pack("<iiii", 0, 0, width - 1, 32 * chunks - 1)
-    ch = b"Y\0" + struct.pack("<iBBBBii", 2, 0, 0, 0, 0, 1, 1) + b"\0"
-    attrs = [
-        exr_attr("channels", "chlist", ch),
-        exr_attr("compression", "compression", b"\4"),
-        exr_attr("dataWindow", "box2i", box),
-        exr_attr("displayWindow", "box2i", box),
-        exr_attr("lineOrder", "lineOrder", b"\0"),
-        exr_attr("pixelAspectRatio", "float", struct.pack("<f", 1.0)),
-        exr_attr("psi.format", "int", struct.pack("<i", 1)),
-        exr_attr("psi.mapping.back", "string", b"power:0.25,scale=2"),
-        exr_attr("psi.mapping.front", "string", b"power:0.5,scale=3"),
-        exr_attr("psi.maxErrorEstimate", "double", struct.pack("<d", 1e-3)),
-        exr_attr("psi.tolerance", "double", struct.pack("<d", 1e-13)),
-        exr_attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0)),
-        exr_attr("screenWindowWidth", "float", struct.pack("<f", 1.0)),
-    ]
+    attrs = table_attributes(width, 32 * chunks, compression=b"\4")
     head = struct.pack("<ii", 20000630, 2) + b"".join(attrs) + b"\0"
     first, size = len(head) + 8 * chunks, 8 + len(payload)
     table_bytes = b"".join(struct.pack("<Q", first + c * size) for c in range(chunks))
