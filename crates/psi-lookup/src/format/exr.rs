@@ -276,9 +276,10 @@ fn check_chunks(
 }
 
 /// Long-code comparisons per decoded value allowed in a PIZ chunk
-/// ([`piz_comparisons`]). OpenEXR-written tables need far fewer: 4096²
-/// random entries, the worst case for a Huffman code, need 15 (a bound of
-/// 5.1e8 over the file's 3.4e7 values), a Ψ table none.
+/// ([`piz_comparisons`]). Codes an encoder builds need far fewer: a 4096²
+/// table of random entries that OpenEXR wrote 15 (a bound of 5.1e8 over
+/// its 3.4e7 values), Huffman codes of skewed frequencies at most 24.5
+/// (`fuzz/piz_codes.py`), a Ψ table none.
 const PIZ_COMPARISONS_PER_VALUE: u64 = 64;
 
 /// An upper bound on the comparisons the `exr` crate's PIZ Huffman decoder

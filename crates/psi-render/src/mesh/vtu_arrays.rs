@@ -1428,8 +1428,8 @@ impl XmlArrays {
 
     /// Blank out (with spaces, which keep every byte's offset) the arrays of
     /// `Cells` elements other than `connectivity`, `offsets` and `types`,
-    /// in `xml` or, when it is `None`, a copy of `file`; `None` when there
-    /// are none. VTK reads those three and, for polyhedra, `faces` and
+    /// in `xml` or, when it is `None`, a copy of `file` (`xml` as it is
+    /// when there are none). VTK reads those three and, for polyhedra, `faces` and
     /// `faceoffsets` (VTK before 9.4) or `face_connectivity`,
     /// `face_offsets`, `polyhedron_to_faces` and `polyhedron_offsets` (as
     /// VTK 9.7 writes them), and ignores any other array there. vtkio 0.7

@@ -158,7 +158,11 @@ impl XmlArrays {
                 .decode(&text[..end / 4 * 4])
                 .map_err(|_| "is not base64".to_string())?;
             let present = decoded.len().saturating_sub(hb) as u64;
-            held.add(&decoded[hb.min(decoded.len())..hb + bytes.min(present) as usize]);
+            held.add(
+                decoded
+                    .get(hb..hb + bytes.min(present) as usize)
+                    .unwrap_or_default(),
+            );
             return Ok(Some(held));
         }
         let ([layout], [codec]) = (self.layouts.as_slice(), self.compressors.as_slice()) else {
