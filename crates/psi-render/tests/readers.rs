@@ -634,6 +634,34 @@ fn arrays_vtkio_skips_may_hold_more_than_vtk_reads_of_them() {
 }
 
 #[test]
+fn a_metadata_block_that_swallows_the_points_is_refused_as_vtk_reads_no_mesh() {
+    // The data set's CYCLE has two components and one name: VTK takes the
+    // empty line for the second and reads on to the next empty line as the
+    // block, POINTS and CELLS with it, then stops at POINT_DATA 4 ("Number
+    // of points don't match!"), with no mesh; vtkio, which skips the data
+    // set's field data, read the mesh (session 11, from a structure-aware
+    // mutant; read with VTK 9.7.2).
+    let file = |names: &str| {
+        format!(
+            "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+             FIELD FieldData 1\nCYCLE 2 1 int\n3 4\nMETADATA\nCOMPONENT_NAMES\n{names}\n\
+             POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\n\
+             CELL_TYPES 1\n10\n\nPOINT_DATA 4\nSCALARS density float 1\n\
+             LOOKUP_TABLE default\n0.1 0.2 0.3 0.4\n"
+        )
+    };
+    let err = mesh::from_bytes(file("first\n").as_bytes(), true, "density").unwrap_err();
+    assert!(
+        err.to_string().contains(
+            "POINT_DATA 4 does not match the mesh's 0 points (VTK read no such section before it)"
+        ),
+        "{err}"
+    );
+    let m = mesh::from_bytes(file("first\nsecond\n").as_bytes(), true, "density").unwrap();
+    assert_eq!((m.points.len(), m.tets.len()), (4, 1));
+}
+
+#[test]
 fn arrays_vtk_and_vtkio_would_read_differently_are_refused() {
     // Found by comparing with VTK: of two "offsets" arrays VTK reads the
     // first and vtkio 0.7 another, so each reads another mesh.

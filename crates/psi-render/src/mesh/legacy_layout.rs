@@ -357,17 +357,29 @@ impl<'a> Walker<'a> {
             Section::Cell => ("CELL_DATA", cells),
         };
         let n = self.count(name)?;
-        match mesh {
-            Some(m) if m != n => Err(self.at(&format!(
-                "{name} {n} does not match the mesh's {m} {}",
+        // VTK counts 0 until it has read the section (`numPts`, `numCells`
+        // of `vtkUnstructuredGridReader`), and stops at any other count
+        // ("Number of points don't match!"): a `METADATA` block whose
+        // `COMPONENT_NAMES` are one line short swallows the lines up to the
+        // next empty one, `POINTS` among them, and VTK then read no mesh
+        // where vtkio read one (session 11, `vtk_differential.py`).
+        let m = mesh.unwrap_or(0);
+        if m != n {
+            return Err(self.at(&format!(
+                "{name} {n} does not match the mesh's {m} {}{}",
                 if section == Section::Point {
                     "points"
                 } else {
                     "cells"
+                },
+                if mesh.is_none() {
+                    " (VTK read no such section before it)"
+                } else {
+                    ""
                 }
-            ))),
-            _ => Ok(n),
+            )));
         }
+        Ok(n)
     }
 
     /// `FIELD name arrays`, then per array `name components tuples type`
