@@ -388,13 +388,13 @@ impl<'a> Walker<'a> {
         self.header_word("FIELD")?;
         let arrays = self.count("FIELD")?;
         for _ in 0..arrays {
-            let name = self.header_word("a FIELD array")?;
+            let name = self.header_word("FIELD array")?;
             if name == b"NULL_ARRAY" {
                 continue;
             }
-            let components = self.count("a FIELD array")?;
-            let tuples = self.count("a FIELD array")?;
-            let ty = self.header_word("a FIELD array")?;
+            let components = self.count("FIELD array")?;
+            let tuples = self.count("FIELD array")?;
+            let ty = self.header_word("FIELD array")?;
             self.not_bit_scalar(point_data, name, ty)?;
             if tuples == 0 || components == 0 {
                 // VTK reads no such array, and with it ends its reading of
@@ -774,7 +774,7 @@ impl<'a> Walker<'a> {
     /// A count: the next word, a non-negative decimal integer.
     fn count(&mut self, what: &str) -> Result<usize, String> {
         let word = self.header_word(what)?;
-        self.number_word(word, &format!("a count in {what}"))
+        self.number_word(word, &format!("a count in a {what} header"))
     }
 
     fn number_word(&self, word: &[u8], what: &str) -> Result<usize, String> {
