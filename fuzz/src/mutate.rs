@@ -43,7 +43,7 @@ impl Rng {
         Rng(u64::from(seed) ^ 0x9e37_79b9_7f4a_7c15)
     }
 
-    pub fn next(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -53,7 +53,7 @@ impl Rng {
 
     /// Uniform in 0..n (n > 0).
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
+        (self.next_u64() % n as u64) as usize
     }
 
     fn pick<'a, T>(&mut self, items: &'a [T]) -> Option<&'a T> {
@@ -160,15 +160,20 @@ fn numbers(b: &[u8]) -> Vec<std::ops::Range<usize>> {
     out
 }
 
-/// Another number for `text`.
+/// Another number for `text`: an integer moved as an integer (saturating:
+/// the fuzz build checks overflow), a decimal as a decimal.
 fn other_number(rng: &mut Rng, text: &[u8]) -> Vec<u8> {
     let s = std::str::from_utf8(text).unwrap_or("0");
-    let v: i128 = s.parse().unwrap_or(1);
+    let moved = |int: fn(i128) -> i128, float: fn(f64) -> f64| match s.parse::<i128>() {
+        Ok(v) => int(v).to_string(),
+        Err(_) => float(s.parse().unwrap_or(1.0)).to_string(),
+    };
+    let digit = rng.below(10) as i128;
     let out = match rng.below(16) {
-        0 => (v + 1).to_string(),
-        1 => (v - 1).to_string(),
-        2 => (v * 2).to_string(),
-        3 => (v / 2).to_string(),
+        0 => moved(|v| v.saturating_add(1), |x| x + 1.0),
+        1 => moved(|v| v.saturating_sub(1), |x| x - 1.0),
+        2 => moved(|v| v.saturating_mul(2), |x| x * 2.0),
+        3 => moved(|v| v / 2, |x| x / 2.0),
         4 => "0".into(),
         5 => "-1".into(),
         6 => "2147483647".into(),
@@ -180,7 +185,8 @@ fn other_number(rng: &mut Rng, text: &[u8]) -> Vec<u8> {
         12 => "nan".into(),
         13 => "inf".into(),
         14 => "1e-45".into(),
-        _ => (v * 10 + rng.below(10) as i128).to_string(),
+        // One more digit.
+        _ => format!("{s}{digit}"),
     };
     out.into_bytes()
 }
@@ -268,7 +274,7 @@ fn header_layout(b: &[u8]) -> (usize, bool) {
 }
 
 fn edit_field(rng: &mut Rng, bytes: &mut [u8], at: usize, width: usize, big: bool) -> bool {
-    let Some(field) = bytes.get_mut(at..at + width) else {
+    let Some(field) = at.checked_add(width).and_then(|end| bytes.get_mut(at..end)) else {
         return false;
     };
     let mut raw = [0u8; 8];
@@ -296,7 +302,7 @@ fn edit_field(rng: &mut Rng, bytes: &mut [u8], at: usize, width: usize, big: boo
         5 => max,
         6 => 1 << 31,
         7 => v.wrapping_add(1 + rng.below(64) as u64),
-        _ => rng.next(),
+        _ => rng.next_u64(),
     } & max;
     let out = if big {
         new.to_be_bytes()
@@ -414,7 +420,7 @@ fn edit_xml(rng: &mut Rng, b: &[u8]) -> Option<Vec<u8>> {
                     return None;
                 }
                 let i = rng.below(data.len());
-                data[i] = rng.next() as u8;
+                data[i] = rng.next_u64() as u8;
                 let new = if tail.is_empty() {
                     BASE64.encode(&data).into_bytes()
                 } else {
@@ -435,14 +441,8 @@ fn edit_xml(rng: &mut Rng, b: &[u8]) -> Option<Vec<u8>> {
             let off = *rng.pick(&offsets)?;
             let field = rng.below(4);
             let mut out = b.to_vec();
-            edit_field(
-                rng,
-                &mut out,
-                blob.checked_add(off)? + field * width,
-                width,
-                big,
-            )
-            .then_some(out)
+            let at = blob.checked_add(off)?.checked_add(field * width)?;
+            edit_field(rng, &mut out, at, width, big).then_some(out)
         }
     }
 }
@@ -587,7 +587,7 @@ fn edit_exr(rng: &mut Rng, b: &[u8]) -> Option<Vec<u8>> {
                 out[i] = match rng.below(3) {
                     0 => rng.below(12) as u8,
                     1 => old.wrapping_add(1),
-                    _ => rng.next() as u8,
+                    _ => rng.next_u64() as u8,
                 };
                 return Some(out);
             }
@@ -634,7 +634,7 @@ fn edit_exr(rng: &mut Rng, b: &[u8]) -> Option<Vec<u8>> {
             let &(_, chunk) = rng.pick(&table)?;
             let i = chunk + 8 + rng.below(64);
             let mut out = b.to_vec();
-            *out.get_mut(i)? = rng.next() as u8;
+            *out.get_mut(i)? = rng.next_u64() as u8;
             Some(out)
         }
         _ => {
@@ -678,7 +678,7 @@ pub fn mutant(b: &[u8], seed: u32, format: Format) -> Option<Vec<u8>> {
 /// The custom mutator: a structure-aware mutant three calls in four,
 /// libFuzzer's byte-level mutation otherwise or when none applies or fits.
 pub fn mutate(data: &mut [u8], size: usize, max_size: usize, seed: u32, format: Format) -> usize {
-    if seed % 4 != 0 {
+    if !seed.is_multiple_of(4) {
         if let Some(m) = mutant(&data[..size], seed, format) {
             if m.len() <= max_size && m.len() <= data.len() {
                 data[..m.len()].copy_from_slice(&m);
@@ -697,8 +697,14 @@ mod tests {
     /// and on their mutants, for every format (`cargo test` in fuzz/).
     #[test]
     fn mutants_of_the_seeds_never_panic() {
-        for (dir, format) in [("vtu", Format::Vtu), ("vtk", Format::Vtk), ("exr", Format::Exr)] {
-            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus").join(dir);
+        for (dir, format) in [
+            ("vtu", Format::Vtu),
+            ("vtk", Format::Vtk),
+            ("exr", Format::Exr),
+        ] {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("corpus")
+                .join(dir);
             let mut inputs: Vec<Vec<u8>> = std::fs::read_dir(dir)
                 .unwrap()
                 .take(60)
@@ -706,10 +712,22 @@ mod tests {
                 .collect();
             inputs.push(Vec::new());
             inputs.push(b"<".to_vec());
+            // Numbers at the ends of i128, an offset at the end of usize.
+            inputs.push(
+                format!(
+                    "<VTKFile header_type=\"UInt64\"><DataArray offset=\"{}\" Name=\"a\">{} {} 1.5e3</DataArray><AppendedData encoding=\"raw\">_abcdefgh",
+                    usize::MAX,
+                    i128::MAX,
+                    i128::MIN
+                )
+                .into_bytes(),
+            );
             for (i, input) in inputs.iter().enumerate() {
                 let mut cur = input.clone();
                 for seed in 0..200u32 {
-                    if let Some(m) = mutant(&cur, seed.wrapping_mul(2_654_435_761) ^ i as u32, format) {
+                    if let Some(m) =
+                        mutant(&cur, seed.wrapping_mul(2_654_435_761) ^ i as u32, format)
+                    {
                         cur = m;
                     }
                     if cur.len() > 1 << 20 {
