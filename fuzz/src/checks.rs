@@ -29,7 +29,11 @@ use psi_render::traverse::Scene;
 /// capacity overflow, goes to the hook that was installed before
 /// (libFuzzer's, which aborts, even if the panic would be caught; or the
 /// test harness's). Set `PSI_FUZZ_STRICT=1` to treat the contained panics
-/// as crashes too.
+/// as crashes too. Every panic that goes on is counted
+/// ([`uncontained_panics`]): the harness's hook only prints, and psi-render's
+/// reader would turn the panic into an error, so the replay test would not
+/// see it (session 12: a capacity overflow fuzzing found in psi-render's
+/// own code, the replay test passed on).
 pub fn init() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
@@ -46,10 +50,18 @@ pub fn init() {
                 f.contains("/vtkio-") || f.contains("/quick-xml-") || f.contains("/exr-")
             });
             if !contained {
+                UNCONTAINED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                 previous(info);
             }
         }));
     });
+}
+
+static UNCONTAINED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Panics so far that [`init`]'s hook did not silence, caught or not.
+pub fn uncontained_panics() -> usize {
+    UNCONTAINED.load(std::sync::atomic::Ordering::SeqCst)
 }
 
 /// How far a SIMD kernel's Ψ may be from the scalar path's. The documented

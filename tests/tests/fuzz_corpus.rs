@@ -27,8 +27,9 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
-/// Run one check on every file of `dir`; every input must finish (no panic)
-/// within `limit` (a hang found by fuzzing stays fixed).
+/// Run one check on every file of `dir`; every input must finish within
+/// `limit` (a hang found by fuzzing stays fixed) with no panic, caught or
+/// not, but those [`checks::init`] silences.
 fn replay(target: &str, check: fn(&[u8]), dir: &Path, limit: Duration) -> usize {
     let all = files(dir);
     for path in &all {
@@ -39,9 +40,11 @@ fn replay(target: &str, check: fn(&[u8]), dir: &Path, limit: Duration) -> usize 
             Err(e) => panic!("{}: {e}", path.display()),
         };
         let start = Instant::now();
+        let before = checks::uncontained_panics();
         let result = std::panic::catch_unwind(|| check(&data));
+        // A panic a reader caught and returned as an error is a crash too.
         assert!(
-            result.is_ok(),
+            result.is_ok() && checks::uncontained_panics() == before,
             "{target}: {} fails its check (replay with `cargo fuzz run {target} {}`)",
             path.display(),
             path.display()

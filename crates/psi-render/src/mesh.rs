@@ -214,7 +214,10 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                 None => None,
             };
             let data = repaired.as_deref().unwrap_or(data);
-            let vtk = Vtk::parse_xml(data).map_err(|e| {
+            // What vtkio reads: arrays holding more values than VTK reads
+            // of them cut to those; the checks after it look at `data`.
+            let cut = doc.as_ref().and_then(|doc| doc.cut_excess(data));
+            let vtk = Vtk::parse_xml(cut.as_deref().unwrap_or(data)).map_err(|e| {
                 let e = e.to_string();
                 if e.contains("MissingCompressionLibrary(LZMA)") {
                     "its arrays are LZMA-compressed, which psi-render's VTK XML reader \

@@ -212,6 +212,58 @@ fn cells_arrays_other_than_the_three_are_ignored_as_vtk_ignores_them() {
 }
 
 #[test]
+fn arrays_holding_more_values_than_their_piece_declares_read_as_vtk_reads_them() {
+    // VTK wrote each with a sixth point (or a third cell), and its piece
+    // then declares five points (or two cells): VTK 9.7.2 reads the values
+    // the piece wants of every array and ignores the rest; psi-render
+    // refused all 18 (vtkio: "DataArraySizeMismatch", point data dropped;
+    // finding 52, session 12). Every array is read, the scalar and the
+    // other point array alike.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let read = |bytes: &[u8], scalar: &str| mesh::from_bytes(bytes, false, scalar);
+    let plain = std::fs::read(dir.join("vtk-more-plain.vtu")).unwrap();
+    let mut checked = 0;
+    for scalar in ["density", "pressure"] {
+        let reference = read(&plain, scalar).unwrap();
+        assert_eq!((reference.points.len(), reference.tets.len()), (5, 2));
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            let Some(what) = ["points", "cells"]
+                .into_iter()
+                .find(|w| name.starts_with(&format!("vtk-more-{w}-")))
+            else {
+                continue;
+            };
+            let bytes = std::fs::read(&path).unwrap();
+            let m = read(&bytes, scalar).unwrap_or_else(|e| panic!("{name}, {scalar}: {e}"));
+            assert_eq!(m.points, reference.points, "{name}");
+            assert_eq!(m.tets, reference.tets, "{name}");
+            assert_eq!(m.scalars, reference.scalars, "{name}, {scalar}");
+            // Declaring more than the arrays hold is refused, as VTK
+            // refuses it ("The data array in the element may be too short").
+            let (held, more) = match what {
+                "points" => ("NumberOfPoints=\"5\"", "NumberOfPoints=\"7\""),
+                _ => ("NumberOfCells=\"2\"", "NumberOfCells=\"4\""),
+            };
+            let at: Vec<usize> = (0..bytes.len())
+                .filter(|&i| bytes[i..].starts_with(held.as_bytes()))
+                .collect();
+            assert_eq!(at.len(), 1, "{name}");
+            let short = [
+                &bytes[..at[0]],
+                more.as_bytes(),
+                &bytes[at[0] + held.len()..],
+            ]
+            .concat();
+            assert!(read(&short, scalar).is_err(), "{name}: {more}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 36);
+}
+
+#[test]
 fn the_second_piece_s_cells_refer_to_its_own_points() {
     // Piece 2 is piece 1 moved by +1 in x with densities +1.
     let m = load("vtu", "two-pieces-ascii.vtu").unwrap();

@@ -24,6 +24,7 @@ use base64::Engine as _;
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 
+mod cut;
 mod unread;
 
 /// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
@@ -579,6 +580,9 @@ pub(crate) struct XmlArrays {
     /// Where the arrays of `Cells` elements other than the three vtkio
     /// reads are, start tag to end tag ([`XmlArrays::blank_foreign_cells`]).
     foreign_cells: Vec<std::ops::Range<usize>>,
+    /// The arrays vtkio reads, and where their data are
+    /// ([`XmlArrays::cut_excess`]).
+    read_arrays: Vec<cut::ReadArray>,
 }
 
 /// The arrays of a `Cells` element that vtkio 0.7 reads; it refuses a
@@ -616,6 +620,8 @@ struct CountedArray {
     /// Base64 characters, and of them `=`.
     chars: u64,
     pads: u64,
+    /// Its index in [`XmlArrays::read_arrays`].
+    read: Option<usize>,
 }
 
 /// An array of a piece, as [`XmlArrays::check_pieces`] compares them.
@@ -785,6 +791,9 @@ impl XmlArrays {
         // A foreign `Cells` array being read: where its start tag began, and
         // how many elements were open outside it.
         let mut foreign: Option<(usize, usize)> = None;
+        // The array vtkio reads being read: its index in `read_arrays`, and
+        // how many elements are open inside it and around.
+        let mut reading: Option<(usize, usize)> = None;
         loop {
             let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
             // Borrowing from `xml`; the same tokenizer as the buffered
@@ -804,6 +813,14 @@ impl XmlArrays {
                 doc.keep(open.last(), std::mem::take(&mut run));
             }
             let keeping = !matches!(open.last(), None | Some(TextOf::Nothing));
+            if let (Some((i, depth)), Ok(e)) = (reading, &event) {
+                if open.len() == depth {
+                    doc.read_text(i, e, start, end);
+                }
+                if matches!(e, Event::End(_)) && open.len() == depth {
+                    reading = None;
+                }
+            }
             match event {
                 // The deserializer stops at the same error.
                 Err(_) | Ok(Event::Eof) => break,
@@ -818,6 +835,8 @@ impl XmlArrays {
                         frames.push((Holder::Other, HashSet::new()));
                     } else {
                         let local = e.local_name();
+                        // The array vtkio reads this start tag opens.
+                        let mut read = None;
                         let array = matches!(local.as_ref(), b"DataArray" | b"Array");
                         if array
                             && foreign.is_none()
@@ -829,6 +848,11 @@ impl XmlArrays {
                             foreign = Some((start, open.len()));
                         }
                         if local.as_ref() == b"DataArray" {
+                            let holder = frames.last().map_or(Holder::Other, |(h, _)| *h);
+                            if doc.read_array(xml, &e, &attrs, holder) {
+                                reading = Some((doc.read_arrays.len() - 1, open.len() + 1));
+                            }
+                            read = reading.map(|(i, _)| i);
                             doc.data_array(&attrs, &mut frames, false);
                         } else if local.as_ref() == b"Array" {
                             // VTK's element for arrays that are not data
@@ -844,6 +868,9 @@ impl XmlArrays {
                             doc.appended_at = Some(end);
                         }
                         open.push(doc.open(local.as_ref(), &attrs));
+                        if let (Some(&TextOf::Counted(c)), Some(r)) = (open.last(), read) {
+                            doc.counted[c].read = Some(r);
+                        }
                         let holder = match local.as_ref() {
                             b"PointData" => Holder::PointData,
                             b"CellData" => Holder::CellData,
@@ -1303,9 +1330,9 @@ impl XmlArrays {
     /// needs ("The data array in the element may be too short", "the
     /// \"types\" array is not long enough"). Found with fuzz/vtk_mutants.py
     /// (session 9): 88 mutants with a smaller header number, read by
-    /// psi-render, refused by VTK 9.7.2. A larger number is refused too,
-    /// though VTK reads the array's values from the bytes that are there:
-    /// no writer gives a header that disagrees with its data.
+    /// psi-render, refused by VTK 9.7.2. Where both the header and the
+    /// bytes give at least what VTK reads of the array, VTK reads it
+    /// (session 12, finding 52), and so does psi-render.
     fn check_counted(&self) -> Option<String> {
         let hb: usize = if self.header64 { 8 } else { 4 };
         for a in &self.counted {
@@ -1320,7 +1347,13 @@ impl XmlArrays {
             };
             let stored = header_number(&header[..hb], self.big_endian_root);
             let follow = (a.chars / 4 * 3).saturating_sub(a.pads + hb as u64);
-            if stored != follow {
+            // Both at least what VTK reads: it reads that (and vtkio is
+            // handed the array cut to it, `cut_excess`).
+            let wanted = a
+                .read
+                .and_then(|i| self.read_arrays.get(i))
+                .and_then(|r| self.wanted_bytes(r));
+            if stored != follow && !wanted.is_some_and(|n| stored >= n && follow >= n) {
                 return Some(format!(
                     "the binary array \"{}\" has a header giving {stored} bytes, where \
                      {follow} follow it: the header or the data are corrupt",
@@ -1332,13 +1365,15 @@ impl XmlArrays {
     }
 
     /// Refuse an uncompressed appended array whose header's byte count is
-    /// not what its type and length need. vtkio reads as many values as
+    /// less than its type and length need. vtkio reads as many values as
     /// the piece needs from the array's offset on, whatever the header
     /// says, and so reads past a short array into the next one's header and
     /// data; VTK refuses the file ("The data array in the element may be
     /// too short"). Found with fuzz/vtk_mutants.py: an appended `Int8`
-    /// density retyped `UInt16` read 10 bytes of a 5-byte array. Checked on
-    /// the base64 text psi-render hands vtkio (raw appended data is
+    /// density retyped `UInt16` read 10 bytes of a 5-byte array. A count
+    /// giving more VTK reads the wanted values of (session 12, finding 52),
+    /// and vtkio is handed the array cut to them ([`XmlArrays::cut_excess`]).
+    /// Checked on the base64 text before that cut (raw appended data is
     /// re-encoded before), for the point, cell and `Points`/`Cells` arrays.
     pub(crate) fn check_appended(&self, xml: &[u8], vtk: &vtkio::model::Vtk) -> Result<(), String> {
         use vtkio::model::{DataSet, Piece, VertexNumbers};
@@ -1414,7 +1449,9 @@ impl XmlArrays {
             let Some(header) = header else { continue };
             let stored = header_number(&header[..hb], self.big_endian_root);
             let needed = (count as u64).saturating_mul(size as u64);
-            if stored != needed {
+            // More VTK reads the first of, and vtkio was handed the array
+            // cut to those (`cut_excess`).
+            if stored < needed {
                 return Err(format!(
                     "the appended array \"{}\" stores {stored} bytes, where its type {} and \
                      its {count} values need {needed} (VTK refuses the file; vtkio 0.7 would \

@@ -46,7 +46,7 @@ def delaunay_cube(n, seed):
     return grid
 
 
-def write_xml(grid, path, mode, compress, header64=True):
+def write_xml(grid, path, mode, compress, header64=True, lz4=False):
     w = vtk.vtkXMLUnstructuredGridWriter()
     w.SetInputData(grid)
     w.SetFileName(path)
@@ -60,7 +60,9 @@ def write_xml(grid, path, mode, compress, header64=True):
     elif mode == "appended-base64":
         w.SetDataModeToAppended()
         w.EncodeAppendedDataOn()
-    if compress:
+    if compress and lz4:
+        w.SetCompressorTypeToLZ4()
+    elif compress:
         w.SetCompressorTypeToZLib()
     else:
         w.SetCompressorTypeToNone()
@@ -144,6 +146,70 @@ def small(out):
     write_xml(p, f"{out}/vtk-polyhedron-binary-zlib.vtu", "binary", True)
     write_xml(p, f"{out}/vtk-polyhedron-appended-raw.vtu", "appended-raw", False)
     write_legacy(p, f"{out}/vtk-polyhedron.vtk", False)
+    more_values(out)
+
+
+def more_values(out):
+    """Two tetrahedra whose arrays hold more values than their piece
+    declares: written with a sixth point (or a third cell) and then
+    declared with five points (or two cells), in nine encodings. VTK 9.7.2
+    reads the values the piece wants and ignores the rest; so must
+    psi-render (session 12, finding 52). vtk-more-plain.vtu is the mesh
+    without the extra point or cell."""
+
+    def grid(extra_point, extra_cell):
+        pts = vtk.vtkPoints()
+        pts.SetDataTypeToFloat()
+        xs = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]
+        if extra_point:
+            xs.append((5, 5, 5))
+        for x in xs:
+            pts.InsertNextPoint(*x)
+        g = vtk.vtkUnstructuredGrid()
+        g.SetPoints(pts)
+        cells = [(0, 1, 2, 3), (1, 2, 3, 4)]
+        if extra_cell:
+            cells.append((0, 1, 2, 4))
+        for c in cells:
+            g.InsertNextCell(vtk.VTK_TETRA, 4, c)
+        dens, pres, qual = vtk.vtkFloatArray(), vtk.vtkFloatArray(), vtk.vtkFloatArray()
+        dens.SetName("density")
+        pres.SetName("pressure")
+        qual.SetName("quality")
+        for i in range(len(xs)):
+            dens.InsertNextValue(0.1 * (i + 1))
+            pres.InsertNextValue(2.0 * i)
+        for i in range(len(cells)):
+            qual.InsertNextValue(0.5 + i)
+        g.GetPointData().AddArray(dens)
+        g.GetPointData().AddArray(pres)
+        g.GetCellData().AddArray(qual)
+        return g
+
+    write_xml(grid(False, False), f"{out}/vtk-more-plain.vtu", "ascii", False)
+    encodings = [
+        ("ascii", "ascii", False, True, False),
+        ("binary", "binary", False, True, False),
+        ("binary-zlib", "binary", True, False, False),
+        ("binary-lz4", "binary", True, True, True),
+        ("appended-raw", "appended-raw", False, False, False),
+        ("appended-base64-h32", "appended-base64", False, False, False),
+        ("appended-base64-h64", "appended-base64", False, True, False),
+        ("appended-raw-zlib", "appended-raw", True, True, False),
+        ("appended-base64-lz4", "appended-base64", True, False, True),
+    ]
+    for name, mode, compress, header64, lz4 in encodings:
+        for what, g, declared in (
+            ("points", grid(True, False), (b'NumberOfPoints="6"', b'NumberOfPoints="5"')),
+            ("cells", grid(False, True), (b'NumberOfCells="3"', b'NumberOfCells="2"')),
+        ):
+            path = f"{out}/vtk-more-{what}-{name}.vtu"
+            write_xml(g, path, mode, compress, header64, lz4)
+            with open(path, "rb") as f:
+                text = f.read()
+            assert text.count(declared[0]) == 1, path
+            with open(path, "wb") as f:
+                f.write(text.replace(*declared))
 
 
 def bench(path, n):

@@ -1,0 +1,628 @@
+//! The arrays of a `.vtu` that vtkio 0.7 reads (point and cell data,
+//! `Points`, `Cells`), cut to the values VTK reads of them where they hold
+//! more. VTK 9.7.2 reads the values an array's piece wants and ignores any
+//! after them (`vtkXMLDataParser`: `ReadAsciiData` parses that many numbers,
+//! `ReadUncompressedData` reads the smaller of the header's byte count and
+//! what is wanted, `ReadCompressedData` decompresses only the blocks that
+//! hold them); `connectivity` it reads to the last cell's offset. vtkio
+//! reads everything there is and refuses the array when that is more:
+//! "DataArraySizeMismatch" for `Points` and `Cells`, a point- or cell-data
+//! array dropped. Session 12, finding 52 (`vtk_differential.py --refused`
+//! on the mutators' files, then tried in every encoding VTK writes: a
+//! `.vtu` whose piece declares one point or one cell fewer than its arrays
+//! hold, which VTK reads in all 32 encodings, was refused in all 32).
+//!
+//! The cut is made on the text vtkio is handed, never on the file: an
+//! ASCII array loses the text after its last wanted number; a binary one
+//! is re-encoded with exactly its wanted bytes (compressed, as one block:
+//! zlib by flate2, LZ4 as a block of literals, which the LZ4 block format
+//! allows); an appended one gets its new data after the appended data's
+//! end and its `offset` pointed there. An array that holds fewer values
+//! than wanted is left as it is (VTK refuses it, and so does psi-render).
+//! Only arrays whose text or offset is one plain run of the file's own
+//! bytes, and whose attributes have one reading, are cut.
+
+use super::{
+    b64_len, header_number, inflate, lz4_block_size, type_size, values, BlockHeader, Compressor,
+    HeaderLayout, Holder, XmlArrays, BASE64, CELL_ARRAYS,
+};
+use base64::Engine as _;
+use std::ops::Range;
+
+/// An array vtkio reads, as [`XmlArrays::scan`] found it.
+pub(super) struct ReadArray {
+    pub(super) piece: usize,
+    pub(super) holder: Holder,
+    pub(super) name: String,
+    pub(super) ty: String,
+    pub(super) components: u64,
+    pub(super) data: ReadData,
+}
+
+/// Where a [`ReadArray`]'s data are.
+pub(super) enum ReadData {
+    /// `format="ascii"` or `"binary"`: its text, where that is one text
+    /// event of the file's own bytes (no references), directly in the
+    /// element and the only text there; `None` otherwise.
+    Ascii(Option<Range<usize>>),
+    Binary(Option<Range<usize>>),
+    /// `format="appended"`: its offset, and where the `offset` attribute's
+    /// value is written (`None` where it has references).
+    Appended(usize, Option<Range<usize>>),
+    /// Attributes with more than one reading, or another format.
+    Unknown,
+}
+
+/// What an array holds, in bytes (binary) or numbers (ASCII), as VTK
+/// counts them; `None` where that is not read here.
+fn ascii_numbers(text: &[u8]) -> u64 {
+    text.split(u8::is_ascii_whitespace)
+        .filter(|w| !w.is_empty())
+        .count() as u64
+}
+
+/// The end (in `text`) of its `n`-th number and that number's text.
+fn ascii_nth(text: &[u8], n: u64) -> Option<(usize, &[u8])> {
+    let mut seen = 0;
+    let mut at = 0;
+    for word in text.split(u8::is_ascii_whitespace) {
+        let end = at + word.len();
+        if !word.is_empty() {
+            seen += 1;
+            if seen == n {
+                return Some((end, word));
+            }
+        }
+        at = end + 1;
+    }
+    None
+}
+
+/// An uncompressed binary stream (a header's byte count, then the bytes),
+/// in base64 that may hold white space and, appended, run on past it.
+struct Stream {
+    /// The header's byte count.
+    claimed: u64,
+    /// The bytes after the header that the stream holds.
+    present: u64,
+}
+
+impl XmlArrays {
+    /// Note a `DataArray` start tag `e` (attributes `attrs`) in `holder`
+    /// if vtkio reads the array; whether it does.
+    pub(super) fn read_array(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+        holder: Holder,
+    ) -> bool {
+        let one = |k: &str| match values(attrs, k).as_slice() {
+            [] => Some(None),
+            [v] => Some(Some(v.to_string())),
+            _ => None, // two readings
+        };
+        let (Some(name), Some(ty), Some(format), Some(components), Some(offset)) = (
+            one("Name"),
+            one("type"),
+            one("format"),
+            one("NumberOfComponents"),
+            one("offset"),
+        ) else {
+            return false;
+        };
+        let (name, ty) = (name.unwrap_or_default(), ty.unwrap_or_default());
+        let read = match holder {
+            Holder::PointData | Holder::CellData => type_size(&ty).is_some(),
+            Holder::Points => true,
+            Holder::Cells => CELL_ARRAYS.contains(&name.as_str()),
+            _ => false,
+        };
+        if !read {
+            return false;
+        }
+        let components = match components {
+            None => Some(1),
+            Some(c) => c.trim().parse().ok(),
+        };
+        let data = match (format.as_deref(), offset, components) {
+            (_, _, None) => ReadData::Unknown,
+            (Some("ascii"), None, _) => ReadData::Ascii(None),
+            (Some("binary"), None, _) => ReadData::Binary(None),
+            (Some("appended"), Some(o), _) => match o.trim().parse() {
+                Ok(o) => ReadData::Appended(o, value_range(xml, e, b"offset")),
+                Err(_) => ReadData::Unknown,
+            },
+            _ => ReadData::Unknown,
+        };
+        self.read_arrays.push(ReadArray {
+            piece: self.pieces.saturating_sub(1),
+            holder,
+            name,
+            ty,
+            components: components.unwrap_or(1),
+            data,
+        });
+        true
+    }
+
+    /// Note an event directly inside array `i`, which ran from `start` to
+    /// `end` in the file: its text, if that is one plain run.
+    pub(super) fn read_text(
+        &mut self,
+        i: usize,
+        e: &quick_xml::events::Event,
+        start: usize,
+        end: usize,
+    ) {
+        use quick_xml::events::Event;
+        let Some(a) = self.read_arrays.get_mut(i) else {
+            return;
+        };
+        let (ReadData::Ascii(range) | ReadData::Binary(range)) = &mut a.data else {
+            return;
+        };
+        let spoil = |a: &mut ReadArray| a.data = ReadData::Unknown;
+        match e {
+            Event::Text(t) => {
+                let raw: &[u8] = t;
+                let lead = raw.len() - raw.trim_ascii_start().len();
+                let trimmed = raw.trim_ascii();
+                if trimmed.is_empty() {
+                    return;
+                }
+                if range.is_some()
+                    || memchr::memchr(b'&', raw).is_some()
+                    || end - start != raw.len()
+                {
+                    spoil(a);
+                } else {
+                    *range = Some(start + lead..start + lead + trimmed.len());
+                }
+            }
+            // Child elements (VTK writes `InformationKey`s after the data).
+            Event::Start(_) | Event::End(_) | Event::Empty(_) => {}
+            // CDATA, comments, references: text other than one plain run.
+            _ => spoil(a),
+        }
+    }
+
+    /// The bytes VTK reads of array `a`, from its piece's declarations
+    /// (`connectivity`: 4 a cell, as in every mesh psi-render takes).
+    pub(super) fn wanted_bytes(&self, a: &ReadArray) -> Option<u64> {
+        let [points, cells] = *self.piece_sizes.get(a.piece)?;
+        let values = match (a.holder, a.name.as_str()) {
+            (Holder::PointData | Holder::Points, _) => points?.checked_mul(a.components)?,
+            (Holder::CellData, _) => cells?.checked_mul(a.components)?,
+            (Holder::Cells, "types" | "offsets") => cells?,
+            (Holder::Cells, "connectivity") => cells?.checked_mul(4)?,
+            _ => return None,
+        };
+        values.checked_mul(type_size(&a.ty)? as u64)
+    }
+
+    /// `xml` as vtkio should read it: every array that holds more values
+    /// than VTK reads of it cut to those (see the module's comment); `None`
+    /// where none does.
+    pub(crate) fn cut_excess(&self, xml: &[u8]) -> Option<Vec<u8>> {
+        if self.read_arrays.is_empty() {
+            return None;
+        }
+        let codec = match (self.layouts.as_slice(), self.compressors.as_slice()) {
+            ([], []) => None,
+            ([layout], [codec]) if *codec != Compressor::Lzma => Some((*layout, *codec)),
+            _ => return None,
+        };
+        let hb: usize = if self.header64 { 8 } else { 4 };
+        let cutter = Cutter {
+            doc: self,
+            xml,
+            codec,
+            hb,
+            blob: self.blob_range(xml),
+        };
+        let mut edits: Vec<(Range<usize>, Vec<u8>)> = Vec::new();
+        let mut appended: Vec<u8> = Vec::new();
+        for a in &self.read_arrays {
+            let Some(wanted) = cutter.wanted(a) else {
+                continue;
+            };
+            let Some(size) = type_size(&a.ty) else {
+                continue;
+            };
+            let Some(cut) = cutter.cut(a, wanted, size) else {
+                continue;
+            };
+            match cut {
+                Cut::Text(range, text) => edits.push((range, text)),
+                Cut::Stream(digits, stream) => {
+                    let (Some(blob), Some(digits)) = (&cutter.blob, digits) else {
+                        continue;
+                    };
+                    let offset = blob.len() + appended.len();
+                    edits.push((digits, offset.to_string().into_bytes()));
+                    appended.extend_from_slice(&stream);
+                }
+            }
+        }
+        if let (Some(blob), false) = (&cutter.blob, appended.is_empty()) {
+            edits.push((blob.end..blob.end, appended));
+        }
+        if edits.is_empty() {
+            return None;
+        }
+        edits.sort_by_key(|(r, _)| r.start);
+        let mut out = Vec::with_capacity(xml.len());
+        let mut at = 0;
+        for (range, text) in edits {
+            if range.start < at || range.end > xml.len() {
+                return None; // overlapping edits: none made
+            }
+            out.extend_from_slice(&xml[at..range.start]);
+            out.extend_from_slice(&text);
+            at = range.end;
+        }
+        out.extend_from_slice(&xml[at..]);
+        Some(out)
+    }
+
+    /// The appended data's base64 text, past its `_`, to its last
+    /// character before white space and the end tag.
+    fn blob_range(&self, xml: &[u8]) -> Option<Range<usize>> {
+        let text = self.appended_blob(xml)?;
+        let start = xml.len() - text.len();
+        let end = start + memchr::memchr(b'<', text)?;
+        let len = xml[start..end].trim_ascii_end().len();
+        Some(start..start + len)
+    }
+}
+
+/// A cut: new text for a range of the file, or an appended array's new
+/// stream with where its offset is written.
+enum Cut {
+    Text(Range<usize>, Vec<u8>),
+    Stream(Option<Range<usize>>, Vec<u8>),
+}
+
+struct Cutter<'a> {
+    doc: &'a XmlArrays,
+    xml: &'a [u8],
+    codec: Option<(HeaderLayout, Compressor)>,
+    hb: usize,
+    blob: Option<Range<usize>>,
+}
+
+impl Cutter<'_> {
+    /// The number of values VTK reads of an array: its piece's points or
+    /// cells times its components, and for `connectivity` the last cell's
+    /// offset (read only when the array does not hold 4 per cell: every
+    /// mesh psi-render takes is of tetrahedra).
+    fn wanted(&self, a: &ReadArray) -> Option<u64> {
+        let [points, cells] = *self.doc.piece_sizes.get(a.piece)?;
+        let n = match (a.holder, a.name.as_str()) {
+            (Holder::PointData | Holder::Points, _) => points?,
+            (Holder::CellData, _) => cells?,
+            (Holder::Cells, "types" | "offsets") => return cells,
+            (Holder::Cells, "connectivity") => {
+                let cells = cells?;
+                let size = type_size(&a.ty)? as u64;
+                if self.held(a, size)? == cells.checked_mul(4)? {
+                    return None;
+                }
+                return self.last_offset(a.piece, cells);
+            }
+            _ => return None,
+        };
+        n.checked_mul(a.components)
+    }
+
+    /// The value of the piece's `offsets` array at `cells − 1`, as VTK
+    /// reads it.
+    fn last_offset(&self, piece: usize, cells: u64) -> Option<u64> {
+        let a = self
+            .doc
+            .read_arrays
+            .iter()
+            .find(|a| a.piece == piece && a.holder == Holder::Cells && a.name == "offsets")?;
+        let size = type_size(&a.ty)?;
+        if let ReadData::Ascii(Some(range)) = &a.data {
+            let (_, word) = ascii_nth(&self.xml[range.clone()], cells)?;
+            return std::str::from_utf8(word).ok()?.parse().ok();
+        }
+        let bytes = self.bytes(a, cells.checked_mul(size as u64)?)?;
+        let value = bytes.get(bytes.len().checked_sub(size)?..)?;
+        let v = header_number(value, self.doc.big_endian_root);
+        // A negative offset (signed types) is no length.
+        let signed = a.ty.starts_with("Int");
+        (!signed || v >> (size * 8 - 1) == 0).then_some(v)
+    }
+
+    /// What an array holds: numbers (ASCII) or values (binary, whole ones).
+    fn held(&self, a: &ReadArray, size: u64) -> Option<u64> {
+        match &a.data {
+            ReadData::Ascii(Some(range)) => Some(ascii_numbers(&self.xml[range.clone()])),
+            ReadData::Binary(Some(range)) => self.held_bytes(&self.xml[range.clone()], true),
+            ReadData::Appended(offset, _) => {
+                let blob = self.blob.clone()?;
+                self.held_bytes(self.xml.get(blob.start + offset..blob.end)?, false)
+            }
+            _ => None,
+        }
+        .map(|n| {
+            if matches!(a.data, ReadData::Ascii(_)) {
+                n
+            } else {
+                n / size
+            }
+        })
+    }
+
+    /// The bytes binary data hold as VTK reads them (the smaller of the
+    /// header's count and the bytes present; compressed, the blocks'
+    /// sizes).
+    fn held_bytes(&self, text: &[u8], inline: bool) -> Option<u64> {
+        match self.codec {
+            None => {
+                let s = self.stream(text, inline)?;
+                Some(s.claimed.min(s.present))
+            }
+            Some((layout, _)) => {
+                let h = BlockHeader::read(text, layout)?;
+                (0..h.nb).try_fold(0u64, |t, i| t.checked_add(h.block_size(i) as u64))
+            }
+        }
+    }
+
+    /// An uncompressed stream's header count and the bytes it holds.
+    fn stream(&self, text: &[u8], inline: bool) -> Option<Stream> {
+        let hb = self.hb;
+        // The header's characters, white space skipped.
+        let head: Vec<u8> = text
+            .iter()
+            .copied()
+            .filter(|c| !c.is_ascii_whitespace())
+            .take(b64_len(hb))
+            .collect();
+        let header = BASE64.decode(head).ok().filter(|h| h.len() >= hb)?;
+        let claimed = header_number(&header[..hb], self.doc.big_endian_root);
+        let chars = if inline {
+            // The whole text is the stream.
+            let spaces = text.iter().filter(|c| c.is_ascii_whitespace()).count();
+            let pads = memchr::memchr_iter(b'=', text).count();
+            let chars = text.len() - spaces;
+            if !chars.is_multiple_of(4) {
+                return None; // vtkio refuses it
+            }
+            (chars / 4 * 3).checked_sub(pads)?
+        } else {
+            // Appended: to its claimed end or its padding.
+            let claimed_chars = usize::try_from(claimed)
+                .ok()
+                .and_then(|n| hb.checked_add(n))
+                .map_or(usize::MAX, b64_len);
+            let mut end = claimed_chars.min(text.len());
+            if let Some(pad) = text[..end].iter().position(|&c| c == b'=') {
+                end = end.min((pad / 4 + 1) * 4);
+            }
+            let end = end / 4 * 4;
+            let pads = text[..end].iter().filter(|&&c| c == b'=').count();
+            (end / 4 * 3).checked_sub(pads)?
+        };
+        Some(Stream {
+            claimed,
+            present: (chars as u64).checked_sub(hb as u64)?,
+        })
+    }
+
+    /// The first `n` bytes of binary data, decoded (and decompressed).
+    fn bytes(&self, a: &ReadArray, n: u64) -> Option<Vec<u8>> {
+        let n = usize::try_from(n).ok()?;
+        let (text, inline) = match &a.data {
+            ReadData::Binary(Some(range)) => (&self.xml[range.clone()], true),
+            ReadData::Appended(offset, _) => {
+                let blob = self.blob.clone()?;
+                (self.xml.get(blob.start + offset..blob.end)?, false)
+            }
+            _ => return None,
+        };
+        let hb = self.hb;
+        let Some((layout, codec)) = self.codec else {
+            let s = self.stream(text, inline)?;
+            if s.claimed.min(s.present) < n as u64 {
+                return None;
+            }
+            let chars: Vec<u8> = text
+                .iter()
+                .copied()
+                .filter(|c| !c.is_ascii_whitespace())
+                .take(b64_len(hb + n))
+                .collect();
+            let decoded = BASE64.decode(&chars[..chars.len() / 4 * 4]).ok()?;
+            return decoded.get(hb..hb + n).map(<[u8]>::to_vec);
+        };
+        let header = BlockHeader::read(text, layout)?;
+        let (blocks, starts) = header.blocks(text)?;
+        // Grown by what the blocks give, not by `n`, which the piece gives
+        // (fuzzing, session 12: a piece of 2⁶⁰ points asked for as much).
+        let mut out = Vec::new();
+        let mut z = flate2::Decompress::new(true);
+        let mut scratch = vec![0u8; 1 << 15];
+        for i in 0..header.nb {
+            if out.len() >= n {
+                break;
+            }
+            let block = &blocks[starts[i]..starts[i + 1]];
+            let want = header.block_size(i);
+            let got = match codec {
+                Compressor::Lz4 => lz4_block_size(block, want, Some(&mut out)),
+                _ => inflate(&mut z, block, want, &mut scratch, &mut |b| {
+                    out.extend_from_slice(b)
+                }),
+            };
+            if got.ok()? != want {
+                return None;
+            }
+        }
+        (out.len() >= n).then(|| {
+            out.truncate(n);
+            out
+        })
+    }
+
+    /// The cut that makes array `a` hold exactly its `wanted` values, if it
+    /// holds more.
+    fn cut(&self, a: &ReadArray, wanted: u64, size: usize) -> Option<Cut> {
+        if wanted == 0 {
+            return None; // (an empty compressed array vtkio cannot read)
+        }
+        if let ReadData::Ascii(Some(range)) = &a.data {
+            let text = &self.xml[range.clone()];
+            let (end, _) = ascii_nth(text, wanted)?;
+            if text[end..].trim_ascii().is_empty() {
+                return None;
+            }
+            return Some(Cut::Text(range.start + end..range.end, Vec::new()));
+        }
+        let n = wanted.checked_mul(size as u64)?;
+        let exact = match (&a.data, self.codec) {
+            (ReadData::Binary(Some(range)), None) => {
+                let s = self.stream(&self.xml[range.clone()], true)?;
+                s.claimed == n && s.present == n
+            }
+            (ReadData::Appended(offset, _), None) => {
+                let blob = self.blob.clone()?;
+                let text = self.xml.get(blob.start + offset..blob.end)?;
+                self.stream(text, false)?.claimed == n
+            }
+            _ => self.held_bytes_of(a)? == n,
+        };
+        if exact {
+            return None;
+        }
+        let bytes = self.bytes(a, n)?;
+        let stream = self.encode(&bytes)?;
+        match &a.data {
+            ReadData::Binary(Some(range)) => Some(Cut::Text(range.clone(), stream)),
+            ReadData::Appended(_, digits) => Some(Cut::Stream(digits.clone(), stream)),
+            _ => None,
+        }
+    }
+
+    fn held_bytes_of(&self, a: &ReadArray) -> Option<u64> {
+        match &a.data {
+            ReadData::Binary(Some(range)) => self.held_bytes(&self.xml[range.clone()], true),
+            ReadData::Appended(offset, _) => {
+                let blob = self.blob.clone()?;
+                self.held_bytes(self.xml.get(blob.start + offset..blob.end)?, false)
+            }
+            _ => None,
+        }
+    }
+
+    /// `bytes` as a binary array's base64 text, in the file's encoding:
+    /// header and bytes as one stream, or compressed as one block with its
+    /// block header `[1][n][n][nc]` (`np` = `nu`: vtkio reads `np` as the
+    /// last block's size) encoded on its own.
+    fn encode(&self, bytes: &[u8]) -> Option<Vec<u8>> {
+        let number = |v: usize, width: usize| -> Option<Vec<u8>> {
+            let v = u64::try_from(v).ok()?;
+            if width == 4 && v > u64::from(u32::MAX) {
+                return None;
+            }
+            let le = v.to_le_bytes();
+            let mut b = le[..width].to_vec();
+            if self.doc.big_endian_root {
+                b.reverse();
+            }
+            Some(b)
+        };
+        let Some((layout, codec)) = self.codec else {
+            let mut raw = number(bytes.len(), self.hb)?;
+            raw.extend_from_slice(bytes);
+            return Some(BASE64.encode(raw).into_bytes());
+        };
+        let block = match codec {
+            Compressor::Lz4 => lz4_literals(bytes),
+            _ => {
+                use std::io::Write as _;
+                let mut z =
+                    flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+                z.write_all(bytes).ok()?;
+                z.finish().ok()?
+            }
+        };
+        let w = layout.width;
+        let mut header = number(1, w)?;
+        header.extend(number(bytes.len(), w)?);
+        header.extend(number(bytes.len(), w)?);
+        header.extend(number(block.len(), w)?);
+        let mut text = BASE64.encode(header).into_bytes();
+        text.extend_from_slice(BASE64.encode(block).as_bytes());
+        Some(text)
+    }
+}
+
+/// An LZ4 block of one sequence, all literals (LZ4 Block Format: the last
+/// sequence of a block has literals only; a literal length of 15 or more
+/// continues in bytes of 255 and a last one below it).
+fn lz4_literals(bytes: &[u8]) -> Vec<u8> {
+    let n = bytes.len();
+    let mut out = Vec::with_capacity(n + n / 255 + 2);
+    if n < 15 {
+        out.push((n as u8) << 4);
+    } else {
+        out.push(0xF0);
+        let mut rest = n - 15;
+        while rest >= 255 {
+            out.push(255);
+            rest -= 255;
+        }
+        out.push(rest as u8);
+    }
+    out.extend_from_slice(bytes);
+    out
+}
+
+/// Where the value of start tag `e`'s one attribute `key` is in `xml`, if
+/// it is written there as it reads (no references).
+fn value_range(xml: &[u8], e: &quick_xml::events::BytesStart, key: &[u8]) -> Option<Range<usize>> {
+    let mut found = None;
+    for a in e.attributes().with_checks(false).flatten() {
+        if a.key.local_name().as_ref() != key {
+            continue;
+        }
+        let std::borrow::Cow::Borrowed(v) = a.value else {
+            return None;
+        };
+        if found.is_some() || memchr::memchr(b'&', v).is_some() {
+            return None;
+        }
+        // The value borrows from `xml` (the reader reads a slice); where it
+        // is, checked.
+        let start = (v.as_ptr() as usize).checked_sub(xml.as_ptr() as usize)?;
+        let range = start..start.checked_add(v.len())?;
+        if xml.get(range.clone())?.as_ptr() != v.as_ptr() {
+            return None;
+        }
+        found = Some(range);
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_block_of_literals_decodes_to_its_bytes() {
+        for n in [1usize, 14, 15, 16, 269, 270, 271, 1000] {
+            let bytes: Vec<u8> = (0..n).map(|i| (i * 7 % 251) as u8).collect();
+            let block = super::lz4_literals(&bytes);
+            let mut out = Vec::new();
+            assert_eq!(
+                super::lz4_block_size(&block, n, Some(&mut out)),
+                Ok(n),
+                "{n}"
+            );
+            assert_eq!(out, bytes, "{n}");
+        }
+    }
+}
