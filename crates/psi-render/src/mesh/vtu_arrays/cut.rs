@@ -339,22 +339,25 @@ impl Cutter<'_> {
 
     /// What an array holds: numbers (ASCII) or values (binary, whole ones).
     fn held(&self, a: &ReadArray, size: u64) -> Option<u64> {
+        if let ReadData::Ascii(Some(range)) = &a.data {
+            return Some(ascii_numbers(&self.xml[range.clone()]));
+        }
+        let (text, inline) = self.binary_text(a)?;
+        Some(self.held_bytes(text, inline)? / size)
+    }
+
+    /// A binary array's base64 text (appended: from its offset to the
+    /// appended data's end), and whether it is inline.
+    fn binary_text(&self, a: &ReadArray) -> Option<(&[u8], bool)> {
         match &a.data {
-            ReadData::Ascii(Some(range)) => Some(ascii_numbers(&self.xml[range.clone()])),
-            ReadData::Binary(Some(range)) => self.held_bytes(&self.xml[range.clone()], true),
+            ReadData::Binary(Some(range)) => Some((&self.xml[range.clone()], true)),
             ReadData::Appended(offset, _) => {
                 let blob = self.blob.clone()?;
-                self.held_bytes(self.xml.get(blob.start + offset..blob.end)?, false)
+                let start = blob.start.checked_add(*offset)?;
+                Some((self.xml.get(start..blob.end)?, false))
             }
             _ => None,
         }
-        .map(|n| {
-            if matches!(a.data, ReadData::Ascii(_)) {
-                n
-            } else {
-                n / size
-            }
-        })
     }
 
     /// The bytes binary data hold as VTK reads them (the smaller of the
@@ -417,14 +420,7 @@ impl Cutter<'_> {
     /// The first `n` bytes of binary data, decoded (and decompressed).
     fn bytes(&self, a: &ReadArray, n: u64) -> Option<Vec<u8>> {
         let n = usize::try_from(n).ok()?;
-        let (text, inline) = match &a.data {
-            ReadData::Binary(Some(range)) => (&self.xml[range.clone()], true),
-            ReadData::Appended(offset, _) => {
-                let blob = self.blob.clone()?;
-                (self.xml.get(blob.start + offset..blob.end)?, false)
-            }
-            _ => return None,
-        };
+        let (text, inline) = self.binary_text(a)?;
         let hb = self.hb;
         let Some((layout, codec)) = self.codec else {
             let s = self.stream(text, inline)?;
@@ -484,17 +480,15 @@ impl Cutter<'_> {
             return Some(Cut::Text(range.start + end..range.end, Vec::new()));
         }
         let n = wanted.checked_mul(size as u64)?;
-        let exact = match (&a.data, self.codec) {
-            (ReadData::Binary(Some(range)), None) => {
-                let s = self.stream(&self.xml[range.clone()], true)?;
-                s.claimed == n && s.present == n
+        let (text, inline) = self.binary_text(a)?;
+        let exact = match self.codec {
+            // Inline, vtkio reads the bytes there are; appended, as many as
+            // wanted, after a header that must give that many.
+            None => {
+                let s = self.stream(text, inline)?;
+                s.claimed == n && (s.present == n || !inline)
             }
-            (ReadData::Appended(offset, _), None) => {
-                let blob = self.blob.clone()?;
-                let text = self.xml.get(blob.start + offset..blob.end)?;
-                self.stream(text, false)?.claimed == n
-            }
-            _ => self.held_bytes_of(a)? == n,
+            Some(_) => self.held_bytes(text, inline)? == n,
         };
         if exact {
             return None;
@@ -504,17 +498,6 @@ impl Cutter<'_> {
         match &a.data {
             ReadData::Binary(Some(range)) => Some(Cut::Text(range.clone(), stream)),
             ReadData::Appended(_, digits) => Some(Cut::Stream(digits.clone(), stream)),
-            _ => None,
-        }
-    }
-
-    fn held_bytes_of(&self, a: &ReadArray) -> Option<u64> {
-        match &a.data {
-            ReadData::Binary(Some(range)) => self.held_bytes(&self.xml[range.clone()], true),
-            ReadData::Appended(offset, _) => {
-                let blob = self.blob.clone()?;
-                self.held_bytes(self.xml.get(blob.start + offset..blob.end)?, false)
-            }
             _ => None,
         }
     }
