@@ -264,6 +264,29 @@ fn arrays_holding_more_values_than_their_piece_declares_read_as_vtk_reads_them()
 }
 
 #[test]
+fn ranges_vtkio_cannot_read_as_numbers_are_ignored_as_vtk_ignores_them() {
+    // vtkio parses a data array's RangeMin and RangeMax and refused the
+    // file ("invalid float literal") where VTK, which does not read them,
+    // read it: a fuzzed RangeMax="1.2097062/10379548" (session 12).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let plain = std::fs::read_to_string(dir.join("vtk-more-plain.vtu")).unwrap();
+    let reference = mesh::from_bytes(plain.as_bytes(), false, "density").unwrap();
+    for (attr, value) in [
+        ("RangeMax=\"0.5\"", "RangeMax=\"1.2/3\""),
+        ("RangeMin=\"0.5\"", "RangeMin=\"low\""),
+        ("RangeMax=\"1.5\"", "RangeMax=\" 1.5\""),
+    ] {
+        assert_eq!(plain.matches(attr).count(), 1, "{attr}");
+        let file = plain.replace(attr, value);
+        let m = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{value}: {e}"));
+        assert_eq!(m.points, reference.points, "{value}");
+        assert_eq!(m.tets, reference.tets, "{value}");
+        assert_eq!(m.scalars, reference.scalars, "{value}");
+    }
+}
+
+#[test]
 fn the_second_piece_s_cells_refer_to_its_own_points() {
     // Piece 2 is piece 1 moved by +1 in x with densities +1.
     let m = load("vtu", "two-pieces-ascii.vtu").unwrap();

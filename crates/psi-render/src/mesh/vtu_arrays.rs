@@ -583,6 +583,8 @@ pub(crate) struct XmlArrays {
     /// The arrays vtkio reads, and where their data are
     /// ([`XmlArrays::cut_excess`]).
     read_arrays: Vec<cut::ReadArray>,
+    /// Where `RangeMin`/`RangeMax` values vtkio cannot read are.
+    unread_ranges: Vec<std::ops::Range<usize>>,
 }
 
 /// The arrays of a `Cells` element that vtkio 0.7 reads; it refuses a
@@ -850,9 +852,10 @@ impl XmlArrays {
                         if local.as_ref() == b"DataArray" {
                             let holder = frames.last().map_or(Holder::Other, |(h, _)| *h);
                             if doc.read_array(xml, &e, &attrs, holder) {
-                                reading = Some((doc.read_arrays.len() - 1, open.len() + 1));
+                                read = Some(doc.read_arrays.len() - 1);
+                                reading = read.map(|i| (i, open.len() + 1));
                             }
-                            read = reading.map(|(i, _)| i);
+                            doc.read_ranges(xml, &e, &attrs);
                             doc.data_array(&attrs, &mut frames, false);
                         } else if local.as_ref() == b"Array" {
                             // VTK's element for arrays that are not data

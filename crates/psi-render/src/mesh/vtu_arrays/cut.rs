@@ -146,6 +146,27 @@ impl XmlArrays {
         true
     }
 
+    /// Note a `DataArray`'s `RangeMin` and `RangeMax` that vtkio cannot
+    /// read as numbers (it parses them, as Rust parses an `f64`, and refuses
+    /// the file: "invalid float literal"). VTK does not read them (its
+    /// writer writes them for others to show), and read a fuzzed
+    /// `RangeMax="1.2097062/10379548"`; vtkio is handed `0` in their place.
+    pub(super) fn read_ranges(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        for key in ["RangeMin", "RangeMax"] {
+            if let [v] = values(attrs, key).as_slice() {
+                if !v.is_empty() && v.parse::<f64>().is_err() {
+                    self.unread_ranges
+                        .extend(value_range(xml, e, key.as_bytes()));
+                }
+            }
+        }
+    }
+
     /// Note an event directly inside array `i`, which ran from `start` to
     /// `end` in the file: its text, if that is one plain run.
     pub(super) fn read_text(
@@ -202,16 +223,18 @@ impl XmlArrays {
     }
 
     /// `xml` as vtkio should read it: every array that holds more values
-    /// than VTK reads of it cut to those (see the module's comment); `None`
-    /// where none does.
+    /// than VTK reads of it cut to those (see the module's comment), and
+    /// ranges it cannot read as numbers made 0 ([`XmlArrays::read_ranges`]);
+    /// `None` where there is nothing of either.
     pub(crate) fn cut_excess(&self, xml: &[u8]) -> Option<Vec<u8>> {
-        if self.read_arrays.is_empty() {
-            return None;
-        }
-        let codec = match (self.layouts.as_slice(), self.compressors.as_slice()) {
-            ([], []) => None,
-            ([layout], [codec]) if *codec != Compressor::Lzma => Some((*layout, *codec)),
-            _ => return None,
+        let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_ranges.iter())
+            .map(|r| (r.clone(), b"0".to_vec()))
+            .collect();
+        // Arrays are cut where their encoding has one reading.
+        let (codec, cutting) = match (self.layouts.as_slice(), self.compressors.as_slice()) {
+            ([], []) => (None, true),
+            ([layout], [codec]) if *codec != Compressor::Lzma => (Some((*layout, *codec)), true),
+            _ => (None, false),
         };
         let hb: usize = if self.header64 { 8 } else { 4 };
         let cutter = Cutter {
@@ -221,9 +244,8 @@ impl XmlArrays {
             hb,
             blob: self.blob_range(xml),
         };
-        let mut edits: Vec<(Range<usize>, Vec<u8>)> = Vec::new();
         let mut appended: Vec<u8> = Vec::new();
-        for a in &self.read_arrays {
+        for a in self.read_arrays.iter().filter(|_| cutting) {
             let Some(wanted) = cutter.wanted(a) else {
                 continue;
             };
