@@ -261,6 +261,25 @@ fn arrays_holding_more_values_than_their_piece_declares_read_as_vtk_reads_them()
         }
     }
     assert_eq!(checked, 36);
+    // Inline binary text after an array's padding VTK does not read
+    // either (a fuzzed character, session 12; vtkio: "Base64Decode").
+    let binary = std::fs::read_to_string(dir.join("vtk-more-points-binary.vtu")).unwrap();
+    let reference = read(&plain, "density").unwrap();
+    let lines: Vec<&str> = binary.lines().collect();
+    let padded: Vec<usize> = (0..lines.len())
+        .filter(|&i| lines[i].ends_with('=') && !lines[i].contains('<'))
+        .collect();
+    assert_eq!(padded.len(), 5);
+    for i in padded {
+        let mut edited = lines.clone();
+        let junk = format!("{}Q", lines[i]);
+        edited[i] = &junk;
+        let m = read(edited.join("\n").as_bytes(), "density")
+            .unwrap_or_else(|e| panic!("{}: {e}", lines[i].trim()));
+        assert_eq!(m.points, reference.points);
+        assert_eq!(m.tets, reference.tets);
+        assert_eq!(m.scalars, reference.scalars);
+    }
 }
 
 #[test]

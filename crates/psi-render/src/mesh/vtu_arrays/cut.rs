@@ -85,6 +85,8 @@ struct Stream {
     claimed: u64,
     /// The bytes after the header that the stream holds.
     present: u64,
+    /// Base64 text after the stream's padding.
+    junk: bool,
 }
 
 impl XmlArrays {
@@ -317,8 +319,9 @@ struct Cutter<'a> {
 impl Cutter<'_> {
     /// The number of values VTK reads of an array: its piece's points or
     /// cells times its components, and for `connectivity` the last cell's
-    /// offset (read only when the array does not hold 4 per cell: every
-    /// mesh psi-render takes is of tetrahedra).
+    /// offset (read only when the array does not hold 4 a cell: every mesh
+    /// psi-render takes is of tetrahedra, and where the last offset is not
+    /// 4 a cell the file is refused whether the array is cut or not).
     fn wanted(&self, a: &ReadArray) -> Option<u64> {
         let [points, cells] = *self.doc.piece_sizes.get(a.piece)?;
         let n = match (a.holder, a.name.as_str()) {
@@ -328,8 +331,9 @@ impl Cutter<'_> {
             (Holder::Cells, "connectivity") => {
                 let cells = cells?;
                 let size = type_size(&a.ty)? as u64;
-                if self.held(a, size)? == cells.checked_mul(4)? {
-                    return None;
+                let tets = cells.checked_mul(4)?;
+                if self.held(a, size)? == tets {
+                    return Some(tets); // (exact, or text after its padding)
                 }
                 return self.last_offset(a.piece, cells);
             }
@@ -410,15 +414,26 @@ impl Cutter<'_> {
             .collect();
         let header = BASE64.decode(head).ok().filter(|h| h.len() >= hb)?;
         let claimed = header_number(&header[..hb], self.doc.big_endian_root);
-        let chars = if inline {
-            // The whole text is the stream.
-            let spaces = text.iter().filter(|c| c.is_ascii_whitespace()).count();
-            let pads = memchr::memchr_iter(b'=', text).count();
-            let chars = text.len() - spaces;
-            if !chars.is_multiple_of(4) {
-                return None; // vtkio refuses it
+        let (bytes, junk) = if inline {
+            // The text, to its first padding: VTK reads no further than
+            // it wants, so what follows the padding's group (a fuzzed
+            // character, session 12) is no fault of the array's.
+            let ws = |t: &[u8]| t.iter().filter(|c| c.is_ascii_whitespace()).count();
+            match memchr::memchr(b'=', text) {
+                Some(pad) => {
+                    let k = pad - ws(&text[..pad]);
+                    let group = (k / 4 + 1) * 4;
+                    let junk = text.len() - ws(text) > group;
+                    (k / 4 * 3 + [0, 0, 1, 2][k % 4], junk)
+                }
+                None => {
+                    let chars = text.len() - ws(text);
+                    if !chars.is_multiple_of(4) {
+                        return None; // vtkio refuses it
+                    }
+                    (chars / 4 * 3, false)
+                }
             }
-            (chars / 4 * 3).checked_sub(pads)?
         } else {
             // Appended: to its claimed end or its padding.
             let claimed_chars = usize::try_from(claimed)
@@ -431,11 +446,12 @@ impl Cutter<'_> {
             }
             let end = end / 4 * 4;
             let pads = text[..end].iter().filter(|&&c| c == b'=').count();
-            (end / 4 * 3).checked_sub(pads)?
+            ((end / 4 * 3).checked_sub(pads)?, false)
         };
         Some(Stream {
             claimed,
-            present: (chars as u64).checked_sub(hb as u64)?,
+            present: (bytes as u64).checked_sub(hb as u64)?,
+            junk,
         })
     }
 
@@ -508,7 +524,7 @@ impl Cutter<'_> {
             // wanted, after a header that must give that many.
             None => {
                 let s = self.stream(text, inline)?;
-                s.claimed == n && (s.present == n || !inline)
+                s.claimed == n && (!inline || (s.present == n && !s.junk))
             }
             Some(_) => self.held_bytes(text, inline)? == n,
         };
