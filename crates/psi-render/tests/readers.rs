@@ -306,6 +306,32 @@ fn ranges_vtkio_cannot_read_as_numbers_are_ignored_as_vtk_ignores_them() {
 }
 
 #[test]
+fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
+    // VTK reads a numeric <Array> as a data array; vtkio 0.7 skips it, and
+    // psi-render said the file had no point data (session 12).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let plain = std::fs::read_to_string(dir.join("vtk-more-plain.vtu")).unwrap();
+    let start = plain.find("<DataArray type=\"Float32\" Name=\"density\"").unwrap();
+    let end = start + plain[start..].find("</DataArray>").unwrap();
+    let file = format!(
+        "{}<Array{}</Array>{}",
+        &plain[..start],
+        &plain[start + "<DataArray".len()..end],
+        &plain[end + "</DataArray>".len()..]
+    );
+    let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string().contains(
+            "the point array \"density\" is an <Array> element (of type Float32), which VTK \
+             reads but psi-render's VTK XML reader (vtkio 0.7) does not"
+        ),
+        "{err}"
+    );
+    // The other arrays read as they are.
+    mesh::from_bytes(file.as_bytes(), false, "pressure").unwrap();
+}
+
+#[test]
 fn the_second_piece_s_cells_refer_to_its_own_points() {
     // Piece 2 is piece 1 moved by +1 in x with densities +1.
     let m = load("vtu", "two-pieces-ascii.vtu").unwrap();

@@ -1604,6 +1604,25 @@ impl XmlArrays {
                  uniquely"
             ));
         }
+        // VTK reads a numeric `Array` element as a data array; vtkio skips
+        // it, and the scalar would be "not found" (session 12,
+        // `vtk_differential.py --refused`: a density written so).
+        let as_data_array = |a: &&PieceArray| a.holder == Holder::PointData && a.name == name;
+        let abstract_only = self
+            .piece_arrays
+            .iter()
+            .filter(as_data_array)
+            .all(|a| a.abstract_array);
+        if let Some(a) = self.piece_arrays.iter().find(as_data_array) {
+            if abstract_only {
+                return Err(format!(
+                    "the point array \"{name}\" is an <Array> element (of type {}), which \
+                     VTK reads but psi-render's VTK XML reader (vtkio 0.7) does not; write it \
+                     as a <DataArray>, as VTK writes numeric arrays",
+                    a.ty
+                ));
+            }
+        }
         let scalar = self
             .attribute_arrays
             .iter()
