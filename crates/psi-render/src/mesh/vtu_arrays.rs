@@ -1055,10 +1055,13 @@ impl XmlArrays {
                  (VTK refuses the file)"
             ))
         } else if formats.contains(&"appended") && values(attrs, "offset").is_empty() {
-            // vtkio takes offset 0: the first appended array's data.
+            // vtkio takes offset 0: the first appended array's data. VTK
+            // reads the element's own text as ASCII numbers (VTK 9.7.2,
+            // session 12: it read "0 2 4 6 8" so, and refused base64 text
+            // as too short), which no writer writes.
             Some(format!(
-                "array \"{name}\" is appended but has no offset (VTK refuses the file; \
-                 vtkio 0.7 would read the first appended array in its place)"
+                "array \"{name}\" is appended but has no offset (VTK would read the \
+                 element's own text as ASCII numbers, vtkio 0.7 the first appended array)"
             ))
         } else {
             None
