@@ -279,7 +279,17 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                             .is_none()
                             .then(|| "the mesh has no cells (the file has no CELLS section)".into())
                     })
-                    .unwrap_or_else(|| e.to_string())
+                    // The layout is one VTK reads, and vtkio's parser (nom)
+                    // stopped somewhere in it, with only the name of the
+                    // token it wanted ("Parse error: CrLf"): say whose
+                    // reading failed (session 12: 5 fuzzed files VTK read).
+                    .unwrap_or_else(|| {
+                        format!(
+                            "its parser (vtkio 0.7) stops at a token it does not expect \
+                             ({e}); VTK's own reader may read the file, and a copy VTK or \
+                             ParaView writes reads in both"
+                        )
+                    })
             })?;
             // vtkio read it; VTK must read it the same way.
             legacy_layout::check(&bytes, scalar)?;

@@ -311,7 +311,9 @@ fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
     // psi-render said the file had no point data (session 12).
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let plain = std::fs::read_to_string(dir.join("vtk-more-plain.vtu")).unwrap();
-    let start = plain.find("<DataArray type=\"Float32\" Name=\"density\"").unwrap();
+    let start = plain
+        .find("<DataArray type=\"Float32\" Name=\"density\"")
+        .unwrap();
     let end = start + plain[start..].find("</DataArray>").unwrap();
     let file = format!(
         "{}<Array{}</Array>{}",
@@ -329,6 +331,28 @@ fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
     );
     // The other arrays read as they are.
     mesh::from_bytes(file.as_bytes(), false, "pressure").unwrap();
+}
+
+#[test]
+fn legacy_files_vtkio_cannot_parse_say_whose_parser_stopped() {
+    // Two fuzzed files (vtk_mutants, session 11) VTK 9.7.2 reads, whose
+    // layout psi-render's own walk accepts, and where vtkio's parser stops
+    // with a bare token name: the message says it is that parser's.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for (name, token) in [
+        ("fuzzed-vtkio-parse-error-crlf.vtk", "CrLf"),
+        ("fuzzed-vtkio-parse-error-digit.vtk", "Digit"),
+    ] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
+        assert!(
+            err.to_string().contains(&format!(
+                "its parser (vtkio 0.7) stops at a token it does not expect (Parse error: \
+                 {token}); VTK's own reader may read the file"
+            )),
+            "{name}: {err}"
+        );
+    }
 }
 
 #[test]
