@@ -306,6 +306,55 @@ fn ranges_vtkio_cannot_read_as_numbers_are_ignored_as_vtk_ignores_them() {
 }
 
 #[test]
+fn version_attributes_vtkio_cannot_read_are_ignored_as_vtk_ignores_them() {
+    // vtkio wants `major.minor` and refused a fuzzed version="2147483648"
+    // ("need a major and minor version numbers"); VTK 9.7.2 reads the file
+    // whatever the version says, and reads the same mesh (session 13).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for name in [
+        "vtk-more-plain.vtu",
+        "vtk-binary-zlib.vtu",
+        "vtk-appended-raw.vtu",
+    ] {
+        let plain = std::fs::read(dir.join(name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        let text = String::from_utf8_lossy(&plain);
+        let root = text.find("<VTKFile").unwrap();
+        let at = root + text[root..].find(" version=\"").unwrap() + " version=\"".len();
+        let end = at + text[at..].find('"').unwrap();
+        for version in [
+            "2147483648",
+            "1",
+            "x",
+            "",
+            "-1.0",
+            "1.x",
+            ".5",
+            "1,0",
+            "4294967296.0",
+            "99.0",
+            "0.1",
+        ] {
+            let mut file = plain[..at].to_vec();
+            file.extend_from_slice(version.as_bytes());
+            file.extend_from_slice(&plain[end..]);
+            let m = mesh::from_bytes(&file, false, "density")
+                .unwrap_or_else(|e| panic!("{name}, version=\"{version}\": {e}"));
+            assert_eq!(m.points, reference.points, "{name} {version}");
+            assert_eq!(m.tets, reference.tets, "{name} {version}");
+            assert_eq!(m.scalars, reference.scalars, "{name} {version}");
+        }
+        // No version at all (vtkio: "missing field `@version`").
+        let mut file = plain[..at - " version=\"".len()].to_vec();
+        file.extend_from_slice(&plain[end + 1..]);
+        let m = mesh::from_bytes(&file, false, "density")
+            .unwrap_or_else(|e| panic!("{name} without a version: {e}"));
+        assert_eq!(m.tets, reference.tets, "{name}");
+        assert_eq!(m.scalars, reference.scalars, "{name}");
+    }
+}
+
+#[test]
 fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
     // VTK reads a numeric <Array> as a data array; vtkio 0.7 skips it, and
     // psi-render said the file had no point data (session 12).

@@ -583,8 +583,11 @@ pub(crate) struct XmlArrays {
     /// The arrays vtkio reads, and where their data are
     /// ([`XmlArrays::cut_excess`]).
     read_arrays: Vec<cut::ReadArray>,
-    /// Where `RangeMin`/`RangeMax` values vtkio cannot read are.
-    unread_ranges: Vec<std::ops::Range<usize>>,
+    /// Where attribute values vtkio cannot read and VTK does not use are
+    /// (`RangeMin`, `RangeMax`, the root's `version`), and what vtkio is
+    /// handed in their place ([`XmlArrays::read_ranges`],
+    /// [`XmlArrays::read_version`]).
+    unread_values: Vec<(std::ops::Range<usize>, &'static [u8])>,
 }
 
 /// The arrays of a `Cells` element that vtkio 0.7 reads; it refuses a
@@ -833,6 +836,7 @@ impl XmlArrays {
                         // as `VTKFile`'s, whatever the root is named.
                         root_seen = true;
                         doc.encoding(&attrs);
+                        doc.read_version(xml, &e, &attrs);
                         open.push(TextOf::Nothing);
                         frames.push((Holder::Other, HashSet::new()));
                     } else {

@@ -162,10 +162,46 @@ impl XmlArrays {
         for key in ["RangeMin", "RangeMax"] {
             if let [v] = values(attrs, key).as_slice() {
                 if !v.is_empty() && v.parse::<f64>().is_err() {
-                    self.unread_ranges
-                        .extend(value_range(xml, e, key.as_bytes()));
+                    self.unread_values
+                        .extend(value_range(xml, e, key.as_bytes()).map(|r| (r, &b"0"[..])));
                 }
             }
+        }
+    }
+
+    /// Note the root's `version` if vtkio cannot read it: vtkio wants two
+    /// integers (`u32`) before and after the first `.` and refuses the file
+    /// otherwise ("need a major and minor version numbers", "failed to
+    /// parse version"). VTK 9.7.2 reads the file whatever the version says
+    /// (tried, session 13: `2147483648`, `1`, `x`, an empty value, `-1.0`,
+    /// `1.x`, `.5`, `1,0`, `4294967296.0` — and, with a warning, `99.0`)
+    /// and its reading of a mesh of tetrahedra does not depend on it (the
+    /// same mesh from `0.0`, `0.1`, `2.3`, `3.0`, `99.0`, `x` in three
+    /// encodings); vtkio only keeps it. vtkio is handed `1.0` in its place,
+    /// and where the root has no `version` (vtkio: "missing field
+    /// `@version`"; VTK reads the file) the root is given one.
+    pub(super) fn read_version(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        let versions = values(attrs, "version");
+        if versions.is_empty() {
+            let name = e.name();
+            if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
+                self.unread_values
+                    .push((end..end, &b" version=\"1.0\""[..]));
+            }
+            return;
+        }
+        let [v] = versions.as_slice() else {
+            return;
+        };
+        let mut parts = v.split('.').map(str::parse::<u32>);
+        if !matches!((parts.next(), parts.next()), (Some(Ok(_)), Some(Ok(_)))) {
+            self.unread_values
+                .extend(value_range(xml, e, b"version").map(|r| (r, &b"1.0"[..])));
         }
     }
 
@@ -226,11 +262,12 @@ impl XmlArrays {
 
     /// `xml` as vtkio should read it: every array that holds more values
     /// than VTK reads of it cut to those (see the module's comment), and
-    /// ranges it cannot read as numbers made 0 ([`XmlArrays::read_ranges`]);
-    /// `None` where there is nothing of either.
+    /// attribute values it cannot read that VTK does not use replaced
+    /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`]); `None`
+    /// where there is nothing of either.
     pub(crate) fn cut_excess(&self, xml: &[u8]) -> Option<Vec<u8>> {
-        let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_ranges.iter())
-            .map(|r| (r.clone(), b"0".to_vec()))
+        let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_values.iter())
+            .map(|(r, v)| (r.clone(), v.to_vec()))
             .collect();
         // Arrays are cut where their encoding has one reading.
         let (codec, cutting) = match (self.layouts.as_slice(), self.compressors.as_slice()) {
@@ -618,16 +655,17 @@ fn value_range(xml: &[u8], e: &quick_xml::events::BytesStart, key: &[u8]) -> Opt
         if found.is_some() || memchr::memchr(b'&', v).is_some() {
             return None;
         }
-        // The value borrows from `xml` (the reader reads a slice); where it
-        // is, checked.
-        let start = (v.as_ptr() as usize).checked_sub(xml.as_ptr() as usize)?;
-        let range = start..start.checked_add(v.len())?;
-        if xml.get(range.clone())?.as_ptr() != v.as_ptr() {
-            return None;
-        }
-        found = Some(range);
+        found = Some(borrowed_range(xml, v)?);
     }
     found
+}
+
+/// Where `part`, which borrows from `xml` (the reader reads a slice), is in
+/// it; checked.
+fn borrowed_range(xml: &[u8], part: &[u8]) -> Option<Range<usize>> {
+    let start = (part.as_ptr() as usize).checked_sub(xml.as_ptr() as usize)?;
+    let range = start..start.checked_add(part.len())?;
+    (xml.get(range.clone())?.as_ptr() == part.as_ptr()).then_some(range)
 }
 
 #[cfg(test)]
