@@ -7,7 +7,7 @@ The `exr` crate (as OpenEXR's `hufDecode`) finds a code longer than 14 bits
 by comparing it with every long code under its first 14 bits. psi-lookup
 refuses a PIZ chunk when `bits / 15 × (most long codes under one prefix)`,
 a bound on those comparisons, passes 64 per decoded value
-(`format::exr::piz_comparisons`). This builds the Huffman codes an encoder
+(`format::exr::piz_code`). This builds the Huffman codes an encoder
 would (the two least frequent merged first, as OpenEXR's
 `hufBuildEncTable`; canonical codes as its `hufCanonicalCodeTable`) for
 skewed frequency distributions over the 65,536 symbols and the run symbol

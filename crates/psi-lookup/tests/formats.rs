@@ -1185,12 +1185,15 @@ mod exr_format {
         let mut head = b[..=end].to_vec();
         let compression = find(&head, b"compression\0compression\0") + 24 + 4;
         head[compression] = 4; // PIZ
-                               // One chunk of 32 lines: an empty bitmap, then `codes` codes of
-                               // `length` bits for symbols 0, 1, …, and `data` bytes of data.
-        let file = |codes: usize, length: u32, data: usize| -> Vec<u8> {
-            let table = pack(&vec![(length, 6); codes]);
+
+        // One chunk of 32 lines: an empty bitmap, then the code `lengths`
+        // of symbols 0, 1, …, and `data` bytes of data.
+        let file = |lengths: &[u32], data: usize| -> Vec<u8> {
+            let fields: Vec<(u32, usize)> = lengths.iter().map(|&l| (l, 6)).collect();
+            let table = pack(&fields);
             let mut huffman = Vec::new();
-            for v in [0, codes as u32 - 1, table.len() as u32, 8 * data as u32, 0] {
+            let last = lengths.len() as u32 - 1;
+            for v in [0, last, table.len() as u32, 8 * data as u32, 0] {
                 huffman.extend_from_slice(&v.to_le_bytes());
             }
             huffman.extend_from_slice(&table);
@@ -1205,10 +1208,20 @@ mod exr_format {
             out.extend_from_slice(&payload);
             out
         };
-        // 4,096 codes of 26 bits, all under prefix 0: 32,000 bits could
-        // take 2,133 searches of 4,096 comparisons, for 4,096 values.
+        // `codes` codes of `length` bits, made a complete code by one code
+        // of each length from 14 to 1 after them (2⁻¹⁴ + … + 2⁻¹ = 1 − 2⁻¹⁴).
+        let complete = |codes: usize, length: u32| -> Vec<u32> {
+            let mut lengths = vec![length; codes];
+            if codes << (26 - length) != 1 << 26 {
+                lengths.extend((1..=14).rev());
+            }
+            lengths
+        };
+        // 4,096 codes of 26 bits, all under prefix 0 (canonical codes give
+        // the longest codes 0, 1, …): 32,000 bits could take 2,133 searches
+        // of 4,096 comparisons, for 4,096 values.
         let started = std::time::Instant::now();
-        match err(&file(4096, 26, 4000)) {
+        match err(&file(&complete(4096, 26), 4000)) {
             TableError::Exr(m) => assert!(
                 m.contains("chunk 0's PIZ Huffman code could take 8736768 comparisons to decode its 4096 values, more than 64 a value"),
                 "{m}"
@@ -1217,8 +1230,45 @@ mod exr_format {
         }
         assert!(started.elapsed().as_secs_f64() < 1.0);
         // The same number of 12-bit codes (a lookup each): not this refusal.
-        if let Err(e) = decode(&file(4096, 12, 4000)) {
+        if let Err(e) = decode(&file(&complete(4096, 12), 4000)) {
             assert!(!e.to_string().contains("PIZ Huffman"), "{e}");
+        }
+        // Code lengths that are no complete code: refused before decoding.
+        // Too many (4,097 codes of 12 bits: canonical codes collide) and too
+        // few (4,095), and one length given where the code was full (the
+        // session 11 table OpenEXR refuses, one 6-bit field fuzzed from 0 to
+        // 12 in its second chunk; session 13).
+        for (lengths, space) in [
+            (vec![12; 4097], (4097u128) << 46),
+            (vec![12; 4095], (4095u128) << 46),
+            (
+                complete(4096, 26).into_iter().chain([26]).collect(),
+                (1 << 58) + (1 << 32),
+            ),
+        ] {
+            match err(&file(&lengths, 4000)) {
+                TableError::Exr(m) => assert!(
+                    m.contains(&format!(
+                        "chunk 0's PIZ Huffman code lengths are not those of a complete prefix \
+                         code (they fill {space} of its 288230376151711744 58-bit codes"
+                    )),
+                    "{m}"
+                ),
+                e => panic!("{e}"),
+            }
+        }
+        let fuzzed = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fuzz/corpus/exr/234a12425f0f01ec612e92e90a325ccb8a002938");
+        match err(&std::fs::read(fuzzed).unwrap()) {
+            TableError::Exr(m) => assert!(
+                m.contains(&format!(
+                    "chunk 1's PIZ Huffman code lengths are not those of a complete prefix code \
+                     (they fill {} of",
+                    (1u128 << 58) + (1 << 46)
+                )),
+                "{m}"
+            ),
+            e => panic!("{e}"),
         }
         // Every PIZ table OpenEXR wrote among the fuzz seeds still loads.
         let seeds = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/exr");

@@ -260,7 +260,18 @@ fn check_chunks(
             let start = offset + 4 * (leader + 1);
             let chunk = &bytes[start..start + size as usize];
             let values = raw as u64 / 2;
-            if let Some(bound) = piz_comparisons(chunk) {
+            if let Some(PizCode {
+                space,
+                comparisons: bound,
+            }) = piz_code(chunk)
+            {
+                if space != PIZ_FULL_SPACE {
+                    return Err(TableError::Exr(format!(
+                        "chunk {k}'s PIZ Huffman code lengths are not those of a complete \
+                         prefix code (they fill {space} of its {PIZ_FULL_SPACE} 58-bit codes; \
+                         an encoder builds a full tree, and OpenEXR refuses such a chunk)"
+                    )));
+                }
                 if bound > PIZ_COMPARISONS_PER_VALUE * values + (1 << 16) {
                     return Err(TableError::Exr(format!(
                         "chunk {k}'s PIZ Huffman code could take {bound} comparisons to \
@@ -276,16 +287,40 @@ fn check_chunks(
 }
 
 /// Long-code comparisons per decoded value allowed in a PIZ chunk
-/// ([`piz_comparisons`]). Codes an encoder builds need far fewer: a 4096²
+/// ([`piz_code`]). Codes an encoder builds need far fewer: a 4096²
 /// table of random entries that OpenEXR wrote 15 (a bound of 5.1e8 over
 /// its 3.4e7 values), Huffman codes of skewed frequencies at most 24.5
 /// (`fuzz/piz_codes.py`), a Ψ table none.
 const PIZ_COMPARISONS_PER_VALUE: u64 = 64;
 
-/// An upper bound on the comparisons the `exr` crate's PIZ Huffman decoder
-/// (`piz::huffman::decode_with_tables`, as OpenEXR's `hufDecode`) makes on
-/// one chunk, `None` when the chunk's code table does not parse (the crate
-/// refuses it). The decoder looks a code up by its first 14 bits; a longer
+/// The code space a complete PIZ Huffman code fills, in codes of 58 bits
+/// (the longest a code length of 6 bits can give): Kraft's sum
+/// Σ 2⁻ˡ = 1 over the code lengths `l`.
+const PIZ_FULL_SPACE: u128 = 1 << 58;
+
+/// What a PIZ chunk's Huffman code table says before anything is decoded.
+struct PizCode {
+    /// The code space its lengths fill, in 58-bit codes: Σ 2⁵⁸⁻ˡ. An
+    /// encoder (OpenEXR's `hufBuildEncTable`, the `exr` crate's) builds a
+    /// full binary tree, with the run symbol always in it, so this is
+    /// [`PIZ_FULL_SPACE`]. More is a code whose canonical codes collide: the
+    /// `exr` crate's `build_decoding_table` lets the later one overwrite the
+    /// earlier and decodes on, where OpenEXR 3.5.3 refuses the chunk
+    /// (`internal_huf.c`: the fast decoder's table build, "Huffman decode
+    /// error (Overrun)", and `hufBuildDecTable`'s check of a taken entry). A
+    /// fuzzed table (`fuzz/corpus/exr/234a1242…`, session 11) had one 6-bit
+    /// length changed from 0 to 12: 2⁵⁸ + 2⁴⁶, found by reading OpenEXR's
+    /// decoder (session 13). Less leaves gaps, which OpenEXR's fast decoder
+    /// refuses where a gap covers a 14-bit prefix.
+    space: u128,
+    /// An upper bound on the comparisons the `exr` crate's decoder makes.
+    comparisons: u64,
+}
+
+/// The code space and an upper bound on the comparisons the `exr` crate's
+/// PIZ Huffman decoder (`piz::huffman::decode_with_tables`, as OpenEXR's
+/// `hufDecode`) makes on one chunk, `None` when the chunk's code table does
+/// not parse (the crate refuses it). The decoder looks a code up by its first 14 bits; a longer
 /// code is found by comparing it with every code longer than 14 bits under
 /// that prefix, one by one. A code table is free to put all 65,537 codes
 /// there (length 30: 65,536 · 2⁻³⁰ fits under one 2⁻¹⁴ prefix), and then
@@ -302,7 +337,7 @@ const PIZ_COMPARISONS_PER_VALUE: u64 = 64;
 /// lengths, 63 and 8 bits a run of 6–261), and the data; codes are
 /// canonical (OpenEXR's `hufCanonicalCodeTable`): the longest first, from
 /// code 0, in symbol order within a length.
-fn piz_comparisons(chunk: &[u8]) -> Option<u64> {
+fn piz_code(chunk: &[u8]) -> Option<PizCode> {
     let u16_at = |at: usize| -> Option<usize> {
         Some(usize::from(u16::from_le_bytes(
             chunk.get(at..at + 2)?.try_into().ok()?,
@@ -345,6 +380,11 @@ fn piz_comparisons(chunk: &[u8]) -> Option<u64> {
         }
     }
     let data_bits = 8 * (packed.len() - at_bit.div_ceil(8));
+    // (At most 65,537 terms of at most 2⁵⁷: no overflow in 128 bits.)
+    let space = (lengths.iter())
+        .filter(|&&l| l > 0)
+        .map(|&l| 1u128 << (58 - l))
+        .sum();
     let mut next = [0u64; 59];
     for &l in &lengths {
         next[usize::from(l)] += 1;
@@ -368,7 +408,10 @@ fn piz_comparisons(chunk: &[u8]) -> Option<u64> {
         }
     }
     let most = u64::from(under.iter().copied().max().unwrap_or(0));
-    Some((bits.min(data_bits) / 15) as u64 * most)
+    Some(PizCode {
+        space,
+        comparisons: (bits.min(data_bits) / 15) as u64 * most,
+    })
 }
 
 /// Check that `chunk` is one zlib stream that ends where the chunk does and
