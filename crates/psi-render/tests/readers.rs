@@ -306,6 +306,43 @@ fn ranges_vtkio_cannot_read_as_numbers_are_ignored_as_vtk_ignores_them() {
 }
 
 #[test]
+fn compressed_blocks_past_the_values_vtk_reads_are_not_checked_as_vtk_does_not_read_them() {
+    // Six points declared as five, zlib-compressed in blocks of 8 bytes:
+    // Points in 9 blocks, of which VTK 9.7.2 decompresses the 8 that hold
+    // its 60 bytes. A corrupt 9th block: VTK reads the file, and so does
+    // psi-render (it refused it, saying VTK does too); a corrupt 8th: both
+    // refuse it (session 13).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let plain = std::fs::read(dir.join("vtk-more-plain.vtu")).unwrap();
+    let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+    for name in ["binary", "appended"] {
+        let file = |suffix: &str| {
+            let name = format!("vtk-blocks-more-points-{name}{suffix}.vtu");
+            (
+                mesh::from_bytes(&std::fs::read(dir.join(&name)).unwrap(), false, "density"),
+                name,
+            )
+        };
+        for suffix in ["", "-corrupt-unread"] {
+            let (m, name) = file(suffix);
+            let m = m.unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(m.points, reference.points, "{name}");
+            assert_eq!(m.tets, reference.tets, "{name}");
+            assert_eq!(m.scalars, reference.scalars, "{name}");
+        }
+        let (m, name) = file("-corrupt-read");
+        let e = m.map(|_| ()).unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "the zlib-compressed data of array \"Points\" are corrupt (block 8 of 9: not a \
+                 valid zlib stream, or its checksum fails); VTK refuses such files too"
+            ),
+            "{name}: {e}"
+        );
+    }
+}
+
+#[test]
 fn version_attributes_vtkio_cannot_read_are_ignored_as_vtk_ignores_them() {
     // vtkio wants `major.minor` and refused a fuzzed version="2147483648"
     // ("need a major and minor version numbers"); VTK 9.7.2 reads the file

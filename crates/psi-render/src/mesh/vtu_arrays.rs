@@ -93,6 +93,7 @@ impl XmlArrays {
                         name,
                         text,
                         at: blob.at.map(|a| a + off),
+                        offset: Some(*off),
                     });
                 }
             }
@@ -115,8 +116,13 @@ impl XmlArrays {
             // With np = 0, is the last block a full one (VTK's writer) or an
             // empty one (vtkio's writer, which adds an empty block when the
             // size is a multiple of the block size, and reads np = 0 as that)?
+            // Blocks past the bytes VTK reads of the array it never
+            // decompresses, and vtkio is handed the array cut to those.
+            let read = self.bytes_read(xml, array.at, array.offset);
             let last_is_full = match compressor {
-                Compressor::Zlib | Compressor::Lz4 => verify_blocks(array, &header, *compressor)?,
+                Compressor::Zlib | Compressor::Lz4 => {
+                    verify_blocks(array, &header, *compressor, read)?
+                }
                 // Not read here (vtkio is built without LZMA).
                 Compressor::Lzma => false,
             };
@@ -148,6 +154,8 @@ struct Array<'a> {
     /// Where `text` starts in the file, when it is the file's own bytes
     /// (one text event without references): only such text is repaired.
     at: Option<usize>,
+    /// An appended array's offset.
+    offset: Option<usize>,
 }
 
 impl<'a> From<&'a KeptRun> for Array<'a> {
@@ -156,6 +164,7 @@ impl<'a> From<&'a KeptRun> for Array<'a> {
             name: &run.name,
             text: &run.text,
             at: run.at,
+            offset: None,
         }
     }
 }
@@ -275,7 +284,18 @@ impl BlockHeader {
 /// whether the last block holds `nu` bytes, which with `np` = 0 either
 /// writer's meaning allows (VTK's full block, or vtkio's empty one).
 /// Blocks vtkio could not even slice are left to it.
-fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Result<bool, String> {
+///
+/// With `read` (the bytes VTK reads of the array, where they are fewer than
+/// it holds), the blocks that start at or past `read` are not checked:
+/// VTK never decompresses them (`vtkXMLDataParser::ReadCompressedData`),
+/// and read a file whose last block was corrupt (session 13), and vtkio is
+/// handed the array cut to its first `read` bytes (`cut.rs`).
+fn verify_blocks(
+    array: &Array,
+    header: &BlockHeader,
+    codec: Compressor,
+    read: Option<u64>,
+) -> Result<bool, String> {
     // vtkio leaves blocks it cannot slice to its own checks, and so does
     // this.
     let Some((data, starts)) = header.blocks(array.text) else {
@@ -289,6 +309,12 @@ fn verify_blocks(array: &Array, header: &BlockHeader, codec: Compressor) -> Resu
             || (flate2::Decompress::new(true), vec![0u8; 1 << 15]),
             |(z, scratch), i| {
                 let want = header.block_size(i);
+                let start = (i as u64).checked_mul(header.nu as u64);
+                if let (Some(read), Some(start)) = (read, start) {
+                    if start >= read {
+                        return Ok(want); // not read, by VTK or by vtkio
+                    }
+                }
                 let block = &data[starts[i]..starts[i + 1]];
                 let decoded = match codec {
                     Compressor::Lz4 => lz4_block_size(block, want, None),

@@ -46,8 +46,10 @@ def delaunay_cube(n, seed):
     return grid
 
 
-def write_xml(grid, path, mode, compress, header64=True, lz4=False):
+def write_xml(grid, path, mode, compress, header64=True, lz4=False, block_size=None):
     w = vtk.vtkXMLUnstructuredGridWriter()
+    if block_size is not None:
+        w.SetBlockSize(block_size)
     w.SetInputData(grid)
     w.SetFileName(path)
     if mode == "ascii":
@@ -210,6 +212,48 @@ def more_values(out):
             assert text.count(declared[0]) == 1, path
             with open(path, "wb") as f:
                 f.write(text.replace(*declared))
+    corrupt_blocks(out, grid(True, False))
+
+
+def corrupt_blocks(out, grid):
+    """The six-point mesh declared with five, zlib-compressed in blocks of
+    8 bytes (its Points array in 9 blocks, 7.5 of them read), with one byte
+    of a Points block changed: block 9, which VTK 9.7.2 never decompresses
+    (it reads the file), or block 8, which holds read bytes (it refuses
+    the file). Inline with 32-bit headers and appended base64 with 64-bit
+    ones. Session 13: psi-render refused both, saying VTK does too."""
+    import base64
+    import re
+    import struct
+
+    for name, mode, header64 in (("binary", "binary", False), ("appended", "appended-base64", True)):
+        plain = f"{out}/vtk-blocks-more-points-{name}.vtu"
+        write_xml(grid, plain, mode, True, header64, block_size=8)
+        with open(plain, "rb") as f:
+            text = f.read().replace(b'NumberOfPoints="6"', b'NumberOfPoints="5"')
+        with open(plain, "wb") as f:
+            f.write(text)
+        width, code = (8, "Q") if header64 else (4, "I")
+        start = re.search(rb'<DataArray[^>]*Name="Points"[^>]*>', text)
+        if mode == "binary":
+            at = start.end() + len(text[start.end():]) - len(text[start.end():].lstrip())
+        else:
+            offset = int(re.search(rb'offset="(\d+)"', start.group(0)).group(1))
+            at = text.index(b"<AppendedData encoding=\"base64\">")
+            at = text.index(b"_", at) + 1 + offset
+        nb = struct.unpack("<" + code, base64.b64decode(text[at:at + 12])[:width])[0]
+        header_chars = (width * (3 + nb) + 2) // 3 * 4
+        header = base64.b64decode(text[at:at + header_chars])
+        sizes = struct.unpack(f"<{nb}{code}", header[3 * width:])
+        assert nb == 9, sizes
+        data_chars = (sum(sizes) + 2) // 3 * 4
+        data = bytearray(base64.b64decode(text[at + header_chars:at + header_chars + data_chars]))
+        for block, kind in ((8, "unread"), (7, "read")):
+            bad = bytearray(data)
+            bad[sum(sizes[:block]) + sizes[block] // 2] ^= 0x55
+            new = text[:at + header_chars] + base64.b64encode(bytes(bad)) + text[at + header_chars + data_chars:]
+            with open(f"{out}/vtk-blocks-more-points-{name}-corrupt-{kind}.vtu", "wb") as f:
+                f.write(new)
 
 
 def bench(path, n):

@@ -269,22 +269,17 @@ impl XmlArrays {
         let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_values.iter())
             .map(|(r, v)| (r.clone(), v.to_vec()))
             .collect();
-        // Arrays are cut where their encoding has one reading.
-        let (codec, cutting) = match (self.layouts.as_slice(), self.compressors.as_slice()) {
-            ([], []) => (None, true),
-            ([layout], [codec]) if *codec != Compressor::Lzma => (Some((*layout, *codec)), true),
-            _ => (None, false),
-        };
-        let hb: usize = if self.header64 { 8 } else { 4 };
-        let cutter = Cutter {
-            doc: self,
-            xml,
-            codec,
-            hb,
-            blob: self.blob_range(xml),
-        };
+        let cutter = self.cutter(xml);
         let mut appended: Vec<u8> = Vec::new();
-        for a in self.read_arrays.iter().filter(|_| cutting) {
+        let arrays = if cutter.is_some() {
+            self.read_arrays.as_slice()
+        } else {
+            &[]
+        };
+        for a in arrays {
+            let Some(cutter) = &cutter else {
+                break;
+            };
             let Some(wanted) = cutter.wanted(a) else {
                 continue;
             };
@@ -306,7 +301,8 @@ impl XmlArrays {
                 }
             }
         }
-        if let (Some(blob), false) = (&cutter.blob, appended.is_empty()) {
+        let blob = cutter.and_then(|c| c.blob);
+        if let (Some(blob), false) = (blob, appended.is_empty()) {
             edits.push((blob.end..blob.end, appended));
         }
         if edits.is_empty() {
@@ -325,6 +321,55 @@ impl XmlArrays {
         }
         out.extend_from_slice(&xml[at..]);
         Some(out)
+    }
+
+    /// The cutter of `xml`'s arrays, where their encoding has one reading.
+    fn cutter<'a>(&'a self, xml: &'a [u8]) -> Option<Cutter<'a>> {
+        let codec = match (self.layouts.as_slice(), self.compressors.as_slice()) {
+            ([], []) => None,
+            ([layout], [codec]) if *codec != Compressor::Lzma => Some((*layout, *codec)),
+            _ => return None,
+        };
+        Some(Cutter {
+            doc: self,
+            xml,
+            codec,
+            hb: if self.header64 { 8 } else { 4 },
+            blob: self.blob_range(xml),
+        })
+    }
+
+    /// The bytes VTK reads of a compressed array vtkio reads, inline text
+    /// starting at `at` or appended at `offset`, where that array holds more
+    /// and is cut to those for vtkio ([`XmlArrays::cut_excess`]); `None`
+    /// otherwise, and where an array vtkio skips shares the offset.
+    pub(super) fn bytes_read(
+        &self,
+        xml: &[u8],
+        at: Option<usize>,
+        offset: Option<usize>,
+    ) -> Option<u64> {
+        let cutter = self.cutter(xml)?;
+        if offset.is_some() && self.unread.iter().any(|u| u.offset == offset) {
+            return None;
+        }
+        let mut read: Option<u64> = None;
+        for a in &self.read_arrays {
+            let same = match &a.data {
+                ReadData::Binary(Some(range)) => offset.is_none() && at == Some(range.start),
+                ReadData::Appended(o, digits) => offset == Some(*o) && digits.is_some(),
+                _ => false,
+            };
+            if !same {
+                continue;
+            }
+            let size = type_size(&a.ty)?;
+            let wanted = cutter.wanted(a)?;
+            cutter.cut(a, wanted, size)?;
+            let bytes = wanted.checked_mul(size as u64)?;
+            read = Some(read.map_or(bytes, |r| r.max(bytes)));
+        }
+        read
     }
 
     /// The appended data's base64 text, past its `_`, to its last
