@@ -269,41 +269,8 @@ impl XmlArrays {
         let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_values.iter())
             .map(|(r, v)| (r.clone(), v.to_vec()))
             .collect();
-        let cutter = self.cutter(xml);
-        let mut appended: Vec<u8> = Vec::new();
-        let arrays = if cutter.is_some() {
-            self.read_arrays.as_slice()
-        } else {
-            &[]
-        };
-        for a in arrays {
-            let Some(cutter) = &cutter else {
-                break;
-            };
-            let Some(wanted) = cutter.wanted(a) else {
-                continue;
-            };
-            let Some(size) = type_size(&a.ty) else {
-                continue;
-            };
-            let Some(cut) = cutter.cut(a, wanted, size) else {
-                continue;
-            };
-            match cut {
-                Cut::Text(range, text) => edits.push((range, text)),
-                Cut::Stream(digits, stream) => {
-                    let (Some(blob), Some(digits)) = (&cutter.blob, digits) else {
-                        continue;
-                    };
-                    let offset = blob.len() + appended.len();
-                    edits.push((digits, offset.to_string().into_bytes()));
-                    appended.extend_from_slice(&stream);
-                }
-            }
-        }
-        let blob = cutter.and_then(|c| c.blob);
-        if let (Some(blob), false) = (blob, appended.is_empty()) {
-            edits.push((blob.end..blob.end, appended));
+        if let Some(cutter) = self.cutter(xml) {
+            edits.extend(cutter.cuts());
         }
         if edits.is_empty() {
             return None;
@@ -399,6 +366,40 @@ struct Cutter<'a> {
 }
 
 impl Cutter<'_> {
+    /// The edits that cut every array holding more values than VTK reads
+    /// of it: new text for a range of the file, or an appended array's
+    /// offset and, after the appended data, its new stream.
+    fn cuts(&self) -> Vec<(Range<usize>, Vec<u8>)> {
+        let mut edits = Vec::new();
+        let mut appended: Vec<u8> = Vec::new();
+        for a in &self.doc.read_arrays {
+            let Some(wanted) = self.wanted(a) else {
+                continue;
+            };
+            let Some(size) = type_size(&a.ty) else {
+                continue;
+            };
+            let Some(cut) = self.cut(a, wanted, size) else {
+                continue;
+            };
+            match cut {
+                Cut::Text(range, text) => edits.push((range, text)),
+                Cut::Stream(digits, stream) => {
+                    let (Some(blob), Some(digits)) = (&self.blob, digits) else {
+                        continue;
+                    };
+                    let offset = blob.len() + appended.len();
+                    edits.push((digits, offset.to_string().into_bytes()));
+                    appended.extend_from_slice(&stream);
+                }
+            }
+        }
+        if let (Some(blob), false) = (&self.blob, appended.is_empty()) {
+            edits.push((blob.end..blob.end, appended));
+        }
+        edits
+    }
+
     /// The number of values VTK reads of an array: its piece's points or
     /// cells times its components, and for `connectivity` the last cell's
     /// offset (read only when the array does not hold 4 a cell: every mesh
