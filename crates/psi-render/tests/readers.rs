@@ -22,6 +22,15 @@ fn regression(target: &str, name: &str) -> Vec<u8> {
     std::fs::read(path).unwrap()
 }
 
+/// `bytes`, read as VTK XML with the point scalar `scalar`, are the mesh
+/// `reference`: points, tetrahedra and scalars.
+fn assert_reads_as(bytes: &[u8], scalar: &str, reference: &TetMesh, what: &str) {
+    let m = mesh::from_bytes(bytes, false, scalar).unwrap_or_else(|e| panic!("{what}: {e}"));
+    assert_eq!(m.points, reference.points, "{what}");
+    assert_eq!(m.tets, reference.tets, "{what}");
+    assert_eq!(m.scalars, reference.scalars, "{what}");
+}
+
 fn load(target: &str, name: &str) -> Result<TetMesh, psi_render::Error> {
     let bytes = std::fs::read(seed(target, name)).unwrap();
     mesh::from_bytes(&bytes, target == "vtk", "density")
@@ -201,11 +210,12 @@ fn cells_arrays_other_than_the_three_are_ignored_as_vtk_ignores_them() {
                 .enumerate()
             {
                 let file = [&text[..place], extra.as_bytes(), &text[place..]].concat();
-                let m = mesh::from_bytes(&file, false, "density")
-                    .unwrap_or_else(|e| panic!("{stem}, {extra} at {i}: {e}"));
-                assert_eq!(m.points, reference.points, "{stem}, {extra}");
-                assert_eq!(m.tets, reference.tets, "{stem}, {extra}");
-                assert_eq!(m.scalars, reference.scalars, "{stem}, {extra}");
+                assert_reads_as(
+                    &file,
+                    "density",
+                    &reference,
+                    &format!("{stem}, {extra} at {i}"),
+                );
             }
         }
     }
@@ -236,10 +246,7 @@ fn arrays_holding_more_values_than_their_piece_declares_read_as_vtk_reads_them()
                 continue;
             };
             let bytes = std::fs::read(&path).unwrap();
-            let m = read(&bytes, scalar).unwrap_or_else(|e| panic!("{name}, {scalar}: {e}"));
-            assert_eq!(m.points, reference.points, "{name}");
-            assert_eq!(m.tets, reference.tets, "{name}");
-            assert_eq!(m.scalars, reference.scalars, "{name}, {scalar}");
+            assert_reads_as(&bytes, scalar, &reference, &format!("{name}, {scalar}"));
             // Declaring more than the arrays hold is refused, as VTK
             // refuses it ("The data array in the element may be too short").
             let (held, more) = match what {
@@ -274,11 +281,8 @@ fn arrays_holding_more_values_than_their_piece_declares_read_as_vtk_reads_them()
         let mut edited = lines.clone();
         let junk = format!("{}Q", lines[i]);
         edited[i] = &junk;
-        let m = read(edited.join("\n").as_bytes(), "density")
-            .unwrap_or_else(|e| panic!("{}: {e}", lines[i].trim()));
-        assert_eq!(m.points, reference.points);
-        assert_eq!(m.tets, reference.tets);
-        assert_eq!(m.scalars, reference.scalars);
+        let file = edited.join("\n");
+        assert_reads_as(file.as_bytes(), "density", &reference, lines[i].trim());
     }
 }
 
@@ -297,11 +301,7 @@ fn ranges_vtkio_cannot_read_as_numbers_are_ignored_as_vtk_ignores_them() {
     ] {
         assert_eq!(plain.matches(attr).count(), 1, "{attr}");
         let file = plain.replace(attr, value);
-        let m = mesh::from_bytes(file.as_bytes(), false, "density")
-            .unwrap_or_else(|e| panic!("{value}: {e}"));
-        assert_eq!(m.points, reference.points, "{value}");
-        assert_eq!(m.tets, reference.tets, "{value}");
-        assert_eq!(m.scalars, reference.scalars, "{value}");
+        assert_reads_as(file.as_bytes(), "density", &reference, value);
     }
 }
 
@@ -318,20 +318,16 @@ fn compressed_blocks_past_the_values_vtk_reads_are_not_checked_as_vtk_does_not_r
     for name in ["binary", "appended"] {
         let file = |suffix: &str| {
             let name = format!("vtk-blocks-more-points-{name}{suffix}.vtu");
-            (
-                mesh::from_bytes(&std::fs::read(dir.join(&name)).unwrap(), false, "density"),
-                name,
-            )
+            (std::fs::read(dir.join(&name)).unwrap(), name)
         };
         for suffix in ["", "-corrupt-unread"] {
-            let (m, name) = file(suffix);
-            let m = m.unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!(m.points, reference.points, "{name}");
-            assert_eq!(m.tets, reference.tets, "{name}");
-            assert_eq!(m.scalars, reference.scalars, "{name}");
+            let (bytes, name) = file(suffix);
+            assert_reads_as(&bytes, "density", &reference, &name);
         }
-        let (m, name) = file("-corrupt-read");
-        let e = m.map(|_| ()).unwrap_err().to_string();
+        let (bytes, name) = file("-corrupt-read");
+        let e = mesh::from_bytes(&bytes, false, "density")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains(
                 "the zlib-compressed data of array \"Points\" are corrupt (block 8 of 9: not a \
@@ -375,19 +371,18 @@ fn version_attributes_vtkio_cannot_read_are_ignored_as_vtk_ignores_them() {
             let mut file = plain[..at].to_vec();
             file.extend_from_slice(version.as_bytes());
             file.extend_from_slice(&plain[end..]);
-            let m = mesh::from_bytes(&file, false, "density")
-                .unwrap_or_else(|e| panic!("{name}, version=\"{version}\": {e}"));
-            assert_eq!(m.points, reference.points, "{name} {version}");
-            assert_eq!(m.tets, reference.tets, "{name} {version}");
-            assert_eq!(m.scalars, reference.scalars, "{name} {version}");
+            let what = format!("{name}, version=\"{version}\"");
+            assert_reads_as(&file, "density", &reference, &what);
         }
         // No version at all (vtkio: "missing field `@version`").
         let mut file = plain[..at - " version=\"".len()].to_vec();
         file.extend_from_slice(&plain[end + 1..]);
-        let m = mesh::from_bytes(&file, false, "density")
-            .unwrap_or_else(|e| panic!("{name} without a version: {e}"));
-        assert_eq!(m.tets, reference.tets, "{name}");
-        assert_eq!(m.scalars, reference.scalars, "{name}");
+        assert_reads_as(
+            &file,
+            "density",
+            &reference,
+            &format!("{name} without a version"),
+        );
     }
 }
 
