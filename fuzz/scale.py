@@ -152,6 +152,19 @@ def vtu_zlib_blocks(n):
     return vtu("", grid_extra=arr, attrs=' compressor="vtkZLibDataCompressor"')
 
 
+def vtu_zlib_point_arrays(n):
+    """n point arrays of four Float32 each, inline, zlib-compressed in one
+    block."""
+    raw = struct.pack("<4f", 0.1, 0.2, 0.3, 0.4)
+    comp = zlib.compress(raw)
+    header = struct.pack("<QQQQ", 1, len(raw), len(raw), len(comp))
+    text = base64.b64encode(header).decode() + base64.b64encode(comp).decode()
+    arrays = "".join(
+        f'<DataArray type="Float32" Name="z{i}" format="binary">{text}</DataArray>' for i in range(n)
+    )
+    return vtu(arrays, attrs=' compressor="vtkZLibDataCompressor"')
+
+
 def vtu_appended_arrays(n):
     """n field arrays of one Float32 each, in raw appended data."""
     arrays = [
@@ -196,6 +209,13 @@ VTU = {
         "",
         pieces=n,
     ),
+    # Session 13: the cut (session 12) asks each connectivity that holds
+    # more than 4 a cell for its piece's last offset, and the block check
+    # asks each compressed array for the values VTK reads of it.
+    "vtu-pieces-long-connectivity": lambda n: vtu("", pieces=n).replace(
+        b'format="ascii">0 1 2 3</DataArray>', b'format="ascii">0 1 2 3 0</DataArray>'
+    ),
+    "vtu-zlib-point-arrays": vtu_zlib_point_arrays,
     "vtu-empty-pieces": lambda n: vtu(
         "!" + EMPTY_PIECE * n + vtu("").split(b"<UnstructuredGrid>")[1].split(b"</UnstructuredGrid>")[0].decode()
     ),

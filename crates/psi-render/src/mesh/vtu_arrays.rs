@@ -109,6 +109,7 @@ impl XmlArrays {
             return Ok(None);
         };
         let mut patches: Vec<(usize, String)> = Vec::new();
+        let bytes_read = self.bytes_read(xml);
         for array in &arrays {
             let Some(header) = BlockHeader::read(array.text, *layout) else {
                 continue;
@@ -118,7 +119,11 @@ impl XmlArrays {
             // size is a multiple of the block size, and reads np = 0 as that)?
             // Blocks past the bytes VTK reads of the array it never
             // decompresses, and vtkio is handed the array cut to those.
-            let read = self.bytes_read(xml, array.at, array.offset);
+            let at = match array.offset {
+                Some(offset) => Some(cut::DataAt::Appended(offset)),
+                None => array.at.map(cut::DataAt::Inline),
+            };
+            let read = at.and_then(|at| bytes_read.get(&at).copied());
             let last_is_full = match compressor {
                 Compressor::Zlib | Compressor::Lz4 => {
                     verify_blocks(array, &header, *compressor, read)?

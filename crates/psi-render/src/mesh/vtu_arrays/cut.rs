@@ -27,6 +27,7 @@ use super::{
     HeaderLayout, Holder, XmlArrays, BASE64, CELL_ARRAYS,
 };
 use base64::Engine as _;
+use std::collections::HashMap;
 use std::ops::Range;
 
 /// An array vtkio reads, as [`XmlArrays::scan`] found it.
@@ -297,46 +298,55 @@ impl XmlArrays {
             ([layout], [codec]) if *codec != Compressor::Lzma => Some((*layout, *codec)),
             _ => return None,
         };
+        let mut offsets = HashMap::new();
+        for (i, a) in self.read_arrays.iter().enumerate() {
+            if a.holder == Holder::Cells && a.name == "offsets" {
+                offsets.entry(a.piece).or_insert(i);
+            }
+        }
         Some(Cutter {
             doc: self,
             xml,
             codec,
             hb: if self.header64 { 8 } else { 4 },
             blob: self.blob_range(xml),
+            offsets,
         })
     }
 
-    /// The bytes VTK reads of a compressed array vtkio reads, inline text
-    /// starting at `at` or appended at `offset`, where that array holds more
-    /// and is cut to those for vtkio ([`XmlArrays::cut_excess`]); `None`
-    /// otherwise, and where an array vtkio skips shares the offset.
-    pub(super) fn bytes_read(
-        &self,
-        xml: &[u8],
-        at: Option<usize>,
-        offset: Option<usize>,
-    ) -> Option<u64> {
-        let cutter = self.cutter(xml)?;
-        if offset.is_some() && self.unread.iter().any(|u| u.offset == offset) {
-            return None;
-        }
-        let mut read: Option<u64> = None;
+    /// The bytes VTK reads of each compressed array vtkio reads that holds
+    /// more and is cut to those for vtkio ([`XmlArrays::cut_excess`]), by
+    /// where its data are; none where another array there is not cut, or is
+    /// one vtkio skips. Computed once for all arrays (one search a
+    /// compressed array took 16.7 s on a 9.7 MB file of 65,536 of them;
+    /// session 13, `vtu-zlib-point-arrays`).
+    pub(super) fn bytes_read(&self, xml: &[u8]) -> HashMap<DataAt, u64> {
+        let Some(cutter) = self.cutter(xml) else {
+            return HashMap::new();
+        };
+        let mut read: HashMap<DataAt, Option<u64>> = HashMap::new();
         for a in &self.read_arrays {
-            let same = match &a.data {
-                ReadData::Binary(Some(range)) => offset.is_none() && at == Some(range.start),
-                ReadData::Appended(o, digits) => offset == Some(*o) && digits.is_some(),
-                _ => false,
+            let (at, cut) = match &a.data {
+                ReadData::Binary(Some(range)) => (DataAt::Inline(range.start), true),
+                ReadData::Appended(o, digits) => (DataAt::Appended(*o), digits.is_some()),
+                _ => continue,
             };
-            if !same {
-                continue;
-            }
-            let size = type_size(&a.ty)?;
-            let wanted = cutter.wanted(a)?;
-            cutter.cut(a, wanted, size)?;
-            let bytes = wanted.checked_mul(size as u64)?;
-            read = Some(read.map_or(bytes, |r| r.max(bytes)));
+            let bytes = cut.then(|| {
+                let size = type_size(&a.ty)?;
+                let wanted = cutter.wanted(a)?;
+                cutter.cut(a, wanted, size)?;
+                wanted.checked_mul(size as u64)
+            });
+            let bytes = bytes.flatten();
+            let entry = read.entry(at).or_insert(bytes);
+            *entry = entry.zip(bytes).map(|(x, y)| x.max(y));
         }
-        read
+        for offset in self.unread.iter().filter_map(|u| u.offset) {
+            read.insert(DataAt::Appended(offset), None);
+        }
+        read.into_iter()
+            .filter_map(|(at, bytes)| Some((at, bytes?)))
+            .collect()
     }
 
     /// The appended data's base64 text, past its `_`, to its last
@@ -363,6 +373,19 @@ struct Cutter<'a> {
     codec: Option<(HeaderLayout, Compressor)>,
     hb: usize,
     blob: Option<Range<usize>>,
+    /// Each piece's first `Cells` `offsets` array, by index in
+    /// `read_arrays` (looked up once a piece: a search of them all for
+    /// every piece took 124 s on a 37 MB file of 65,536 pieces; session 13,
+    /// `fuzz/scale.py`'s `vtu-pieces-long-connectivity`).
+    offsets: HashMap<usize, usize>,
+}
+
+/// Where a compressed array's data are: inline text from a byte of the
+/// file, or appended data from an offset.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) enum DataAt {
+    Inline(usize),
+    Appended(usize),
 }
 
 impl Cutter<'_> {
@@ -428,11 +451,7 @@ impl Cutter<'_> {
     /// The value of the piece's `offsets` array at `cells − 1`, as VTK
     /// reads it.
     fn last_offset(&self, piece: usize, cells: u64) -> Option<u64> {
-        let a = self
-            .doc
-            .read_arrays
-            .iter()
-            .find(|a| a.piece == piece && a.holder == Holder::Cells && a.name == "offsets")?;
+        let a = self.doc.read_arrays.get(*self.offsets.get(&piece)?)?;
         let size = type_size(&a.ty)?;
         if let ReadData::Ascii(Some(range)) = &a.data {
             let (_, word) = ascii_nth(&self.xml[range.clone()], cells)?;
