@@ -203,6 +203,10 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
         if !legacy {
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
+            // Every array in the format VTK reads it in (one with an offset
+            // from the appended data, whatever its format says).
+            let formats = vtu_arrays::formats_as_vtk_reads(data);
+            let data = formats.as_deref().unwrap_or(data);
             check_utf8(data)?;
             let doc = vtu_arrays::XmlArrays::scan(data);
             let repaired = match &doc {

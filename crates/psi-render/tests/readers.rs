@@ -339,6 +339,57 @@ fn compressed_blocks_past_the_values_vtk_reads_are_not_checked_as_vtk_does_not_r
 }
 
 #[test]
+fn arrays_with_an_offset_are_read_from_the_appended_data_whatever_their_format() {
+    // VTK 9.7.2 reads an array with an offset from the appended data, its
+    // format unread; psi-render refused each of these, three saying VTK
+    // refuses the file (finding 57, session 13; a fuzzed `binary` array
+    // with no text and an offset).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for name in ["vtk-appended-raw.vtu", "vtk-appended-base64.vtu"] {
+        let plain = std::fs::read(dir.join(name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        let text = String::from_utf8_lossy(&plain);
+        let tag = text
+            .find("<DataArray type=\"Float64\" Name=\"density\"")
+            .unwrap();
+        let at = tag + text[tag..].find(" format=\"appended\"").unwrap();
+        let end = at + " format=\"appended\"".len();
+        for format in [
+            " format=\"binary\"",
+            " format=\"ascii\"",
+            " format=\"x\"",
+            " format=\"\"",
+            "",
+        ] {
+            let file = [&plain[..at], format.as_bytes(), &plain[end..]].concat();
+            assert_reads_as(&file, "density", &reference, &format!("{name}, {format:?}"));
+        }
+    }
+    // Without an offset, inline: base64 where the format is `binary`, ASCII
+    // numbers for any other format.
+    let plain = std::fs::read(dir.join("vtk-ascii.vtu")).unwrap();
+    let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+    let text = String::from_utf8_lossy(&plain);
+    let tag = text
+        .find("<DataArray type=\"Float64\" Name=\"density\"")
+        .unwrap();
+    let at = tag + text[tag..].find(" format=\"ascii\"").unwrap();
+    let end = at + " format=\"ascii\"".len();
+    for format in [" format=\"x\"", " format=\"\"", " format=\"Binary\"", ""] {
+        let file = [&plain[..at], format.as_bytes(), &plain[end..]].concat();
+        assert_reads_as(
+            &file,
+            "density",
+            &reference,
+            &format!("vtk-ascii.vtu, {format:?}"),
+        );
+    }
+    let fuzzed = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/corpus/vtu/676153265bb78667d7413a3a2d3a049d0d311910");
+    mesh::from_bytes(&std::fs::read(fuzzed).unwrap(), false, "density").unwrap();
+}
+
+#[test]
 fn version_attributes_vtkio_cannot_read_are_ignored_as_vtk_ignores_them() {
     // vtkio wants `major.minor` and refused a fuzzed version="2147483648"
     // ("need a major and minor version numbers"); VTK 9.7.2 reads the file

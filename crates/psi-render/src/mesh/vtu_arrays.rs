@@ -40,6 +40,101 @@ const BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::n
 /// LZ4 (255:1) can reach; a header that promises more is lying.
 const MAX_COMPRESSION_RATIO: u64 = 1032;
 
+/// `xml` with every `DataArray` or `Array` given the format VTK reads it
+/// in; `None` where there is none to change. VTK reads an array from the
+/// appended data when it has an offset, whatever its format says, and
+/// otherwise inline, base64 where the format is `binary` and ASCII numbers
+/// for any other format (`vtkXMLDataReader::ReadArrayValues` asks for the
+/// offset first; the format only chooses between the two inline
+/// encodings). Tried with VTK 9.7.2 (session 13, finding 57, from a fuzzed
+/// file whose `binary` array had no text and an offset): appended files
+/// whose scalar was given `format="binary"`, `"ascii"`, `"junk"`, `""` or
+/// no format, and an ASCII file whose scalar was given `"junk"`, `""` or no
+/// format, all read as the file VTK wrote; psi-render refused all eight,
+/// six saying VTK does. So an array with an offset is made
+/// `format="appended"`, and one without whose format is not `ascii`,
+/// `binary` or `appended` (or missing) `format="ascii"`; an `appended` one
+/// without an offset is left to its refusal, which says what VTK does
+/// ([`XmlArrays::scan`]). The start tags are read up to the
+/// `AppendedData` element (its data may be raw bytes); an offset counts
+/// where it is digits (spaces around them allowed), and only elements with
+/// at most one `format` and one `offset` are changed.
+pub(crate) fn formats_as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
+    use quick_xml::events::Event;
+    memchr::memmem::find(xml, b"offset")?;
+    let mut reader = quick_xml::Reader::from_reader(xml);
+    let mut edits: Vec<(std::ops::Range<usize>, &[u8])> = Vec::new();
+    loop {
+        let e = match reader.read_event() {
+            Ok(Event::Start(e) | Event::Empty(e)) => e,
+            Ok(Event::Eof) | Err(_) => break,
+            Ok(_) => continue,
+        };
+        match e.local_name().as_ref() {
+            b"AppendedData" => break,
+            b"DataArray" | b"Array" => {}
+            _ => continue,
+        }
+        // Values as read (references resolved), and the format's as written.
+        let (mut offsets, mut formats) = (Vec::new(), Vec::new());
+        for a in e.attributes().with_checks(false).flatten() {
+            let Ok(value) = a.unescape_value() else {
+                continue;
+            };
+            match a.key.local_name().as_ref() {
+                b"offset" => offsets.push(value.into_owned()),
+                b"format" => formats.push((a.value, value.into_owned())),
+                _ => {}
+            }
+        }
+        let offset = match offsets.as_slice() {
+            [] => false,
+            [v] => {
+                let v = v.trim_ascii();
+                !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit())
+            }
+            _ => continue,
+        };
+        let format: &[u8] = match (offset, formats.as_slice()) {
+            (true, [(_, f)]) if f == "appended" => continue,
+            (false, [(_, f)]) if matches!(f.as_str(), "ascii" | "binary" | "appended") => continue,
+            (true, _) => b"appended",
+            (false, _) => b"ascii",
+        };
+        match formats.as_slice() {
+            [] => {
+                let name = e.name();
+                if let Some(end) = cut::borrowed_range(xml, name.as_ref()).map(|r| r.end) {
+                    let attr: &[u8] = if offset {
+                        b" format=\"appended\""
+                    } else {
+                        b" format=\"ascii\""
+                    };
+                    edits.push((end..end, attr));
+                }
+            }
+            [(std::borrow::Cow::Borrowed(f), _)] => {
+                if let Some(range) = cut::borrowed_range(xml, f) {
+                    edits.push((range, format));
+                }
+            }
+            _ => {}
+        }
+    }
+    if edits.is_empty() {
+        return None;
+    }
+    let mut out = Vec::with_capacity(xml.len() + 20 * edits.len());
+    let mut at = 0;
+    for (range, text) in edits {
+        out.extend_from_slice(&xml[at..range.start]);
+        out.extend_from_slice(text);
+        at = range.end;
+    }
+    out.extend_from_slice(&xml[at..]);
+    Some(out)
+}
+
 /// [`XmlArrays::check_compressed`] of a file, scanned here.
 #[cfg(test)]
 pub(crate) fn check_compressed_arrays(xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
@@ -1085,9 +1180,10 @@ impl XmlArrays {
             .any(|f| matches!(*f, "ascii" | "binary" | "appended"))
         {
             // (`values` gives an escaped value both as written and read.)
+            // (Made `ascii` or `appended` before, as VTK reads it, where
+            // the element has one format: `formats_as_vtk_reads`.)
             Some(format!(
-                "array \"{name}\" has format {formats:?}, not ascii, binary or appended \
-                 (VTK refuses the file)"
+                "array \"{name}\" has format {formats:?}, not ascii, binary or appended"
             ))
         } else if formats.contains(&"appended") && values(attrs, "offset").is_empty() {
             // vtkio takes offset 0: the first appended array's data. VTK

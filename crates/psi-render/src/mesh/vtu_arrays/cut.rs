@@ -727,7 +727,7 @@ fn value_range(xml: &[u8], e: &quick_xml::events::BytesStart, key: &[u8]) -> Opt
 
 /// Where `part`, which borrows from `xml` (the reader reads a slice), is in
 /// it; checked.
-fn borrowed_range(xml: &[u8], part: &[u8]) -> Option<Range<usize>> {
+pub(super) fn borrowed_range(xml: &[u8], part: &[u8]) -> Option<Range<usize>> {
     let start = (part.as_ptr() as usize).checked_sub(xml.as_ptr() as usize)?;
     let range = start..start.checked_add(part.len())?;
     (xml.get(range.clone())?.as_ptr() == part.as_ptr()).then_some(range)
