@@ -386,7 +386,13 @@ fn arrays_with_an_offset_are_read_from_the_appended_data_whatever_their_format()
     }
     let fuzzed = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fuzz/corpus/vtu/676153265bb78667d7413a3a2d3a049d0d311910");
-    mesh::from_bytes(&std::fs::read(fuzzed).unwrap(), false, "density").unwrap();
+    // Its `pressure` (format="binary", no text, offset="72") holds what
+    // VTK reads from the appended data there: the values of `density`.
+    let fuzzed = std::fs::read(fuzzed).unwrap();
+    let density = mesh::from_bytes(&fuzzed, false, "density").unwrap();
+    let pressure = mesh::from_bytes(&fuzzed, false, "pressure").unwrap();
+    assert_eq!(pressure.scalars, density.scalars);
+    assert_eq!(density.scalars.len(), 8);
 }
 
 #[test]
