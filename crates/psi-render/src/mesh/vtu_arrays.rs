@@ -61,7 +61,6 @@ const MAX_COMPRESSION_RATIO: u64 = 1032;
 /// at most one `format` and one `offset` are changed.
 pub(crate) fn formats_as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
     use quick_xml::events::Event;
-    memchr::memmem::find(xml, b"offset")?;
     let mut reader = quick_xml::Reader::from_reader(xml);
     let mut edits: Vec<(std::ops::Range<usize>, &[u8])> = Vec::new();
     loop {
