@@ -291,6 +291,22 @@ fn header_number(bytes: &[u8], big_endian: bool) -> u64 {
     }
 }
 
+/// Where an appended array's base64 stream, `text` from its offset on,
+/// ends: after the characters of its `hb`-byte header and the `claimed`
+/// bytes it gives, or after its padding's group where that comes first
+/// (appended data hold one stream per array); a multiple of 4.
+fn appended_stream_end(text: &[u8], hb: usize, claimed: u64) -> usize {
+    let claimed_chars = usize::try_from(claimed)
+        .ok()
+        .and_then(|n| hb.checked_add(n))
+        .map_or(usize::MAX, b64_len);
+    let mut end = claimed_chars.min(text.len());
+    if let Some(pad) = text[..end].iter().position(|&c| c == b'=') {
+        end = end.min((pad / 4 + 1) * 4);
+    }
+    end / 4 * 4
+}
+
 fn b64_len(bytes: usize) -> usize {
     bytes.div_ceil(3).saturating_mul(4)
 }

@@ -23,8 +23,8 @@
 //! bytes, and whose attributes have one reading, are cut.
 
 use super::{
-    b64_len, header_number, inflate, lz4_block_size, type_size, values, BlockHeader, Compressor,
-    HeaderLayout, Holder, XmlArrays, BASE64, CELL_ARRAYS,
+    appended_stream_end, b64_len, header_number, inflate, lz4_block_size, type_size, values,
+    BlockHeader, Compressor, HeaderLayout, Holder, XmlArrays, BASE64, CELL_ARRAYS,
 };
 use base64::Engine as _;
 use std::collections::HashMap;
@@ -538,15 +538,7 @@ impl Cutter<'_> {
             }
         } else {
             // Appended: to its claimed end or its padding.
-            let claimed_chars = usize::try_from(claimed)
-                .ok()
-                .and_then(|n| hb.checked_add(n))
-                .map_or(usize::MAX, b64_len);
-            let mut end = claimed_chars.min(text.len());
-            if let Some(pad) = text[..end].iter().position(|&c| c == b'=') {
-                end = end.min((pad / 4 + 1) * 4);
-            }
-            let end = end / 4 * 4;
+            let end = appended_stream_end(text, hb, claimed);
             let pads = text[..end].iter().filter(|&&c| c == b'=').count();
             ((end / 4 * 3).checked_sub(pads)?, false)
         };

@@ -21,8 +21,9 @@
 //! `n` values, a `String` array `n` strings, a `Bit` array `⌈n / 8⌉` bytes.
 
 use super::{
-    b64_len, base64_chars, check_block_header, header_number, inflate, lz4_block_size, type_size,
-    BlockHeader, Compressor, Holder, UnreadArray, XmlArrays, BASE64, MAX_COMPRESSION_RATIO,
+    appended_stream_end, b64_len, base64_chars, check_block_header, header_number, inflate,
+    lz4_block_size, type_size, BlockHeader, Compressor, Holder, UnreadArray, XmlArrays, BASE64,
+    MAX_COMPRESSION_RATIO,
 };
 use base64::Engine as _;
 
@@ -144,18 +145,9 @@ impl XmlArrays {
             // the text holds is no fault of itself (session 11: VTK 9.7.2
             // read a field array whose header gave 2³⁰ bytes for its 4).
             let bytes = header_number(&header[..hb], self.big_endian_root);
-            let claimed = usize::try_from(bytes)
-                .ok()
-                .and_then(|n| hb.checked_add(n))
-                .map_or(usize::MAX, b64_len);
-            let mut end = claimed.min(text.len());
-            // The array's own base64 ends at its padding (appended data
-            // hold one stream per array).
-            if let Some(pad) = text[..end].iter().position(|&c| c == b'=') {
-                end = end.min((pad / 4 + 1) * 4);
-            }
+            let end = appended_stream_end(text, hb, bytes);
             let decoded = BASE64
-                .decode(&text[..end / 4 * 4])
+                .decode(&text[..end])
                 .map_err(|_| "is not base64".to_string())?;
             let present = decoded.len().saturating_sub(hb) as u64;
             held.add(
