@@ -204,16 +204,16 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let converted = raw_appended_to_base64(&bytes)?;
             let data = converted.as_deref().unwrap_or(&bytes);
             // Every array in the format VTK reads it in (one with an offset
-            // from the appended data, whatever its format says).
-            let formats = vtu_arrays::formats_as_vtk_reads(data);
+            // from the appended data, whatever its format says), and the
+            // arrays VTK skips blanked out.
+            let formats = vtu_arrays::as_vtk_reads(data);
             let data = formats.as_deref().unwrap_or(data);
             check_utf8(data)?;
             let doc = vtu_arrays::XmlArrays::scan(data);
             let repaired = match &doc {
                 Some(doc) => {
                     doc.check_arrays(scalar)?;
-                    let repaired = doc.check_compressed(data)?;
-                    doc.blank_foreign_cells(repaired, data)
+                    doc.check_compressed(data)?
                 }
                 None => None,
             };

@@ -944,29 +944,194 @@ fn a_metadata_block_that_swallows_the_points_is_refused_as_vtk_reads_no_mesh() {
 }
 
 #[test]
-fn arrays_vtk_and_vtkio_would_read_differently_are_refused() {
-    // Found by comparing with VTK: of two "offsets" arrays VTK reads the
-    // first and vtkio 0.7 another, so each reads another mesh.
+fn arrays_vtk_skips_are_skipped_and_a_second_points_array_is_refused() {
+    // VTK 9.7.2 reads the first array of a name in point data, cell data
+    // and Cells, and skips later ones whatever they hold; vtkio 0.7 reads
+    // them all (session 14, from two fuzzed files psi-render refused for a
+    // corrupt later copy). Every variant here VTK read as the plain file.
+    // The fuzzed files: "types" three times and "Labels" twice, later
+    // copies corrupt. VTK reads the first 8 of density's values.
+    for name in ["2b9b4ba4", "33240531"] {
+        let file = regression(
+            "vtu",
+            &format!("libfuzzer-point-array-copies-corrupt-{name}.vtu"),
+        );
+        let m = mesh::from_bytes(&file, false, "density").unwrap();
+        assert_eq!(
+            m.scalars,
+            [5.0, 20.0, 31.0, 39.0, 22.0, 19.0, 26.0, 33.0],
+            "{name}"
+        );
+    }
     let text = two_arrays_ascii();
-    let twice = |start: &str| -> String {
-        let at = text.find(start).unwrap();
+    let plain = mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+    // The file with `array` inserted after the array whose start tag
+    // begins with `after`.
+    let with = |after: &str, array: &str| -> String {
+        let at = text.find(after).unwrap();
         let end = at + text[at..].find("</DataArray>").unwrap() + "</DataArray>".len();
-        format!("{}{}", &text[..end], &text[at..])
+        format!("{}\n{array}{}", &text[..end], &text[end..])
     };
-    let file = twice(r#"<DataArray type="Int64" Name="offsets""#);
-    let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+    let density = r#"<DataArray type="Float32" Name="density""#;
+    let pressure = r#"<DataArray type="Float32" Name="pressure""#;
+    let quality = r#"<DataArray type="Float32" Name="quality""#;
+    let offsets = r#"<DataArray type="Int64" Name="offsets""#;
+    let array = |attrs: &str, text: &str| format!("<DataArray {attrs}>{text}</DataArray>");
+    let skipped = [
+        // Of the scalar's name, valid and other values, or corrupt.
+        with(
+            density,
+            &array(
+                r#"type="Float32" Name="density" format="ascii""#,
+                "9 9 9 9 9 9 9 9",
+            ),
+        ),
+        with(
+            pressure,
+            &array(r#"type="Float32" Name="density" format="ascii""#, "x"),
+        ),
+        // Of another name: short, bad base64, an offset past the end, of a
+        // type or components vtkio does not read as VTK would.
+        with(
+            pressure,
+            &array(r#"type="Float32" Name="pressure" format="ascii""#, "0.1"),
+        ),
+        with(
+            pressure,
+            &array(r#"type="Float32" Name="pressure" format="binary""#, "!!!!"),
+        ),
+        with(
+            pressure,
+            &array(
+                r#"type="Float32" Name="pressure" format="appended" offset="999""#,
+                "",
+            ),
+        ),
+        with(
+            pressure,
+            &array(r#"type="String" Name="pressure" format="ascii""#, "0.1"),
+        ),
+        with(
+            pressure,
+            &array(
+                r#"type="Float32" Name="pressure" NumberOfComponents="abc" format="ascii""#,
+                "",
+            ),
+        ),
+        with(
+            pressure,
+            r#"<Array type="Float32" Name="pressure" format="ascii">x</Array>"#,
+        ),
+        with(
+            pressure,
+            &array(
+                r#"type="Float32" Name="pressure" format="ascii""#,
+                "1 <a>2</a> 3",
+            ),
+        ),
+        // In cell data.
+        with(
+            quality,
+            &array(r#"type="Float32" Name="quality" format="ascii""#, "0.1 0.2"),
+        ),
+        // In Cells: a second `offsets`, corrupt or of a type VTK does not
+        // know, and an array of no name and such a type.
+        with(
+            offsets,
+            &array(r#"type="Int64" Name="offsets" format="ascii""#, "x"),
+        ),
+        with(
+            offsets,
+            &array(r#"type="Foo" Name="offsets" format="ascii""#, "4"),
+        ),
+        with(offsets, &array(r#"type="Foo" format="zzz""#, "x")),
+    ];
+    for file in &skipped {
+        let m = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(
+            (&m.points, &m.tets, &m.scalars),
+            (&plain.points, &plain.tets, &plain.scalars),
+            "{file}"
+        );
+        assert!(
+            mesh::from_bytes(file.as_bytes(), false, "pressure").is_ok(),
+            "{file}"
+        );
+    }
+    // What VTK refuses: a later copy of a type it does not know or none,
+    // a first copy that is corrupt, and a second array in Points (VTK: "A
+    // piece is missing its Points element or element does not have
+    // exactly 1 array").
+    let refused = [
+        (
+            with(
+                pressure,
+                &array(r#"type="Foo" Name="pressure" format="ascii""#, "1"),
+            ),
+            "not a VTK data type",
+        ),
+        (
+            with(pressure, &array(r#"Name="pressure" format="ascii""#, "1")),
+            "not a VTK data type",
+        ),
+        // (Inserted before the valid one.)
+        (
+            with(
+                density,
+                &array(r#"type="Float32" Name="pressure" format="ascii""#, "x"),
+            ),
+            "the point-data array \"pressure\" could not be read",
+        ),
+        (
+            with(
+                r#"<DataArray type="Float32" Name="Points""#,
+                &array(
+                    r#"type="Float32" Name="P2" NumberOfComponents="3" format="ascii""#,
+                    "0 0 0",
+                ),
+            ),
+            "the Points element holds more than one data array (VTK refuses the file",
+        ),
+    ];
+    for (file, want) in &refused {
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{file}: {err}");
+    }
+    // Two pieces. VTK skips a copy in the first piece only: a later piece's
+    // arrays it reads by position into the first piece's (VTK 9.7.2: a
+    // copy of density before pressure gave pressure the copy's values).
+    let piece = |file: &str| -> String {
+        let at = file.find("<Piece").unwrap();
+        file[at..file.find("</Piece>").unwrap() + "</Piece>".len()].to_string()
+    };
+    let copy = with(
+        density,
+        &array(
+            r#"type="Float32" Name="density" format="ascii""#,
+            "9 9 9 9 9 9 9 9",
+        ),
+    );
+    let two =
+        |first: &str, second: &str| text.replacen(&piece(&text), &format!("{first}\n{second}"), 1);
+    let m = mesh::from_bytes(
+        two(&piece(&copy), &piece(&text)).as_bytes(),
+        false,
+        "density",
+    )
+    .unwrap();
+    assert_eq!(m.scalars, [&plain.scalars[..], &plain.scalars[..]].concat());
+    let err = mesh::from_bytes(
+        two(&piece(&text), &piece(&copy)).as_bytes(),
+        false,
+        "density",
+    )
+    .unwrap_err();
     assert!(
-        err.to_string().contains("two arrays named \"offsets\""),
+        err.to_string()
+            .contains("piece 2 declares other arrays than the first piece"),
         "{err}"
     );
-    // Two point arrays of the scalar's name: refused for that scalar only.
-    let file = twice(r#"<DataArray type="Float32" Name="density""#);
-    let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
-    assert!(
-        err.to_string().contains("two arrays named \"density\""),
-        "{err}"
-    );
-    assert!(mesh::from_bytes(file.as_bytes(), false, "pressure").is_ok());
 }
 
 #[test]

@@ -24,8 +24,11 @@ use base64::Engine as _;
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 
+mod as_read;
 mod cut;
 mod unread;
+
+pub(crate) use as_read::as_vtk_reads;
 
 /// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
 /// trailing bits allowed): what it decodes, this reads too. (A strict
@@ -39,100 +42,6 @@ const BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::n
 /// Largest ratio of decompressed to compressed size that zlib (1032:1) and
 /// LZ4 (255:1) can reach; a header that promises more is lying.
 const MAX_COMPRESSION_RATIO: u64 = 1032;
-
-/// `xml` with every `DataArray` or `Array` given the format VTK reads it
-/// in; `None` where there is none to change. VTK reads an array from the
-/// appended data when it has an offset, whatever its format says, and
-/// otherwise inline, base64 where the format is `binary` and ASCII numbers
-/// for any other format (`vtkXMLDataReader::ReadArrayValues` asks for the
-/// offset first; the format only chooses between the two inline
-/// encodings). Tried with VTK 9.7.2 (session 13, finding 57, from a fuzzed
-/// file whose `binary` array had no text and an offset): appended files
-/// whose scalar was given `format="binary"`, `"ascii"`, `"junk"`, `""` or
-/// no format, and an ASCII file whose scalar was given `"junk"`, `""` or no
-/// format, all read as the file VTK wrote; psi-render refused all eight,
-/// six saying VTK does. So an array with an offset is made
-/// `format="appended"`, and one without whose format is not `ascii`,
-/// `binary` or `appended` (or missing) `format="ascii"`; an `appended` one
-/// without an offset is left to its refusal, which says what VTK does
-/// ([`XmlArrays::scan`]). The start tags are read up to the
-/// `AppendedData` element (its data may be raw bytes); an offset counts
-/// where it is digits (spaces around them allowed), and only elements with
-/// at most one `format` and one `offset` are changed.
-pub(crate) fn formats_as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
-    use quick_xml::events::Event;
-    let mut reader = quick_xml::Reader::from_reader(xml);
-    let mut edits: Vec<(std::ops::Range<usize>, &[u8])> = Vec::new();
-    loop {
-        let e = match reader.read_event() {
-            Ok(Event::Start(e) | Event::Empty(e)) => e,
-            Ok(Event::Eof) | Err(_) => break,
-            Ok(_) => continue,
-        };
-        match e.local_name().as_ref() {
-            b"AppendedData" => break,
-            b"DataArray" | b"Array" => {}
-            _ => continue,
-        }
-        // Values as read (references resolved), and the format's as written.
-        let (mut offsets, mut formats) = (Vec::new(), Vec::new());
-        for a in e.attributes().with_checks(false).flatten() {
-            let Ok(value) = a.unescape_value() else {
-                continue;
-            };
-            match a.key.local_name().as_ref() {
-                b"offset" => offsets.push(value.into_owned()),
-                b"format" => formats.push((a.value, value.into_owned())),
-                _ => {}
-            }
-        }
-        let offset = match offsets.as_slice() {
-            [] => false,
-            [v] => {
-                let v = v.trim_ascii();
-                !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit())
-            }
-            _ => continue,
-        };
-        let format: &[u8] = match (offset, formats.as_slice()) {
-            (true, [(_, f)]) if f == "appended" => continue,
-            (false, [(_, f)]) if matches!(f.as_str(), "ascii" | "binary" | "appended") => continue,
-            (true, _) => b"appended",
-            (false, _) => b"ascii",
-        };
-        match formats.as_slice() {
-            [] => {
-                let name = e.name();
-                if let Some(end) = cut::borrowed_range(xml, name.as_ref()).map(|r| r.end) {
-                    let attr: &[u8] = if offset {
-                        b" format=\"appended\""
-                    } else {
-                        b" format=\"ascii\""
-                    };
-                    edits.push((end..end, attr));
-                }
-            }
-            [(std::borrow::Cow::Borrowed(f), _)] => {
-                if let Some(range) = cut::borrowed_range(xml, f) {
-                    edits.push((range, format));
-                }
-            }
-            _ => {}
-        }
-    }
-    if edits.is_empty() {
-        return None;
-    }
-    let mut out = Vec::with_capacity(xml.len() + 20 * edits.len());
-    let mut at = 0;
-    for (range, text) in edits {
-        out.extend_from_slice(&xml[at..range.start]);
-        out.extend_from_slice(text);
-        at = range.end;
-    }
-    out.extend_from_slice(&xml[at..]);
-    Some(out)
-}
 
 /// [`XmlArrays::check_compressed`] of a file, scanned here.
 #[cfg(test)]
@@ -702,8 +611,6 @@ pub(crate) struct XmlArrays {
     /// The root's `header_type` is `UInt64`, its `byte_order` `BigEndian`.
     header64: bool,
     big_endian_root: bool,
-    /// Names of point arrays a `PointData` element holds twice.
-    twice_in_point_data: Vec<String>,
     /// The first thing about the file's arrays that VTK refuses and vtkio
     /// would read some way of its own.
     refusal: Option<String>,
@@ -718,9 +625,6 @@ pub(crate) struct XmlArrays {
     offsets: Vec<(usize, String)>,
     /// Trimmed text runs of `AppendedData`, past the leading `_`.
     appended: Vec<KeptRun>,
-    /// Where the arrays of `Cells` elements other than the three vtkio
-    /// reads are, start tag to end tag ([`XmlArrays::blank_foreign_cells`]).
-    foreign_cells: Vec<std::ops::Range<usize>>,
     /// The arrays vtkio reads, and where their data are
     /// ([`XmlArrays::cut_excess`]).
     read_arrays: Vec<cut::ReadArray>,
@@ -934,9 +838,6 @@ impl XmlArrays {
             ));
         }
         let bom = xml.starts_with(b"\xEF\xBB\xBF");
-        // A foreign `Cells` array being read: where its start tag began, and
-        // how many elements were open outside it.
-        let mut foreign: Option<(usize, usize)> = None;
         // The array vtkio reads being read: its index in `read_arrays`, and
         // how many elements are open inside it and around.
         let mut reading: Option<(usize, usize)> = None;
@@ -984,16 +885,6 @@ impl XmlArrays {
                         let local = e.local_name();
                         // The array vtkio reads this start tag opens.
                         let mut read = None;
-                        let array = matches!(local.as_ref(), b"DataArray" | b"Array");
-                        if array
-                            && foreign.is_none()
-                            && frames.last().is_some_and(|(h, _)| *h == Holder::Cells)
-                            && !values(&attrs, "Name")
-                                .first()
-                                .is_some_and(|n| CELL_ARRAYS.contains(n))
-                        {
-                            foreign = Some((start, open.len()));
-                        }
                         if local.as_ref() == b"DataArray" {
                             let holder = frames.last().map_or(Holder::Other, |(h, _)| *h);
                             if doc.read_array(xml, &e, &attrs, holder) {
@@ -1033,10 +924,6 @@ impl XmlArrays {
                 Ok(Event::End(_)) => {
                     open.pop();
                     frames.pop();
-                    if let Some((from, _)) = foreign.filter(|&(_, d)| d == open.len()) {
-                        doc.foreign_cells.push(from..end);
-                        foreign = None;
-                    }
                 }
                 Ok(Event::Text(t)) if keeping => {
                     let raw: &[u8] = &t;
@@ -1213,17 +1100,17 @@ impl XmlArrays {
             None
         };
         if let Some((holder, held)) = frames.last_mut() {
-            let twice = held.contains(&name);
+            // (Later arrays of a name in `Cells`, point and cell data were
+            // blanked before, as VTK skips them: `as_vtk_reads`.)
             let refusal = match holder {
+                // VTK 9.7.2: "A piece is missing its Points element or
+                // element does not have exactly 1 array" (session 14; a
+                // second array valid, corrupt, `String` or of type `Foo`).
                 Holder::Points if !held.is_empty() => Some(
-                    "the Points element holds more than one data array (VTK reads the \
-                     first, vtkio 0.7 another)"
+                    "the Points element holds more than one data array (VTK refuses the \
+                     file; vtkio 0.7 would read one of them)"
                         .to_string(),
                 ),
-                Holder::Cells if twice && CELL_ARRAYS.contains(&name.as_str()) => Some(format!(
-                    "the Cells element holds two arrays named \"{name}\" (VTK reads the \
-                     first, vtkio 0.7 another)"
-                )),
                 // VTK makes no coordinates or connectivity of a String or
                 // Bit array (bits: 0 and 1); vtkio reads either as Float64.
                 Holder::Points | Holder::Cells
@@ -1244,10 +1131,6 @@ impl XmlArrays {
                             "connectivity"
                         },
                     ))
-                }
-                Holder::PointData if twice => {
-                    self.twice_in_point_data.push(name.clone());
-                    None
                 }
                 _ => None,
             };
@@ -1615,32 +1498,6 @@ impl XmlArrays {
         Ok(())
     }
 
-    /// Blank out (with spaces, which keep every byte's offset) the arrays of
-    /// `Cells` elements other than `connectivity`, `offsets` and `types`,
-    /// in `xml` or, when it is `None`, a copy of `file` (`xml` as it is
-    /// when there are none). VTK reads those three and, for polyhedra, `faces` and
-    /// `faceoffsets` (VTK before 9.4) or `face_connectivity`,
-    /// `face_offsets`, `polyhedron_to_faces` and `polyhedron_offsets` (as
-    /// VTK 9.7 writes them), and ignores any other array there. vtkio 0.7
-    /// refuses any fourth array with "Cells data arrays must contain three
-    /// DataArrays named connectivity, offsets and types", which is false of
-    /// such a file (finding 48, session 11: every polyhedral mesh VTK
-    /// writes got that message). Blanked, a polyhedral mesh reads and is
-    /// refused by its cell types, as any mesh that is not all tetrahedra
-    /// is, and a mesh of tetrahedra reads as VTK reads it.
-    pub(crate) fn blank_foreign_cells(&self, xml: Option<Vec<u8>>, file: &[u8]) -> Option<Vec<u8>> {
-        if self.foreign_cells.is_empty() {
-            return xml;
-        }
-        let mut out = xml.unwrap_or_else(|| file.to_vec());
-        for r in &self.foreign_cells {
-            if let Some(bytes) = out.get_mut(r.clone()) {
-                bytes.fill(b' ');
-            }
-        }
-        Some(out)
-    }
-
     /// Refuse a file with a point- or cell-data array vtkio 0.7 dropped:
     /// it drops every array it cannot decode without a word
     /// (`filter_map(.ok())`: data that are corrupt or of the wrong length),
@@ -1736,8 +1593,8 @@ impl XmlArrays {
     /// data array of a type VTK does not know (vtkio 0.7 reads any name it
     /// does not know, a misspelling alike, as `Float64`, and would give
     /// numbers that are not in the file), a second data array in `Points`
-    /// or of one name in `Cells` (VTK reads the first, vtkio another); and
-    /// a scalar `name` that is not numeric, or held twice by a `PointData`.
+    /// (VTK refuses it, vtkio reads one); and a scalar `name` that is not
+    /// numeric.
     pub(crate) fn check_arrays(&self, name: &str) -> Result<(), String> {
         if let Some(refusal) = &self.refusal {
             return Err(refusal.clone());
@@ -1746,12 +1603,6 @@ impl XmlArrays {
         // compressed arrays are (VTK writes them as 0 blocks).
         if !self.piece_sizes.is_empty() && self.piece_sizes.iter().all(|s| s[1] == Some(0)) {
             return Err("the mesh has no cells".to_string());
-        }
-        if self.twice_in_point_data.iter().any(|n| n == name) {
-            return Err(format!(
-                "a point-data element holds two arrays named \"{name}\"; name the scalar \
-                 uniquely"
-            ));
         }
         // VTK reads a numeric `Array` element as a data array; vtkio skips
         // it, and the scalar would be "not found" (session 12,

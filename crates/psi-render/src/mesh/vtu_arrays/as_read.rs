@@ -1,0 +1,228 @@
+//! The arrays of a `.vtu` as VTK reads them, before anything else looks at
+//! the file: each in the format VTK reads it in, and the arrays VTK skips
+//! blanked out. Every later check, the cut and vtkio then see the arrays
+//! VTK reads, and only those.
+
+use super::{Holder, CELL_ARRAYS, VTK_TYPES};
+use quick_xml::events::Event;
+use std::collections::HashSet;
+use std::ops::Range;
+
+/// One change to the file.
+enum Edit {
+    /// Replace the range with these bytes.
+    Text(&'static [u8]),
+    /// Fill the range with spaces (every other byte keeps its offset, and
+    /// the deserializer takes the spaces for white space between elements).
+    Blank,
+}
+
+/// `xml` as VTK reads its arrays; `None` where nothing is to change.
+///
+/// **Formats.** Every `DataArray` or `Array` is given the format VTK reads
+/// it in. VTK reads an array from the appended data when it has an offset,
+/// whatever its format says, and otherwise inline, base64 where the format
+/// is `binary` and ASCII numbers for any other format
+/// (`vtkXMLDataReader::ReadArrayValues` asks for the offset first; the
+/// format only chooses between the two inline encodings). Tried with VTK
+/// 9.7.2 (session 13, finding 57, from a fuzzed file whose `binary` array
+/// had no text and an offset): appended files whose scalar was given
+/// `format="binary"`, `"ascii"`, `"junk"`, `""` or no format, and an ASCII
+/// file whose scalar was given `"junk"`, `""` or no format, all read as the
+/// file VTK wrote; psi-render refused all eight, six saying VTK does. So an
+/// array with an offset is made `format="appended"`, and one without whose
+/// format is not `ascii`, `binary` or `appended` (or missing)
+/// `format="ascii"`; an `appended` one without an offset is left to its
+/// refusal, which says what VTK does ([`super::XmlArrays::scan`]). An
+/// offset counts where it is digits (spaces around them allowed), and only
+/// elements with at most one `format` and one `offset` are changed.
+///
+/// **Arrays VTK skips** are blanked, start tag to end tag:
+/// - in the first piece's `PointData` or `CellData`, an array whose `Name`
+///   an earlier array there has, and whose `type` VTK knows. VTK makes its
+///   arrays of the first piece's, reads the first of a name and skips the
+///   rest ("Another point data array named … already exists. Ignoring."),
+///   whatever their data, format, number of components or (numeric,
+///   `String` or `Bit`) type; an unknown or missing `type` it refuses even
+///   there. vtkio 0.7 reads them all and drops those it cannot decode, so
+///   psi-render refused files VTK reads for a later copy's data, or for a
+///   scalar named twice. Tried with VTK 9.7.2 (session 14, from two fuzzed
+///   files): 24 variants (corrupt, short, long, bad base64 or offset,
+///   `String`, `Bit`, 3 or 0 or `abc` components, bad format, `<Array>`,
+///   nested elements, in point and cell data, a scalar named twice, before
+///   or after the other arrays) all read as the first copy; a later copy
+///   of unknown or missing type, and a first copy that is corrupt, VTK
+///   refuses, and so does psi-render. A later piece's arrays VTK reads by
+///   position, into the first piece's arrays in order, a copy alike (its
+///   values went into the array after it); such a piece declares other
+///   arrays than the first, and is refused for that
+///   ([`super::XmlArrays::scan`]).
+/// - in a `Cells` element, any array other than the first `connectivity`,
+///   `offsets` and `types`. VTK reads those three (and, for polyhedra,
+///   the face arrays) and ignores the rest, whatever their type (VTK 9.7.2,
+///   session 14: a second `connectivity` corrupt, or of type `Foo`, `String`
+///   or none, a second `offsets` too short, an unnamed array of type `Foo`
+///   all read). vtkio 0.7 refuses any fourth array ("Cells data arrays must
+///   contain three DataArrays named connectivity, offsets and types",
+///   finding 48, session 11: every polyhedral mesh VTK writes got that
+///   message). Blanked, a polyhedral mesh reads and is refused by its cell
+///   types, as any mesh that is not all tetrahedra is, and a mesh of
+///   tetrahedra reads as VTK reads it.
+///
+/// Names are compared as read (references resolved). The start tags are
+/// read up to the `AppendedData` element (its data may be raw bytes).
+pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
+    let mut reader = quick_xml::Reader::from_reader(xml);
+    let mut edits: Vec<(Range<usize>, Edit)> = Vec::new();
+    // Every open element: which it is, and the names of the arrays it holds.
+    let mut frames: Vec<(Holder, HashSet<Vec<u8>>)> = Vec::new();
+    // A skipped array being read past: where its start tag began, and how
+    // many elements were open outside it.
+    let mut skipping: Option<(usize, usize)> = None;
+    let mut pieces = 0usize;
+    loop {
+        let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        let event = reader.read_event();
+        let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        let (e, empty) = match event {
+            Ok(Event::Start(e)) => (e, false),
+            Ok(Event::Empty(e)) => (e, true),
+            Ok(Event::End(_)) => {
+                frames.pop();
+                if let Some((from, _)) = skipping.filter(|&(_, depth)| depth == frames.len()) {
+                    edits.push((from..end, Edit::Blank));
+                    skipping = None;
+                }
+                continue;
+            }
+            Ok(Event::Eof) | Err(_) => break,
+            Ok(_) => continue,
+        };
+        let local = e.local_name();
+        let holder = match local.as_ref() {
+            b"PointData" => Holder::PointData,
+            b"CellData" => Holder::CellData,
+            b"Points" => Holder::Points,
+            b"Cells" => Holder::Cells,
+            b"AppendedData" => break,
+            _ => Holder::Other,
+        };
+        if local.as_ref() == b"Piece" && !empty {
+            pieces += 1;
+        }
+        let array = matches!(local.as_ref(), b"DataArray" | b"Array");
+        if skipping.is_none() && array && skipped(&e, frames.last_mut(), pieces <= 1) {
+            if empty {
+                edits.push((start..end, Edit::Blank));
+            } else {
+                skipping = Some((start, frames.len()));
+            }
+        } else if skipping.is_none() && array {
+            edits.extend(format_as_read(xml, &e));
+        }
+        if !empty {
+            frames.push((holder, HashSet::new()));
+        }
+    }
+    if edits.is_empty() {
+        return None;
+    }
+    let mut out = Vec::with_capacity(xml.len() + 20 * edits.len());
+    let mut at = 0;
+    for (range, edit) in edits {
+        out.extend_from_slice(&xml[at..range.start]);
+        match edit {
+            Edit::Text(text) => out.extend_from_slice(text),
+            Edit::Blank => out.resize(out.len() + range.len(), b' '),
+        }
+        at = range.end;
+    }
+    out.extend_from_slice(&xml[at..]);
+    Some(out)
+}
+
+/// Whether VTK skips the array `e` opens in the element `parent`, whose
+/// arrays' names are noted as they come; `first_piece`: in the file's
+/// first `Piece` (or before any).
+fn skipped(
+    e: &quick_xml::events::BytesStart,
+    parent: Option<&mut (Holder, HashSet<Vec<u8>>)>,
+    first_piece: bool,
+) -> bool {
+    let Some((holder, names)) = parent else {
+        return false;
+    };
+    let attr = |key: &[u8]| {
+        let a = e
+            .attributes()
+            .with_checks(false)
+            .flatten()
+            .find(|a| a.key.local_name().as_ref() == key)?;
+        Some(match a.unescape_value() {
+            Ok(v) => v.as_bytes().to_vec(),
+            Err(_) => a.value.into_owned(),
+        })
+    };
+    let name = attr(b"Name");
+    match holder {
+        Holder::Cells => match name {
+            Some(n) if CELL_ARRAYS.iter().any(|c| c.as_bytes() == n) => !names.insert(n),
+            _ => true,
+        },
+        Holder::PointData | Holder::CellData if first_piece => {
+            let Some(n) = name else { return false };
+            if names.insert(n) {
+                return false;
+            }
+            attr(b"type").is_some_and(|t| VTK_TYPES.iter().any(|k| k.as_bytes() == t))
+        }
+        _ => false,
+    }
+}
+
+/// The edit that gives the array `e` opens the format VTK reads it in
+/// ([`as_vtk_reads`]), if it needs one.
+fn format_as_read(xml: &[u8], e: &quick_xml::events::BytesStart) -> Option<(Range<usize>, Edit)> {
+    // Values as read (references resolved), and the format's as written.
+    let (mut offsets, mut formats) = (Vec::new(), Vec::new());
+    for a in e.attributes().with_checks(false).flatten() {
+        let Ok(value) = a.unescape_value() else {
+            continue;
+        };
+        match a.key.local_name().as_ref() {
+            b"offset" => offsets.push(value.into_owned()),
+            b"format" => formats.push((a.value, value.into_owned())),
+            _ => {}
+        }
+    }
+    let offset = match offsets.as_slice() {
+        [] => false,
+        [v] => {
+            let v = v.trim_ascii();
+            !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit())
+        }
+        _ => return None,
+    };
+    let format: &'static [u8] = match (offset, formats.as_slice()) {
+        (true, [(_, f)]) if f == "appended" => return None,
+        (false, [(_, f)]) if matches!(f.as_str(), "ascii" | "binary" | "appended") => return None,
+        (true, _) => b"appended",
+        (false, _) => b"ascii",
+    };
+    match formats.as_slice() {
+        [] => {
+            let name = e.name();
+            let end = super::cut::borrowed_range(xml, name.as_ref())?.end;
+            let attr: &'static [u8] = if offset {
+                b" format=\"appended\""
+            } else {
+                b" format=\"ascii\""
+            };
+            Some((end..end, Edit::Text(attr)))
+        }
+        [(std::borrow::Cow::Borrowed(f), _)] => {
+            Some((super::cut::borrowed_range(xml, f)?, Edit::Text(format)))
+        }
+        _ => None,
+    }
+}
