@@ -18,12 +18,25 @@ and a count of each at the end. A DIFF is psi-lookup reading a table other
 than the one OpenEXR reads: a silent wrong answer, unless OpenEXR's reading
 is the wrong one. EXRFAIL is psi-lookup accepting what OpenEXR refuses.
 
+With --refused, OpenEXR is also asked of every file psi-lookup refuses,
+and those it reads as a Ψ table are listed with psi-lookup's message:
+
+    EXRREADS  path  psi-lookup's message
+
+(a table: one part, one channel, psi.format 1, both mappings, a finite
+tolerance and error estimate >= 0, a lossless compression for the
+channel's type, every entry in [0, 1]). Each is a refusal to look at:
+by design (a mapping psi-lookup does not parse, a size over its limits),
+or a file psi-lookup should read.
+
     cargo build --release -p psi-lookup --example table_json
     pip install OpenEXR==3.5.3 numpy
-    python3 fuzz/exr_differential.py --dump target/release/examples/table_json FILE_OR_DIR...
+    python3 fuzz/exr_differential.py [--refused] --dump target/release/examples/table_json FILE_OR_DIR...
 """
 
 import argparse
+import math
+import struct
 import sys
 
 import oracle
@@ -53,7 +66,10 @@ def answer(req):
 
             def number(key):
                 v = header.get(key)
-                return None if v is None else float(np.asarray(v).reshape(-1)[0])
+                if v is None:
+                    return None
+                v = np.asarray(v).reshape(-1)
+                return float(v[0]) if v.size and v.dtype.kind == "f" else "not a double"
 
             return {
                 "width": int(hi[0] - lo[0] + 1),
@@ -65,6 +81,11 @@ def answer(req):
                 .tolist(),
                 "tolerance": number("psi.tolerance"),
                 "max_error_estimate": number("psi.maxErrorEstimate"),
+                "deep": "deep" in str(header.get("type", "")),
+                "format": header.get("psi.format"),
+                "mappings": [header.get(k) for k in ("psi.mapping.back", "psi.mapping.front")],
+                "compression": str(header.get("compression", "")).split(".")[-1],
+                "half": "HALF" in str(list(channels.values())[0].type()),
             }
     except Exception as e:  # OpenEXR raises on files it cannot read
         return {"error": f"{type(e).__name__}: {e}"[:200]}
@@ -96,6 +117,31 @@ def classic(path):
     }
 
 
+# Lossless for every channel type; PXR24 is lossless on HALF, B44 and B44A
+# store FLOAT uncompressed (docs/table-format.md).
+LOSSLESS = {"NO_COMPRESSION", "RLE_COMPRESSION", "ZIPS_COMPRESSION", "ZIP_COMPRESSION", "PIZ_COMPRESSION"}
+
+
+def reads_a_table(theirs):
+    """OpenEXR read, without an error, what psi-lookup takes for a Ψ table."""
+    if theirs is None or "error" in theirs or "format" not in theirs:
+        return False
+    if theirs["deep"] or theirs["format"] != 1 or theirs["shape"] != [theirs["height"], theirs["width"]]:
+        return False
+    if not all(isinstance(m, str) for m in theirs["mappings"]):
+        return False
+    for key in ("tolerance", "max_error_estimate"):
+        v = theirs[key]
+        if not isinstance(v, float) or not math.isfinite(v) or v < 0:
+            return False
+    c = theirs["compression"]
+    lossless = c in LOSSLESS or (c == "PXR24_COMPRESSION" and theirs["half"]) or (
+        c in ("B44_COMPRESSION", "B44A_COMPRESSION") and not theirs["half"]
+    )
+    entries = struct.unpack(f"<{len(theirs['bits'])}f", struct.pack(f"<{len(theirs['bits'])}I", *theirs["bits"]))
+    return lossless and all(0.0 <= e <= 1.0 for e in entries)
+
+
 def compare(ours, theirs):
     """What differs between psi-lookup's table and OpenEXR's, or None."""
     for key in ("width", "height"):
@@ -120,11 +166,12 @@ def main():
         return
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dump", required=True, help="psi-lookup's table_json example")
+    ap.add_argument("--refused", action="store_true", help="also ask OpenEXR of the files psi-lookup refuses")
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
     files = oracle.files(args.paths)
     counts = {"SAME": 0, "DIFF": 0, "EXRFAIL": 0, "EXRCRASH": 0}
-    refused = 0
+    refused = exr_reads = 0
     reader = oracle.Worker(__file__)
     exr = []
     for path in files:
@@ -134,6 +181,11 @@ def main():
     for ours in oracle.ours([args.dump], exr, batch=50):
         if not ours["ok"]:
             refused += 1
+            if args.refused:
+                theirs, _ = reader.ask({"path": ours["path"]})
+                if reads_a_table(theirs):
+                    exr_reads += 1
+                    print(f"EXRREADS  {ours['path']}  {ours['error'][:300]}", flush=True)
             continue
         path = ours["path"]
         theirs, code = reader.ask({"path": path})
@@ -146,6 +198,8 @@ def main():
             kind = "DIFF" if what else "SAME"
         oracle.tally(counts, kind, path, what)
     oracle.summary(counts, f"{len(files)} files, {len(exr)} OpenEXR", refused, "psi-lookup")
+    if args.refused:
+        print(f"{exr_reads} of the {refused} refused files OpenEXR reads as a Ψ table")
 
 
 if __name__ == "__main__":

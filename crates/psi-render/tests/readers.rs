@@ -944,6 +944,47 @@ fn a_metadata_block_that_swallows_the_points_is_refused_as_vtk_reads_no_mesh() {
 }
 
 #[test]
+fn an_information_key_the_file_ends_in_reads_as_vtk_reads_it() {
+    // A key whose DATA line is missing or short at the end of the file:
+    // VTK 9.7.2 reads everything before it, with no error (session 14, from
+    // the fuzzed fuzz/corpus/vtk/1ed4a92f…). One whose NAME line is missing
+    // VTK reports, and one followed by more of the file VTK reads another
+    // way; both stay refused.
+    let base = "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+                POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\n\
+                CELL_TYPES 1\n10\n\nPOINT_DATA 4\nSCALARS density float 1\n\
+                LOOKUP_TABLE default\n0.1 0.2 0.3 0.4\n";
+    let key = "NAME L2_NORM_RANGE LOCATION vtkDataArray\n";
+    let plain = mesh::from_bytes(base.as_bytes(), true, "density").unwrap();
+    for end in [
+        format!("METADATA\nINFORMATION 1\n{key}"),
+        format!("METADATA\nINFORMATION 1\n{key}\n\n"),
+        format!("METADATA\nINFORMATION 1\n{key}DATA 2 0.1\n"),
+    ] {
+        let m = mesh::from_bytes(format!("{base}{end}").as_bytes(), true, "density")
+            .unwrap_or_else(|e| panic!("{end}: {e}"));
+        assert_eq!(
+            (&m.points, &m.tets, &m.scalars),
+            (&plain.points, &plain.tets, &plain.scalars)
+        );
+    }
+    let more = "\nSCALARS pressure float 1\nLOOKUP_TABLE default\n1 2 3 4\n";
+    for (end, want) in [
+        (
+            format!("METADATA\nINFORMATION 2\n{key}DATA 2 0.1 0.4\n"),
+            "more keys than its block holds",
+        ),
+        (
+            format!("METADATA\nINFORMATION 1\n{key}{more}"),
+            "whose DATA line does not hold",
+        ),
+    ] {
+        let err = mesh::from_bytes(format!("{base}{end}").as_bytes(), true, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{end}: {err}");
+    }
+}
+
+#[test]
 fn arrays_vtk_skips_are_skipped_and_a_second_points_array_is_refused() {
     // VTK 9.7.2 reads the first array of a name in point data, cell data
     // and Cells, and skips later ones whatever they hold; vtkio 0.7 reads

@@ -701,7 +701,13 @@ impl<'a> Walker<'a> {
             }
             _ => false,
         };
-        if fine {
+        // A key whose DATA line is missing or short where the file ends:
+        // VTK reads what came before, with no error (fuzz/corpus/vtk/
+        // 1ed4a92f: `NAME L 0`, an empty line and the end; VTK 9.7.2,
+        // session 14, also without the empty line, and with one value of
+        // two). A block that ends before its last key's NAME line VTK
+        // reports ("Unexpected EOF while parsing INFORMATION section").
+        if fine || self.at_end() {
             Ok(())
         } else {
             Err(self.at(
@@ -784,6 +790,13 @@ impl<'a> Walker<'a> {
     }
 
     /// `message`, placed in the file.
+    /// Whether only white space is left of the file.
+    fn at_end(&self) -> bool {
+        self.b
+            .get(self.pos..)
+            .is_none_or(|rest| rest.iter().all(u8::is_ascii_whitespace))
+    }
+
     fn at(&self, message: &str) -> String {
         let line = 1 + memchr::memchr_iter(b'\n', &self.b[..self.pos.min(self.b.len())]).count();
         if self.binary {
