@@ -58,6 +58,10 @@ def answer(req):
         else vtk.vtkXMLUnstructuredGridReader()
     )
     reader.SetFileName(req["path"])
+    if req["legacy"]:
+        # VTK's legacy reader keeps only the first SCALARS section unless
+        # asked for all; psi-render reads the scalar by name, wherever it is.
+        reader.ReadAllScalarsOn()
     reader.Update()
     log = WINDOW.GetOutput()[before:]
     if isinstance(log, bytes):  # the log of a file whose text is not UTF-8

@@ -271,7 +271,24 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                 kept
             });
             let data = cut.as_deref().unwrap_or(data);
-            let vtk = Vtk::parse_legacy_be(data).map_err(|e| {
+            // Where vtkio's parser stops, the file without its METADATA
+            // blocks, which psi-render does not use and VTK reads past
+            // lines of that vtkio does not know (`metadata_blocks`).
+            let vtk = Vtk::parse_legacy_be(data).or_else(|e| {
+                let blocks = legacy_layout::metadata_blocks(data);
+                if blocks.is_empty() {
+                    return Err(e);
+                }
+                let mut kept = Vec::with_capacity(data.len());
+                let mut at = 0;
+                for r in &blocks {
+                    kept.extend_from_slice(&data[at..r.start]);
+                    at = r.end;
+                }
+                kept.extend_from_slice(&data[at..]);
+                Vtk::parse_legacy_be(kept.as_slice()).map_err(|_| e)
+            });
+            let vtk = vtk.map_err(|e| {
                 legacy_types::unsupported_type(data)
                     // Where VTK's own reading fails, that (with its line)
                     // says more than vtkio's parser error.

@@ -477,20 +477,25 @@ fn legacy_files_vtkio_cannot_parse_say_whose_parser_stopped() {
     // layout psi-render's own walk accepts, and where vtkio's parser stops
     // with a bare token name: the message says it is that parser's.
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    for (name, token) in [
-        ("fuzzed-vtkio-parse-error-crlf.vtk", "CrLf"),
-        ("fuzzed-vtkio-parse-error-digit.vtk", "Digit"),
-    ] {
-        let bytes = std::fs::read(dir.join(name)).unwrap();
-        let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
-        assert!(
-            err.to_string().contains(&format!(
-                "its parser (vtkio 0.7) stops at a token it does not expect (Parse error: \
-                 {token}); VTK's own reader may read the file"
-            )),
-            "{name}: {err}"
-        );
-    }
+    // The first stopped in its last METADATA block, which ends the file in
+    // a `\r` ("CrLf"): without its METADATA blocks vtkio reads it (session
+    // 14), and it is refused, as any mesh is, for a degenerate tetrahedron.
+    let bytes = std::fs::read(dir.join("fuzzed-vtkio-parse-error-crlf.vtk")).unwrap();
+    let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("cell 10 is a degenerate tetrahedron"),
+        "{err}"
+    );
+    let bytes = std::fs::read(dir.join("fuzzed-vtkio-parse-error-digit.vtk")).unwrap();
+    let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
+    assert!(
+        err.to_string().contains(
+            "its parser (vtkio 0.7) stops at a token it does not expect (Parse error: \
+             Digit); VTK's own reader may read the file"
+        ),
+        "{err}"
+    );
 }
 
 #[test]
@@ -941,6 +946,31 @@ fn a_metadata_block_that_swallows_the_points_is_refused_as_vtk_reads_no_mesh() {
     );
     let m = mesh::from_bytes(file("first\nsecond\n").as_bytes(), true, "density").unwrap();
     assert_eq!((m.points.len(), m.tets.len()), (4, 1));
+}
+
+#[test]
+fn metadata_blocks_vtkio_cannot_parse_are_left_out_as_vtk_reads_past_them() {
+    // A last METADATA block that ends the file in a line without its line
+    // end: VTK 9.7.2 reads both arrays; vtkio's parser stopped ("Parse
+    // error: CrLf"; two fuzzed files, session 14). psi-render hands vtkio
+    // the file without its METADATA blocks when it stops.
+    let plain = "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+                 POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\n\
+                 CELL_TYPES 1\n10\n\nPOINT_DATA 4\nSCALARS density float 1\n\
+                 LOOKUP_TABLE default\n0.1 0.2 0.3 0.4\n\
+                 SCALARS pressure float 1\nLOOKUP_TABLE default\n1 2 3 4\n";
+    for end in ["METADATA\nINFORMATION 0\na", "METADATA\nINFORMATION 0\n\r"] {
+        let file = format!("{plain}{end}");
+        for scalar in ["density", "pressure"] {
+            let want = mesh::from_bytes(plain.as_bytes(), true, scalar).unwrap();
+            let m = mesh::from_bytes(file.as_bytes(), true, scalar)
+                .unwrap_or_else(|e| panic!("{end:?}: {e}"));
+            assert_eq!(
+                (&m.points, &m.tets, &m.scalars),
+                (&want.points, &want.tets, &want.scalars)
+            );
+        }
+    }
 }
 
 #[test]

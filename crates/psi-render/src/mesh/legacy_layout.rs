@@ -111,6 +111,21 @@ pub(crate) fn foreign_sections(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
     w.foreign
 }
 
+/// The byte ranges of the `METADATA` blocks VTK reads, each from its
+/// keyword to the end of the empty line that ends it (or of the file).
+/// VTK reads a block's `COMPONENT_NAMES` and `INFORMATION` keys, skips any
+/// other line and ends the block at an empty line or the file's end;
+/// vtkio 0.7's parser stops at a last block that ends the file in a line
+/// without its line end ("Parse error: CrLf" on `INFORMATION 0\n\r` and
+/// `INFORMATION 0\na` at the end, two fuzzed files VTK 9.7.2 reads,
+/// session 14). psi-render uses nothing of the blocks, and hands vtkio the
+/// file without them when vtkio's parser fails on it (`mesh.rs`).
+pub(crate) fn metadata_blocks(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
+    let mut w = Walker::new(bytes, "");
+    let _ = w.walk();
+    w.metadata
+}
+
 struct Walker<'a> {
     b: &'a [u8],
     pos: usize,
@@ -118,6 +133,8 @@ struct Walker<'a> {
     scalar: &'a str,
     /// See [`foreign_sections`].
     foreign: Vec<std::ops::Range<usize>>,
+    /// See [`metadata_blocks`].
+    metadata: Vec<std::ops::Range<usize>>,
 }
 
 /// What an `INFORMATION` key's DATA line holds, for the keys VTK writes.
@@ -146,6 +163,7 @@ impl<'a> Walker<'a> {
             binary: false,
             scalar,
             foreign: Vec::new(),
+            metadata: Vec::new(),
         }
     }
 
@@ -618,6 +636,7 @@ impl<'a> Walker<'a> {
         self.pos = at;
         self.line(); // METADATA
         let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
+        let block = at;
         while let Some(line) = self.line().map(trimmed) {
             // VTK reads the block's lines into a 256-byte buffer
             // (`getline`, which fails on a longer one and leaves the stream
@@ -626,7 +645,10 @@ impl<'a> Walker<'a> {
             // without its blank line do (libFuzzer, session 9: VTK then met
             // "METADATA" as a keyword and read no more arrays).
             if line.first().is_none_or(|&b| b == 0) {
-                break;
+                if line.is_empty() {
+                    self.metadata.push(block..self.pos);
+                }
+                return Ok(());
             }
             if line.len() > 255 {
                 return Err(
@@ -652,6 +674,7 @@ impl<'a> Walker<'a> {
                 }
             }
         }
+        self.metadata.push(block..self.pos);
         Ok(())
     }
 
