@@ -193,6 +193,14 @@ VTU = {
     "vtu-point-arrays": lambda n: vtu(
         "".join(f'<DataArray type="Float32" Name="a{i}" format="ascii">1 2 3 4</DataArray>' for i in range(n))
     ),
+    # Copies of one name (VTK skips all but the first; blanked before
+    # vtkio reads, session 14), and arrays VTK ignores in Cells.
+    "vtu-point-array-copies": lambda n: vtu(
+        "".join('<DataArray type="Float32" Name="a" format="ascii">1 2 3 4</DataArray>' for i in range(n))
+    ),
+    "vtu-foreign-cells-arrays": lambda n: vtu("").replace(
+        b"<Cells>", b"<Cells>" + b'<DataArray type="Int32" Name="x" format="ascii">1</DataArray>' * n
+    ),
     "vtu-field-arrays": lambda n: vtu(
         "",
         grid_extra="<FieldData>"
