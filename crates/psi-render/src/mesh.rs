@@ -260,16 +260,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             } else {
                 Vec::new()
             };
-            let cut = (!foreign.is_empty()).then(|| {
-                let mut kept = Vec::with_capacity(data.len());
-                let mut at = 0;
-                for r in &foreign {
-                    kept.extend_from_slice(&data[at..r.start]);
-                    at = r.end;
-                }
-                kept.extend_from_slice(&data[at..]);
-                kept
-            });
+            let cut = (!foreign.is_empty()).then(|| legacy_layout::without(data, &foreign));
             let data = cut.as_deref().unwrap_or(data);
             // Where vtkio's parser stops, the file without its METADATA
             // blocks, which psi-render does not use and VTK reads past
@@ -279,13 +270,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                 if blocks.is_empty() {
                     return Err(e);
                 }
-                let mut kept = Vec::with_capacity(data.len());
-                let mut at = 0;
-                for r in &blocks {
-                    kept.extend_from_slice(&data[at..r.start]);
-                    at = r.end;
-                }
-                kept.extend_from_slice(&data[at..]);
+                let kept = legacy_layout::without(data, &blocks);
                 Vtk::parse_legacy_be(kept.as_slice()).map_err(|_| e)
             });
             let vtk = vtk.map_err(|e| {

@@ -126,6 +126,21 @@ pub(crate) fn metadata_blocks(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
     w.metadata
 }
 
+/// `bytes` without the byte ranges `cut` (in order, as the walk gives
+/// them; a range that is not past the last one is skipped).
+pub(crate) fn without(bytes: &[u8], cut: &[std::ops::Range<usize>]) -> Vec<u8> {
+    let mut kept = Vec::with_capacity(bytes.len());
+    let mut at = 0;
+    for r in cut {
+        if let Some(part) = bytes.get(at..r.start) {
+            kept.extend_from_slice(part);
+            at = r.end;
+        }
+    }
+    kept.extend_from_slice(bytes.get(at..).unwrap_or_default());
+    kept
+}
+
 struct Walker<'a> {
     b: &'a [u8],
     pos: usize,
