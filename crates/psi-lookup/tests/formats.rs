@@ -1134,6 +1134,195 @@ mod exr_format {
         }
     }
 
+    /// A header attribute: its name, type name and value.
+    type Attribute = (Vec<u8>, Vec<u8>, Vec<u8>);
+
+    /// The attributes of the header from byte `at` (`name\0type\0size
+    /// value`), and where the header's closing 0 byte is.
+    fn attributes(b: &[u8], mut at: usize) -> (Vec<Attribute>, usize) {
+        let mut out = Vec::new();
+        while b[at] != 0 {
+            let name_end = at + b[at..].iter().position(|&c| c == 0).unwrap();
+            let kind_end = name_end + 1 + b[name_end + 1..].iter().position(|&c| c == 0).unwrap();
+            let size = u32_at(b, kind_end + 1) as usize;
+            let value = kind_end + 5;
+            out.push((
+                b[at..name_end].to_vec(),
+                b[name_end + 1..kind_end].to_vec(),
+                b[value..value + size].to_vec(),
+            ));
+            at = value + size;
+        }
+        (out, at)
+    }
+
+    /// Where a single-part file's offset table starts.
+    fn offset_table_at(b: &[u8]) -> usize {
+        attributes(b, 8).1 + 1
+    }
+
+    /// Offset table entry `k` of a single-part file set to `to`.
+    fn with_entry(b: &[u8], k: usize, to: u64) -> Vec<u8> {
+        let at = offset_table_at(b) + 8 * k;
+        let mut b = b.to_vec();
+        set_u64(&mut b, at, to);
+        b
+    }
+
+    /// OpenEXR 3.5.3 rebuilds an offset table with an entry outside the
+    /// chunks by walking them from the first (OpenEXRCore
+    /// `reconstruct_chunk_table`), and reads the file; psi-lookup did not
+    /// (a fuzzed file whose chunk 31 had the offset 2.3·10¹⁸, which
+    /// OpenEXR read as a clean table: `fuzz/regressions/exr/
+    /// exrreads-offset-outside-9cec1b15`). It now rebuilds the table as
+    /// OpenEXR does, and refuses a file whose chunks the walk does not all
+    /// find, as OpenEXR refuses it.
+    #[test]
+    fn offset_tables_outside_the_chunks_are_rebuilt_as_openexr_rebuilds_them() {
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let at = offset_table_at(&b);
+        assert_eq!(
+            at,
+            find(&b, b"screenWindowWidth\0float\0") + 18 + 6 + 4 + 4 + 1
+        );
+        for to in [u64::MAX, b.len() as u64, 0, at as u64] {
+            assert_same(&decode(&with_entry(&b, 3, to)).unwrap(), &t);
+        }
+        // The fuzzed file (32×32 HALF, ZIPS): as it would be with entry 31
+        // at the end of chunk 30, where the walk finds chunk 31.
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/exr");
+        let fuzzed = std::fs::read(dir.join("exrreads-offset-outside-9cec1b15")).unwrap();
+        let fuzzed_at = offset_table_at(&fuzzed);
+        assert_eq!(u64_at(&fuzzed, fuzzed_at + 8 * 31), 0x2000_0000_0000_0a90);
+        let chunk_30 = u64_at(&fuzzed, fuzzed_at + 8 * 30) as usize;
+        let end_30 = chunk_30 + 8 + u32_at(&fuzzed, chunk_30 + 4) as usize;
+        let repaired = decode(&with_entry(&fuzzed, 31, end_30 as u64)).unwrap();
+        assert_same(&decode(&fuzzed).unwrap(), &repaired);
+        assert_eq!((repaired.width(), repaired.height()), (32, 32));
+        // A table of zeros (a writer stopped before it wrote the table).
+        let mut zeros = b.clone();
+        zeros[at..at + 64].fill(0);
+        assert_same(&decode(&zeros).unwrap(), &t);
+        // Chunk 3's leader names row 100: the walk finds no chunk 3.
+        let mut lost = with_entry(&b, 3, 0);
+        set_u32(&mut lost, u64_at(&b, at + 24) as usize, 100);
+        let e = err(&lost).to_string();
+        assert!(e.contains("walking the chunks from the first"), "{e}");
+        assert!(e.contains("does not find chunk 3"), "{e}");
+        // Chunk 3's byte count reaching the end of the file: the walk steps
+        // past the rest, and entries behind it are not followed.
+        let mut long = with_entry(&b, 5, u64::MAX);
+        let chunk = u64_at(&b, at + 24) as usize;
+        set_u32(&mut long, chunk + 4, (b.len() - chunk - 8) as u32);
+        let e = err(&long).to_string();
+        assert!(e.contains("does not find chunk 4"), "{e}");
+        // A jump ahead is followed: entry 2 at chunk 5 leaves 2 to 4 unfound.
+        let ahead = with_entry(&with_entry(&b, 2, u64_at(&b, at + 40)), 6, 0);
+        let e = err(&ahead).to_string();
+        assert!(e.contains("does not find chunk 2"), "{e}");
+        // Tables OpenEXR wrote: tiles in random order, whose leaders name
+        // the block, and two chunks of 16 rows in decreasing y (chunk 1
+        // first in the file). OpenEXR reads the same mutants the same way
+        // (fuzz/exr_differential.py: 3 SAME, and the fourth refused).
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/exr");
+        for (name, k) in [
+            ("seed-scan-32-half-zip-decreasing-y.exr", 0),
+            ("seed-tile-32-half-one-piz-random-y.exr", 1),
+            ("seed-tile-32-half-one-piz-random-y.exr", 3),
+        ] {
+            let whole = std::fs::read(dir.join(name)).unwrap();
+            let loaded = decode(&whole).unwrap();
+            assert_same(&decode(&with_entry(&whole, k, u64::MAX)).unwrap(), &loaded);
+        }
+        // With entry 1 lost instead, the walk follows entry 0 to the last
+        // chunk in the file, which is not the first in decreasing order, and
+        // finds neither.
+        let whole = std::fs::read(dir.join("seed-scan-32-half-zip-decreasing-y.exr")).unwrap();
+        let e = err(&with_entry(&whole, 1, u64::MAX)).to_string();
+        assert!(e.contains("does not find chunk 0"), "{e}");
+        // A mip-map's smaller level: not read, but OpenEXR refuses the file
+        // if the walk does not find it; here it does.
+        let mips = tiled(
+            &t,
+            4,
+            exr::prelude::Levels::Mip {
+                rounding_mode: exr::math::RoundingMode::Down,
+                level_data: (0..4)
+                    .map(|k| {
+                        FlatSamples::F32(
+                            t.values()
+                                .iter()
+                                .step_by(1 << k)
+                                .take((8 >> k) * (8 >> k))
+                                .copied()
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+            },
+        );
+        assert_eq!(decode(&mips).unwrap().values(), t.values());
+        // Tiles 0–3 are level 0, 4 level 1 (4×4), 5 level 2, 6 level 3.
+        for k in [2, 4, 6] {
+            let rebuilt = decode(&with_entry(&mips, k, u64::MAX)).unwrap();
+            assert_eq!(rebuilt.values(), t.values(), "{k}");
+        }
+        let mut lost = with_entry(&mips, 5, 0);
+        let chunk = u64_at(&mips, offset_table_at(&mips) + 40) as usize;
+        set_u32(&mut lost, chunk + 8, 7); // level (7, 2): none
+        let e = err(&lost).to_string();
+        assert!(e.contains("does not find chunk 5"), "{e}");
+    }
+
+    /// A multi-part file with one part is a table, as OpenEXR reads it: its
+    /// headers end with an empty one and each chunk's leader names part 0
+    /// first. psi-lookup read the offset table a byte early and refused
+    /// every such file ("chunk 0's offset … is outside the chunks").
+    #[test]
+    fn a_multi_part_file_of_one_part_loads() {
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let multi = |part: i32| -> Vec<u8> {
+            let (mut attrs, end) = attributes(&b, 8);
+            let at = end + 1;
+            let text = |s: &str| s.as_bytes().to_vec();
+            attrs.push((text("name"), text("string"), text("psi")));
+            attrs.push((text("type"), text("string"), text("scanlineimage")));
+            attrs.push((text("chunkCount"), text("int"), 8i32.to_le_bytes().to_vec()));
+            attrs.sort();
+            let mut out = b[..4].to_vec();
+            out.extend_from_slice(&(2u32 | 0x1000).to_le_bytes());
+            for (name, kind, value) in &attrs {
+                for field in [name, kind] {
+                    out.extend_from_slice(field);
+                    out.push(0);
+                }
+                out.extend_from_slice(&(value.len() as u32).to_le_bytes());
+                out.extend_from_slice(value);
+            }
+            out.extend_from_slice(&[0, 0]);
+            let mut chunks = Vec::new();
+            let first = out.len() + 64;
+            for y in 0..8 {
+                let chunk = u64_at(&b, at + 8 * y) as usize;
+                let size = u32_at(&b, chunk + 4) as usize;
+                out.extend_from_slice(&((first + chunks.len()) as u64).to_le_bytes());
+                chunks.extend_from_slice(&part.to_le_bytes());
+                chunks.extend_from_slice(&b[chunk..chunk + 8 + size]);
+            }
+            out.extend_from_slice(&chunks);
+            out
+        };
+        assert_same(&decode(&multi(0)).unwrap(), &t);
+        let e = err(&multi(1)).to_string();
+        assert!(
+            e.contains("chunk 0's leader names [1, 0] where [0, 0] belongs"),
+            "{e}"
+        );
+    }
+
     /// A window whose corners are reversed is refused, as OpenEXR refuses
     /// it; the `exr` crate would swap them.
     #[test]
@@ -1377,7 +1566,9 @@ mod exr_format {
     /// chunk names another level than the one read failed a `debug_assert`
     /// in the `exr` crate's sample reader (which the reader's
     /// `catch_unwind` made an error); it is refused before decoding now,
-    /// by the check that every block is stored once. Forged tile sizes and
+    /// by the check that every block is stored once (its offset table also
+    /// has entries outside the chunks, and walking them, as OpenEXR does,
+    /// finds this chunk where block 3 belongs). Forged tile sizes and
     /// DWA section sizes, which the crate would allocate, are refused from
     /// the header.
     #[test]
@@ -1388,7 +1579,7 @@ mod exr_format {
         match err(&level) {
             TableError::Exr(m) => {
                 assert!(
-                    m.contains("leader names [3, 0, 0, 2] where [3, 0, 0, 0] belongs"),
+                    m.contains("as OpenEXR rebuilds such a table, does not find chunk 3"),
                     "{m}"
                 )
             }

@@ -23,10 +23,12 @@
 //! PIZ; PXR24 for HALF; B44 and B44A for FLOAT, which they leave
 //! uncompressed). Lossy ones are refused. The header is read and checked
 //! before any pixel memory is allocated; the crate reads pedantically, and
-//! each chunk of the largest level must be where the offset table says,
-//! name its own block and fit it, and a ZIP chunk's zlib stream must end
-//! where the chunk does (found by comparing with OpenEXR,
-//! `fuzz/exr_differential.py`, `fuzz/exr_mutants.py`).
+//! each chunk of the largest level must be where the offset table says
+//! (a table with an entry outside the chunks is first rebuilt by walking
+//! them, as OpenEXR does), name its own block and fit it, and a ZIP chunk's
+//! zlib stream must end where the chunk does (found by comparing with
+//! OpenEXR, `fuzz/exr_differential.py`, `fuzz/exr_mutants.py`). A
+//! multi-part file of one part reads as OpenEXR reads it.
 
 use std::io::Cursor;
 
@@ -140,25 +142,127 @@ pub fn encode(table: &PsiTable) -> Vec<u8> {
     out
 }
 
+/// What a chunk's leader holds before its byte count, in 32-bit fields: the
+/// part number in a multi-part file (`part` fields, 0 or 1), then a
+/// scanline block's first y or a tile's x, y, level x and level y.
+struct Leaders {
+    part: usize,
+    fields: usize,
+    /// Scanlines per block and the data window's first y.
+    lines: i64,
+    top: i64,
+}
+
+impl Leaders {
+    /// The fields a chunk's leader must hold for `block` (part 0).
+    fn names(&self, block: exr::block::chunk::TileCoordinates) -> Vec<i64> {
+        let mut want = vec![0; self.part];
+        let exr::math::Vec2(x, y) = block.tile_index;
+        if self.fields == 4 {
+            let exr::math::Vec2(lx, ly) = block.level_index;
+            want.extend([x as i64, y as i64, lx as i64, ly as i64]);
+        } else {
+            want.push(self.top + y as i64 * self.lines);
+        }
+        want
+    }
+}
+
+/// Rebuild a part's offset table by walking its chunks, as OpenEXR 3.5.3
+/// does when an entry lies outside the chunks (OpenEXRCore `chunk.c`:
+/// `extract_chunk_table` finds such an entry, `reconstruct_chunk_table`
+/// walks; in its lenient mode, the binding's, a chunk it does not find is
+/// an error only when read). For each entry k in turn: the walk jumps to
+/// the file's entry when that lies at or past where the walk is and inside
+/// the file; it reads the leader there (part 0, then a scanline's y or a
+/// tile's indices, and a byte count from 0 to the file's length) and steps
+/// past the chunk's bytes. The block the leader names gets this offset,
+/// unless an earlier chunk named it; a scanline leader must name block k
+/// (block n − 1 − k in decreasing line order). A leader that does not read
+/// leaves the walk where it was. Entries no chunk claims are 0.
+fn walk_chunks(
+    bytes: &[u8],
+    blocks: &[exr::block::chunk::TileCoordinates],
+    layout: &Leaders,
+    chunks_at: usize,
+    decreasing: bool,
+    table: &[u64],
+) -> Vec<u64> {
+    let n = blocks.len();
+    let end = bytes.len() as u64;
+    let fields = layout.part + layout.fields + 1;
+    // (Tiles: the block a leader names, found by its indices and level.)
+    let tiles: std::collections::HashMap<Vec<i64>, usize> = if layout.fields == 4 {
+        (blocks.iter().enumerate())
+            .map(|(k, &b)| (layout.names(b), k))
+            .collect()
+    } else {
+        Default::default()
+    };
+    let mut rebuilt = vec![0u64; n];
+    let mut at = chunks_at as u64;
+    for (k, &entry) in table.iter().enumerate() {
+        if entry >= at && entry < end {
+            at = entry;
+        }
+        let start = at;
+        let leader: Option<Vec<i64>> = (0..fields)
+            .map(|f| {
+                let from = usize::try_from(start + 4 * f as u64).ok()?;
+                let field = bytes.get(from..from.checked_add(4)?)?;
+                Some(i64::from(i32::from_le_bytes(field.try_into().ok()?)))
+            })
+            .collect();
+        let Some(leader) = leader else { continue };
+        let (names, size) = leader.split_at(fields - 1);
+        let size = size[0];
+        if names[..layout.part].iter().any(|&p| p != 0) || size < 0 || size as u64 > end {
+            continue;
+        }
+        at = start + 4 * fields as u64 + size as u64;
+        let expected = if decreasing { n - 1 - k } else { k };
+        let found = if layout.fields == 4 {
+            tiles.get(names).copied()
+        } else {
+            // (OpenEXR divides toward zero: a y inside a block names it,
+            // and reading it then finds the leader corrupt.)
+            let block = (names[layout.part] - layout.top) / layout.lines.max(1);
+            usize::try_from(block).ok().filter(|&b| b == expected)
+        };
+        if let Some(found) = found.filter(|&b| b < n) {
+            if rebuilt[found] == 0 {
+                rebuilt[found] = start;
+            }
+        }
+    }
+    rebuilt
+}
+
 /// Refuse a file whose chunks are not where and what its offset table and
 /// header say, as OpenEXR refuses it ("corrupt leader"): chunk k of the
 /// largest level must start inside the file, name block k in its leader
-/// (a scanline block's first y, a tile's indices and level) and hold at
-/// most the block's raw bytes, exactly those when uncompressed (OpenEXR
-/// stores a block raw when compressing would not make it smaller). The
-/// `exr` crate puts a chunk where its own leader says and takes its bytes
-/// as they are; found by comparing with OpenEXR 3.5.3: fuzzed files whose
-/// leaders named one row twice loaded with a row of zeros, and a mutant
-/// whose two leaders were swapped loaded with its rows swapped; a mutant
-/// whose compression was changed from RLE to none loaded its RLE bytes as
-/// entries (fuzz/exr_differential.py, fuzz/exr_mutants.py). Chunks of the
-/// smaller levels of a mip- or rip-map are not read, so not checked here.
+/// (a multi-part file's part 0 first, then a scanline block's first y, or a
+/// tile's indices and level) and hold at most the block's raw bytes,
+/// exactly those when uncompressed (OpenEXR stores a block raw when
+/// compressing would not make it smaller). The `exr` crate puts a chunk
+/// where its own leader says and takes its bytes as they are; found by
+/// comparing with OpenEXR 3.5.3: fuzzed files whose leaders named one row
+/// twice loaded with a row of zeros, and a mutant whose two leaders were
+/// swapped loaded with its rows swapped; a mutant whose compression was
+/// changed from RLE to none loaded its RLE bytes as entries
+/// (fuzz/exr_differential.py, fuzz/exr_mutants.py). Chunks of the smaller
+/// levels of a mip- or rip-map are not read, so not checked here.
+///
+/// An offset table with an entry outside the chunks is rebuilt first, as
+/// OpenEXR rebuilds it ([`walk_chunks`]); the file with the rebuilt table
+/// is returned, for the `exr` crate to read, which refuses such a table.
 fn check_chunks(
     bytes: &[u8],
     header: &exr::meta::header::Header,
     table_at: usize,
     sample_bytes: usize,
-) -> Result<(), TableError> {
+    multi_part: bool,
+) -> Result<Option<Vec<u8>>, TableError> {
     use exr::math::Vec2;
     // The offset table holds 8 bytes per chunk: a header that claims more
     // chunks than the file could list is refused before they are counted.
@@ -181,14 +285,45 @@ fn check_chunks(
             actual: bytes.len() as u64,
         });
     }
+    let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
+    let layout = Leaders {
+        part: usize::from(multi_part),
+        fields: if tiled { 4 } else { 1 },
+        lines: header.compression.scan_lines_per_block() as i64,
+        top: i64::from(header.own_attributes.layer_position.y()),
+    };
+    // (In the file: chunks_at ≤ bytes.len().)
+    let mut table: Vec<u64> = bytes[table_at..chunks_at]
+        .chunks_exact(8)
+        .map(|e| u64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]))
+        .collect();
+    let inside = |o: u64| o >= chunks_at as u64 && o < bytes.len() as u64;
+    let rebuilt = if table.iter().all(|&o| inside(o)) {
+        None
+    } else {
+        let decreasing = header.line_order == exr::meta::attribute::LineOrder::Decreasing;
+        table = walk_chunks(bytes, &blocks, &layout, chunks_at, decreasing, &table);
+        // OpenEXR refuses a table the walk leaves incomplete, even where
+        // the missing chunk is of a smaller level, which is not read
+        // ("Unable to use generic API to read with (partially?) corrupt
+        // chunk table").
+        if let Some(k) = table.iter().position(|&o| o == 0) {
+            return Err(TableError::Exr(format!(
+                "the offset table has entries outside the chunks, and walking the chunks \
+                 from the first, as OpenEXR rebuilds such a table, does not find chunk {k}"
+            )));
+        }
+        let mut patched = bytes.to_vec();
+        for (entry, o) in patched[table_at..chunks_at].chunks_exact_mut(8).zip(&table) {
+            entry.copy_from_slice(&o.to_le_bytes());
+        }
+        Some(patched)
+    };
     let i32_at = |at: usize| -> Option<i64> {
         Some(i64::from(i32::from_le_bytes(
             bytes.get(at..at.checked_add(4)?)?.try_into().ok()?,
         )))
     };
-    let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
-    let lines = header.compression.scan_lines_per_block() as i64;
-    let top = i64::from(header.own_attributes.layer_position.y());
     let uncompressed = header.compression == exr::compression::Compression::Uncompressed;
     let zlib = matches!(
         header.compression,
@@ -202,20 +337,17 @@ fn check_chunks(
         if block.level_index != Vec2(0, 0) {
             continue;
         }
-        let entry = table_at + 8 * k;
-        let offset = u64::from_le_bytes(bytes[entry..entry + 8].try_into().unwrap_or_default());
-        let offset = usize::try_from(offset)
+        let offset = usize::try_from(table[k])
             .ok()
-            .filter(|&o| o >= chunks_at && o < bytes.len())
+            .filter(|&o| inside(o as u64))
             .ok_or_else(|| {
-                TableError::Exr(format!("chunk {k}'s offset {offset} is outside the chunks"))
+                TableError::Exr(format!(
+                    "chunk {k}'s offset {} is outside the chunks",
+                    table[k]
+                ))
             })?;
-        let Vec2(x, y) = block.tile_index;
-        let (want, leader): (Vec<i64>, usize) = if tiled {
-            (vec![x as i64, y as i64, 0, 0], 4)
-        } else {
-            (vec![top + y as i64 * lines], 1)
-        };
+        let want = layout.names(*block);
+        let leader = want.len();
         let got: Option<Vec<i64>> = (0..leader).map(|f| i32_at(offset + 4 * f)).collect();
         let size = i32_at(offset + 4 * leader);
         let (Some(got), Some(size)) = (got, size) else {
@@ -283,7 +415,7 @@ fn check_chunks(
             }
         }
     }
-    Ok(())
+    Ok(rebuilt)
 }
 
 /// Long-code comparisons per decoded value allowed in a PIZ chunk
@@ -626,7 +758,10 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     }
     let size = header.layer_size;
     let (width, height) = check_dimensions(size.0 as u64, size.1 as u64)?;
-    let (table_at, boxes) = raw_attributes(bytes)?;
+    let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);
+    let (header_end, boxes) = raw_attributes(bytes)?;
+    // (A multi-part file's headers end with an empty one: its 0 byte.)
+    let table_at = header_end + usize::from(multi_part);
     windows_ordered(&boxes)?;
     // The version field's single-part tile flag (bit 9) says what the
     // header says, as OpenEXR requires (a mutant with it cleared on a
@@ -771,7 +906,9 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
         }
     }
 
-    contained(|| check_chunks(bytes, header, table_at, precision.bytes()))??;
+    let rebuilt =
+        contained(|| check_chunks(bytes, header, table_at, precision.bytes(), multi_part))??;
+    let bytes = rebuilt.as_deref().unwrap_or(bytes);
     use exr::prelude::{ReadChannels, ReadLayers};
     let image = contained(|| {
         exr::prelude::read()
