@@ -18,7 +18,8 @@ arrays and of parallel (.pvtu) files. The EXR seeds here are 32x32 and
 really compresses them, and small enough for libFuzzer's default length
 limit. They come scanline and tiled (one level, mipmaps, ripmaps), HALF and
 FLOAT, with header variants (line orders, a moved data window, a long
-attribute name, two parts), a UINT-channel variant and a deep one. The VTK
+attribute name, two parts, one part of a multi-part file), a UINT-channel
+variant and a deep one. The VTK
 seeds are a five-tetrahedron cube in every layout VTK's writers offer
 (header and id types, byte order, compressors, appended data, legacy 4.2
 and 5.1; since session 7 also compressed in 32-byte blocks, which most of
@@ -27,10 +28,14 @@ limits, a two-piece file and legacy files with the data set's own field
 data.
 
 The output is the same bytes on every run; fuzz/corpus/<target>/seed-* are
-these files (the EXR ones in both `exr` and `table_bytes`).
+these files (the EXR ones in both `exr` and `table_bytes`), as written when
+each was added: the EXR seeds of session 5 differ from today's output in
+psi.maxErrorEstimate only (the baker's error estimate has changed since;
+the entries are the same), the one-part multi-part ones are of session 15.
 """
 import copy
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -76,6 +81,47 @@ def write_exr(path, pixels, psi_header, compression, storage=None, tiles=None):
     if tiles is not None:
         header["tiles"] = tiles
     OpenEXR.File(header, {"Y": pixels}).write(path)
+
+
+def first_part_only(data):
+    """A multi-part OpenEXR file cut down to its first part, still marked
+    multi-part: OpenEXR's writer makes a multi-part file of two parts or
+    more, and a one-part one is a layout readers must also take (its
+    headers end with an empty one; each chunk's leader names part 0)."""
+
+    def header_end(at):
+        while data[at] != 0:
+            name_end = data.index(0, at)
+            kind_end = data.index(0, name_end + 1)
+            (size,) = struct.unpack_from("<i", data, kind_end + 1)
+            at = kind_end + 5 + size
+        return at + 1
+
+    def chunk_count(start, end):
+        at = data.index(b"chunkCount\0int\0", start, end)
+        return struct.unpack_from("<i", data, at + 19)[0]
+
+    first_end = header_end(8)
+    ends = [first_end]
+    while data[ends[-1]] != 0:
+        ends.append(header_end(ends[-1]))
+    tables = ends[-1] + 1
+    count = chunk_count(8, first_end)
+    offsets = struct.unpack_from(f"<{count}Q", data, tables)
+    head = data[:first_end] + b"\0"
+    first_chunk = len(head) + 8 * count
+    out = bytearray(head + bytes(8 * count))
+    chunks = bytearray()
+    placed = {}
+    kind = data.index(b"type\0string\0", 8, first_end) + 16
+    # Leader: part, y (or tile x, y, level x, level y), byte count.
+    fields = 6 if data[kind : kind + 9] == b"tiledimag" else 3
+    for offset in sorted(offsets):
+        placed[offset] = first_chunk + len(chunks)
+        (size,) = struct.unpack_from("<i", data, offset + 4 * (fields - 1))
+        chunks += data[offset : offset + 4 * fields + size]
+    struct.pack_into(f"<{count}Q", out, len(head), *(placed[o] for o in offsets))
+    return bytes(out + chunks)
 
 
 def exr_seeds(psi_bake, out):
@@ -143,6 +189,32 @@ def exr_seeds(psi_bake, out):
         header["compression"] = OpenEXR.ZIP_COMPRESSION
         parts.append(OpenEXR.Part(header, {"Y": px}, part))
     OpenEXR.File(parts).write(path)
+    written.append(path)
+    # One part of a multi-part file, scanline and tiled.
+    with open(path, "rb") as two:
+        one = first_part_only(two.read())
+    path = os.path.join(out, "one-part-multipart-32-half-zip.exr")
+    with open(path, "wb") as dst:
+        dst.write(one)
+    written.append(path)
+    with tempfile.TemporaryDirectory() as tmp:
+        parts = []
+        for part in ("a", "b"):
+            header = dict(psi)
+            header["compression"] = OpenEXR.PIZ_COMPRESSION
+            tiles = OpenEXR.TileDescription()
+            tiles.xSize = tiles.ySize = 16
+            tiles.mode = OpenEXR.ONE_LEVEL
+            tiles.roundingMode = OpenEXR.ROUND_DOWN
+            header["tiles"] = tiles
+            parts.append(OpenEXR.Part(header, {"Y": px}, part))
+        two = os.path.join(tmp, "two.exr")
+        OpenEXR.File(parts).write(two)
+        with open(two, "rb") as src:
+            one = first_part_only(src.read())
+    path = os.path.join(out, "one-part-multipart-tile-32-half-piz.exr")
+    with open(path, "wb") as dst:
+        dst.write(one)
     written.append(path)
     # UINT samples: a layout psi refuses after reading the header.
     path = os.path.join(out, "scan-32-uint-zip.exr")

@@ -1321,6 +1321,23 @@ mod exr_format {
             e.contains("chunk 0's leader names [1, 0] where [0, 0] belongs"),
             "{e}"
         );
+        // The first part of two-part files OpenEXR wrote, scanline and
+        // tiled (fuzz/make_seeds.py): the same entries as the single-part
+        // files of the same table.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/exr");
+        let read = |name: &str| decode(&std::fs::read(dir.join(name)).unwrap()).unwrap();
+        for (one_part, single) in [
+            (
+                "seed-one-part-multipart-32-half-zip.exr",
+                "seed-scan-32-half-zip.exr",
+            ),
+            (
+                "seed-one-part-multipart-tile-32-half-piz.exr",
+                "seed-tile-32-half-one-piz.exr",
+            ),
+        ] {
+            assert_eq!(read(one_part).values(), read(single).values(), "{one_part}");
+        }
     }
 
     /// A window whose corners are reversed is refused, as OpenEXR refuses
