@@ -111,14 +111,14 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
             pieces += 1;
         }
         let array = matches!(local.as_ref(), b"DataArray" | b"Array");
-        if skipping.is_none() && array && skipped(&e, frames.last_mut(), pieces <= 1) {
-            if empty {
+        if skipping.is_none() && array {
+            if !skipped(&e, frames.last_mut(), pieces <= 1) {
+                edits.extend(format_as_read(xml, &e));
+            } else if empty {
                 edits.push((start..end, Edit::Blank));
             } else {
                 skipping = Some((start, frames.len()));
             }
-        } else if skipping.is_none() && array {
-            edits.extend(format_as_read(xml, &e));
         }
         if !empty {
             frames.push((holder, HashSet::new()));
