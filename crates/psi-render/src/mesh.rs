@@ -206,9 +206,16 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // Every array in the format VTK reads it in (one with an offset
             // from the appended data, whatever its format says), and the
             // arrays VTK skips blanked out.
-            let formats = vtu_arrays::as_vtk_reads(data);
-            let data = formats.as_deref().unwrap_or(data);
             check_utf8(data)?;
+            let formats = vtu_arrays::as_vtk_reads(data);
+            // VTK's parser reads the arrays VTK then skips: they must be
+            // well-formed XML, which the scan of the blanked file cannot see.
+            if formats.is_some() {
+                if let Some(error) = xml_syntax::Document::first_error(data) {
+                    return Err(error);
+                }
+            }
+            let data = formats.as_deref().unwrap_or(data);
             let doc = vtu_arrays::XmlArrays::scan(data);
             let repaired = match &doc {
                 Some(doc) => {

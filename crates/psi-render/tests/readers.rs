@@ -1015,6 +1015,86 @@ fn an_information_key_the_file_ends_in_reads_as_vtk_reads_it() {
 }
 
 #[test]
+fn arrays_vtk_skips_must_still_be_well_formed_xml() {
+    // VTK skips a later copy of a name and a foreign `Cells` array only
+    // after expat has parsed them; psi-render blanks them before its XML
+    // check, and read a fuzzed file whose foreign `Cells` array's start
+    // tag was `type="UInt="density" …`, which VTK 9.7.2 refuses ("not
+    // well-formed (invalid token)"; session 15). VTK refused every variant
+    // here, for the reason psi-render now gives.
+    let file = regression("vtu", "vtkfail-skipped-array-malformed-tag-20549ea3.vtu");
+    let err = mesh::from_bytes(&file, false, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("no white space before an attribute"),
+        "{err}"
+    );
+    let text = two_arrays_ascii();
+    let with = |after: &str, array: &str| -> String {
+        let at = text.find(after).unwrap();
+        let end = at + text[at..].find("</DataArray>").unwrap() + "</DataArray>".len();
+        format!("{}\n{array}{}", &text[..end], &text[end..])
+    };
+    let pressure = r#"<DataArray type="Float32" Name="pressure""#;
+    let offsets = r#"<DataArray type="Int64" Name="offsets""#;
+    let array = |attrs: &str, text: &str| format!("<DataArray {attrs}>{text}</DataArray>");
+    for (file, want) in [
+        (
+            with(
+                pressure,
+                &array(r#"type="Float32" Name="pressure"format="ascii""#, "1"),
+            ),
+            "no white space before an attribute",
+        ),
+        (
+            with(
+                pressure,
+                &array(r#"type="Float32" Name="pres<sure" format="ascii""#, "1"),
+            ),
+            "'<' in an attribute value",
+        ),
+        (
+            with(
+                pressure,
+                &array(
+                    r#"type="Float32" Name="pressure" format="ascii""#,
+                    "1 &foo; 2",
+                ),
+            ),
+            "an undefined entity &foo;",
+        ),
+        (
+            with(offsets, &array(r#"type="Foo" format="zzz""#, "x\0y")),
+            "(0x00) is a character XML does not allow",
+        ),
+        (
+            with(
+                offsets,
+                &array(
+                    r#"type="Int64" Name="offsets" format="ascii""#,
+                    "4 <!-- a -- b --> 8",
+                ),
+            ),
+            "\"--\" in a comment",
+        ),
+        (
+            with(
+                offsets,
+                &array(
+                    r#"type="Int64" Name="offsets" Name="x" format="ascii""#,
+                    "4",
+                ),
+            ),
+            "attribute Name given twice",
+        ),
+    ] {
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{file}: {err}");
+        assert!(err.to_string().contains("expat"), "{file}: {err}");
+    }
+}
+
+#[test]
 fn arrays_vtk_skips_are_skipped_and_a_second_points_array_is_refused() {
     // VTK 9.7.2 reads the first array of a name in point data, cell data
     // and Cells, and skips later ones whatever they hold; vtkio 0.7 reads

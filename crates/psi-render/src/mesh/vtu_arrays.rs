@@ -830,13 +830,7 @@ impl XmlArrays {
         let mut frames: Vec<(Holder, HashSet<String>)> = Vec::new();
         let mut run = Run::default();
         let mut syntax = super::xml_syntax::Document::default();
-        if let Some(at) = super::xml_syntax::first_non_char(xml) {
-            syntax.error = Some(format!(
-                "byte {at} (0x{:02x}) is a character XML does not allow; VTK's parser \
-                 (expat) refuses the file",
-                xml[at]
-            ));
-        }
+        syntax.error = super::xml_syntax::non_char(xml);
         let bom = xml.starts_with(b"\xEF\xBB\xBF");
         // The array vtkio reads being read: its index in `read_arrays`, and
         // how many elements are open inside it and around.

@@ -263,7 +263,52 @@ pub(crate) struct Document {
     pub(crate) error: Option<String>,
 }
 
+/// The refusal of a byte XML does not allow, if `xml` holds one (§2.2).
+pub(crate) fn non_char(xml: &[u8]) -> Option<String> {
+    first_non_char(xml).map(|at| {
+        format!(
+            "byte {at} (0x{:02x}) is a character XML does not allow; VTK's parser \
+             (expat) refuses the file",
+            xml[at]
+        )
+    })
+}
+
 impl Document {
+    /// The first rule `xml` breaks, read on its own, or the error that
+    /// stops quick-xml reading it. The scan of a file's arrays checks the
+    /// same as it reads (`XmlArrays::scan`); this is for the bytes it does
+    /// not see: the arrays VTK skips are blanked before it, and expat,
+    /// which reads them all the same, refuses the file if they are not
+    /// well-formed (a fuzzed `Cells` array whose start tag was
+    /// `type="UInt="density" …`, session 15).
+    pub(crate) fn first_error(xml: &[u8]) -> Option<String> {
+        use quick_xml::events::Event;
+        if let Some(error) = non_char(xml) {
+            return Some(error);
+        }
+        let mut reader = quick_xml::Reader::from_reader(xml);
+        reader.config_mut().expand_empty_elements = true;
+        let bom = xml.starts_with(b"\xEF\xBB\xBF");
+        let mut doc = Document::default();
+        loop {
+            let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+            match reader.read_event() {
+                Ok(Event::Eof) => return None,
+                Ok(event) => doc.event(&event, start, bom),
+                Err(e) => {
+                    return Some(format!(
+                        "the XML is not well-formed: {e} (byte {start}); VTK's parser \
+                         (expat) refuses the file"
+                    ))
+                }
+            }
+            if doc.error.is_some() {
+                return doc.error;
+            }
+        }
+    }
+
     /// Check `event`, which starts at byte `start` of the document.
     pub(crate) fn event(&mut self, event: &quick_xml::events::Event, start: usize, bom: bool) {
         use quick_xml::events::Event;
