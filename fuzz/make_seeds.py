@@ -182,40 +182,36 @@ def exr_seeds(psi_bake, out):
     path = os.path.join(out, "tile-32-half-one-piz-random-y.exr")
     OpenEXR.File(header, {"Y": px}).write(path)
     written.append(path)
-    path = os.path.join(out, "two-parts-32-half-zip.exr")
-    parts = []
-    for part in ("a", "b"):
-        header = dict(psi)
-        header["compression"] = OpenEXR.ZIP_COMPRESSION
-        parts.append(OpenEXR.Part(header, {"Y": px}, part))
-    OpenEXR.File(parts).write(path)
-    written.append(path)
-    # One part of a multi-part file, scanline and tiled.
-    with open(path, "rb") as two:
-        one = first_part_only(two.read())
-    path = os.path.join(out, "one-part-multipart-32-half-zip.exr")
-    with open(path, "wb") as dst:
-        dst.write(one)
-    written.append(path)
-    with tempfile.TemporaryDirectory() as tmp:
+    def two_parts(path, compression, tiles=None):
         parts = []
         for part in ("a", "b"):
             header = dict(psi)
-            header["compression"] = OpenEXR.PIZ_COMPRESSION
-            tiles = OpenEXR.TileDescription()
-            tiles.xSize = tiles.ySize = 16
-            tiles.mode = OpenEXR.ONE_LEVEL
-            tiles.roundingMode = OpenEXR.ROUND_DOWN
-            header["tiles"] = tiles
+            header["compression"] = compression
+            if tiles is not None:
+                header["tiles"] = tiles
             parts.append(OpenEXR.Part(header, {"Y": px}, part))
-        two = os.path.join(tmp, "two.exr")
-        OpenEXR.File(parts).write(two)
-        with open(two, "rb") as src:
-            one = first_part_only(src.read())
-    path = os.path.join(out, "one-part-multipart-tile-32-half-piz.exr")
-    with open(path, "wb") as dst:
-        dst.write(one)
+        OpenEXR.File(parts).write(path)
+        with open(path, "rb") as src:
+            return src.read()
+
+    def write_first_part(name, two):
+        path = os.path.join(out, name)
+        with open(path, "wb") as dst:
+            dst.write(first_part_only(two))
+        written.append(path)
+
+    path = os.path.join(out, "two-parts-32-half-zip.exr")
+    two = two_parts(path, OpenEXR.ZIP_COMPRESSION)
     written.append(path)
+    # One part of a multi-part file, scanline and tiled.
+    write_first_part("one-part-multipart-32-half-zip.exr", two)
+    tiles = OpenEXR.TileDescription()
+    tiles.xSize = tiles.ySize = 16
+    tiles.mode = OpenEXR.ONE_LEVEL
+    tiles.roundingMode = OpenEXR.ROUND_DOWN
+    with tempfile.TemporaryDirectory() as tmp:
+        two = two_parts(os.path.join(tmp, "two.exr"), OpenEXR.PIZ_COMPRESSION, tiles)
+    write_first_part("one-part-multipart-tile-32-half-piz.exr", two)
     # UINT samples: a layout psi refuses after reading the header.
     path = os.path.join(out, "scan-32-uint-zip.exr")
     write_exr(path, (pixels * 1e6).astype(np.uint32), psi, OpenEXR.ZIP_COMPRESSION)
