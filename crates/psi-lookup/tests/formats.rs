@@ -1628,6 +1628,66 @@ mod exr_format {
         }
     }
 
+    /// The `exr` crate says what in a chunk fails to decompress, not which
+    /// chunk; psi-lookup's message names it, scanline and tiled.
+    #[test]
+    fn a_chunk_that_does_not_decode_is_named() {
+        use exr::prelude::{Blocks, Compression, Levels, LineOrder, Vec2};
+        // Constant rows, which RLE stores in fewer bytes than they take.
+        let mut t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let values: Vec<f32> = (0..64).map(|k| [1.0, 0.5, 0.25, 0.0][k / 16]).collect();
+        t = PsiTable::new(t.meta().clone(), values).unwrap();
+        let samples = Levels::Singular(FlatSamples::F32(t.values().to_vec()));
+        // (The block layout, the leader's bytes before its byte count, a
+        // block's raw bytes, the chunk to break.)
+        for (blocks, leader, raw, k) in [
+            (Blocks::ScanLines, 4, 8 * 4, 5),
+            (Blocks::Tiles(Vec2(4, 4)), 16, 16 * 4, 2),
+        ] {
+            let encoding = Encoding {
+                compression: Compression::RLE,
+                blocks,
+                line_order: LineOrder::Increasing,
+            };
+            let b = written(&t, encoding, samples.clone());
+            assert_eq!(decode(&b).unwrap().values(), t.values());
+            let chunk = u64_at(&b, offset_table_at(&b) + 8 * k) as usize;
+            let size = u32_at(&b, chunk + leader) as usize;
+            assert!(size < raw, "{size}: stored raw");
+            // Each pair of 0x7f bytes is 128 copies of a byte: more than the
+            // block holds.
+            let mut bad = b.clone();
+            let data = chunk + leader + 4;
+            bad[data..data + size].fill(0x7f);
+            let e = err(&bad).to_string();
+            assert!(
+                e.contains(&format!("chunk {k}'s pixels do not decode: invalid: ")),
+                "{e}"
+            );
+        }
+    }
+
+    /// HTJ2K (OpenEXR 3.4, codes 10 and 11), which the `exr` crate names
+    /// and does not decode, is refused from the header (31 fuzzed files of
+    /// the corpus failed at their first chunk instead).
+    #[test]
+    fn htj2k_is_refused_from_the_header() {
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let at = find(&b, b"compression\0compression\0") + 24 + 4;
+        for code in [10, 11] {
+            let mut htj2k = b.clone();
+            htj2k[at] = code;
+            match err(&htj2k) {
+                TableError::BadHeader {
+                    field: "compression",
+                    detail,
+                } => assert!(detail.contains("ht j2k") && detail.contains("not supported")),
+                e => panic!("{code}: {e}"),
+            }
+        }
+    }
+
     /// A complete mip-mapped (and rip-mapped) tiled table, written by the
     /// `exr` crate: psi-lookup reads its largest level, every block of
     /// which must be stored once, and checks the offsets of all levels.
@@ -1674,12 +1734,22 @@ mod exr_format {
     /// `t` as a tiled file of `tile`×`tile` tiles with `levels` (the `exr`
     /// crate's writer, ZIP), with the Ψ attributes.
     fn tiled(t: &PsiTable, tile: usize, levels: exr::prelude::Levels<FlatSamples>) -> Vec<u8> {
-        use exr::prelude::{Blocks, Compression, Layer, LineOrder, Vec2};
+        use exr::prelude::{Blocks, Compression, LineOrder, Vec2};
         let encoding = Encoding {
             compression: Compression::ZIP16,
             blocks: Blocks::Tiles(Vec2(tile, tile)),
             line_order: LineOrder::Increasing,
         };
+        written(t, encoding, levels)
+    }
+
+    /// `t` as the `exr` crate writes it with `encoding`, `levels` its samples.
+    fn written(
+        t: &PsiTable,
+        encoding: Encoding,
+        levels: exr::prelude::Levels<FlatSamples>,
+    ) -> Vec<u8> {
+        use exr::prelude::Layer;
         let mut layer = Layer::new(
             (t.width(), t.height()),
             LayerAttributes::default(),

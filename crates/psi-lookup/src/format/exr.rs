@@ -690,6 +690,43 @@ fn exr_error(e: exr::error::Error) -> TableError {
     TableError::Exr(e.to_string())
 }
 
+/// The chunk of the largest level whose pixels the `exr` crate fails to
+/// decompress, as its index in the offset table (the blocks in increasing
+/// y order, as [`check_chunks`] names them), or `None` if every chunk
+/// decompresses. The crate's errors say what failed and not where (a PIZ
+/// chunk's "invalid: code"); this decodes the chunks one at a time again,
+/// after the whole read failed, to say which.
+fn failing_chunk(bytes: &[u8]) -> Option<usize> {
+    use exr::block::chunk::CompressedBlock;
+    use exr::math::Vec2;
+    let reader = exr::block::read(Cursor::new(bytes), true).ok()?;
+    let meta = reader.meta_data().clone();
+    let header = meta.headers.first()?;
+    let blocks: Vec<_> = header
+        .blocks_increasing_y_order()
+        .map(|b| b.location)
+        .collect();
+    let lines = header.compression.scan_lines_per_block().max(1) as i64;
+    let top = i64::from(header.own_attributes.layer_position.y());
+    let chunks = reader
+        .filter_chunks(true, |_, tile, _| tile.level_index == Vec2(0, 0))
+        .ok()?;
+    for chunk in chunks {
+        let chunk = chunk.ok()?;
+        let k = match &chunk.compressed_block {
+            CompressedBlock::ScanLine(b) => {
+                usize::try_from((i64::from(b.y_coordinate) - top) / lines).ok()?
+            }
+            CompressedBlock::Tile(t) => blocks.iter().position(|&b| b == t.coordinates)?,
+            _ => return None,
+        };
+        if exr::block::UncompressedBlock::decompress_chunk(chunk, &meta, true).is_err() {
+            return Some(k);
+        }
+    }
+    None
+}
+
 /// Run the `exr` crate's reader with its panics turned into an error, as
 /// psi-render contains vtkio's: a decoder bug on a malformed file must not
 /// take the renderer down. This is the second line: the panic fuzzing found
@@ -844,6 +881,20 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
             ),
         ));
     }
+    // OpenEXR 3.4's HTJ2K, lossless, which the `exr` crate names but does
+    // not decode ("yet unimplemented compression method"): refused from the
+    // header rather than at the first chunk.
+    use exr::compression::Compression::{HTJ2K256, HTJ2K32};
+    if matches!(header.compression, HTJ2K32 | HTJ2K256) {
+        return Err(TableError::header(
+            "compression",
+            format!(
+                "{} is not supported by this reader (the exr crate); store a Ψ table \
+                 uncompressed or with RLE, ZIPS, ZIP or PIZ",
+                header.compression
+            ),
+        ));
+    }
     let attr = |name: &str| -> Option<&AttributeValue> {
         let key = Text::from(name);
         header
@@ -927,7 +978,12 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
             .pedantic()
             .from_buffered(Cursor::new(bytes))
     })?
-    .map_err(exr_error)?;
+    .map_err(
+        |e| match contained(|| failing_chunk(bytes)).ok().flatten() {
+            Some(k) => TableError::Exr(format!("chunk {k}'s pixels do not decode: {e}")),
+            None => exr_error(e),
+        },
+    )?;
     let channels = &image.layer_data.channel_data.list;
     let samples = &channels
         .first()
