@@ -974,6 +974,91 @@ fn metadata_blocks_vtkio_cannot_parse_are_left_out_as_vtk_reads_past_them() {
 }
 
 #[test]
+fn a_last_value_glued_to_its_metadata_block_reads_as_vtk_reads_it() {
+    // `0.4METADATA`: C++'s `>>` reads 0.4 and stops at the `M`, and VTK
+    // 9.7.2 reads the block from there and the arrays after it (session
+    // 16, from session 14's list); psi-render refused the word. Every
+    // variant here VTK read or refused as psi-render now does.
+    let file = |points_end: &str, ty: &str, values: &str| {
+        format!(
+            "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+             POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 {points_end}\nCELLS 1 5\n4 0 1 2 3\n\
+             CELL_TYPES 1\n10\n\nPOINT_DATA 4\nSCALARS density {ty} 1\n\
+             LOOKUP_TABLE default\n{values}\n\
+             SCALARS pressure float 1\nLOOKUP_TABLE default\n1 2 3 4\n"
+        )
+    };
+    let block = "METADATA\nINFORMATION 0\n";
+    let plain = file("1", "float", "0.1 0.2 0.3 0.4");
+    for (points_end, ty, values, density) in [
+        ("1", "float", format!("0.1 0.2 0.3 0.4{block}"), 0.4),
+        ("1", "float", format!("0.1 0.2 0.3 0.{block}"), 0.0),
+        (
+            "1",
+            "float",
+            format!("0.1 0.2 0.3 0.4{}", block.to_lowercase()),
+            0.4,
+        ),
+        (
+            "1",
+            "float",
+            "0.1 0.2 0.3 0.4METADATAxyz\nINFORMATION 0\n".into(),
+            0.4,
+        ),
+        (
+            "1",
+            "float",
+            "0.1 0.2 0.3 0.4METADATA\r\nINFORMATION 0\r\n\r".into(),
+            0.4,
+        ),
+        (
+            "1",
+            "float",
+            "0.1 0.2 0.3 0.4METADATA\nINFORMATION 1\n\
+             NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0.5 1.5\n"
+                .into(),
+            0.4,
+        ),
+        ("1", "int", format!("1 2 3 4{block}"), 4.0),
+        (&format!("1{block}"), "float", "0.1 0.2 0.3 0.4".into(), 0.4),
+    ] {
+        let text = file(points_end, ty, &values);
+        for scalar in ["density", "pressure"] {
+            let want = mesh::from_bytes(plain.as_bytes(), true, scalar).unwrap();
+            let m = mesh::from_bytes(text.as_bytes(), true, scalar)
+                .unwrap_or_else(|e| panic!("{text}: {e}"));
+            assert_eq!((&m.points, &m.tets), (&want.points, &want.tets), "{text}");
+            if scalar == "pressure" {
+                assert_eq!(m.scalars, want.scalars, "{text}");
+            } else {
+                assert_eq!(m.scalars[3] as f32, density, "{text}");
+            }
+        }
+    }
+    // The block at the end of the file, without its empty line.
+    let end = plain.replace(
+        "0.3 0.4\nSCALARS pressure",
+        "0.3 0.4METADATA\nINFORMATION 0",
+    );
+    let end = &end[..end.find("INFORMATION 0").unwrap() + "INFORMATION 0".len()];
+    let m = mesh::from_bytes(end.as_bytes(), true, "density").unwrap();
+    assert_eq!(m.scalars[3] as f32, 0.4);
+    // VTK refuses these: a value before the last glued (it reads
+    // `METADATA` as the next value), `0.4e` (no number), and other bytes
+    // between the number and the block (an unknown keyword).
+    for (ty, values) in [
+        ("float", format!("0.1 0.2 0.3{block} 0.4")),
+        ("float", format!("0.1 0.2 0.3 0.4e{block}")),
+        ("float", format!("0.1 0.2 0.3 0.4x{block}")),
+        ("int", format!("1 2 3 4.{block}")),
+    ] {
+        let text = file("1", ty, &values);
+        let err = mesh::from_bytes(text.as_bytes(), true, "density").unwrap_err();
+        assert!(err.to_string().contains("METADATA"), "{text}: {err}");
+    }
+}
+
+#[test]
 fn an_information_key_the_file_ends_in_reads_as_vtk_reads_it() {
     // A key whose DATA line is missing or short at the end of the file:
     // VTK 9.7.2 reads everything before it, with no error (session 14, from

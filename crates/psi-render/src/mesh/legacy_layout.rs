@@ -25,12 +25,13 @@
 //! words are compared case-insensitively and exactly (VTK compares
 //! prefixes: `scalarsX` is `scalars` to it). ASCII values must be numbers
 //! of their array's type as `>>` reads them whole (no `nan`, `inf`, hex
-//! or trailing bytes; integers within the type's range). Binary values
+//! or trailing bytes; integers within the type's range), but for the last
+//! glued to its `METADATA` block (`0.4METADATA`). Binary values
 //! start after the header's line, which must end at its last word (VTK
 //! skips up to 255 bytes there), and must lie inside the file.
 //!
-//! After each array a `METADATA` block may follow (VTK 8+ writes one): it
-//! ends at an empty line, and its `INFORMATION` keys are read by their
+//! After each array a `METADATA` block may follow (VTK 8+ writes one), on
+//! the next line or right after the last value: it ends at an empty line, and its `INFORMATION` keys are read by their
 //! counts as VTK reads them ([`Walker::metadata`]).
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
@@ -601,19 +602,32 @@ impl<'a> Walker<'a> {
             self.pos = end;
             return Ok(());
         }
-        for _ in 0..values {
-            let word = self
+        let fine = |word: &[u8]| match kind {
+            Kind::Bit => integer(word).is_some(),
+            Kind::Int { min, max, .. } => integer(word).is_some_and(|v| (min..=max).contains(&v)),
+            Kind::Float { bytes } => decimal(word, bytes),
+            Kind::Text => true,
+        };
+        for k in 0..values {
+            let mut word = self
                 .word()
                 .ok_or_else(|| self.at("the file ends inside an array's values"))?;
-            let fine = match kind {
-                Kind::Bit => integer(word).is_some(),
-                Kind::Int { min, max, .. } => {
-                    integer(word).is_some_and(|v| (min..=max).contains(&v))
+            // The last value glued to a `METADATA` block (`0.4METADATA`):
+            // `>>` reads the number and stops at the `M`, which no number
+            // holds, and VTK finds the block there (VTK 9.7.2 read 0.4, or
+            // 0 from `0.METADATA`, and the block; session 16).
+            if k + 1 == values && !fine(word) {
+                let glued = (word.iter())
+                    .position(|&b| b.eq_ignore_ascii_case(&b'm'))
+                    .filter(|&m| {
+                        word[m..].len() >= 8 && word[m..m + 8].eq_ignore_ascii_case(b"metadata")
+                    });
+                if let Some(m) = glued.filter(|&m| fine(&word[..m])) {
+                    self.pos -= word.len() - m;
+                    word = &word[..m];
                 }
-                Kind::Float { bytes } => decimal(word, bytes),
-                Kind::Text => true,
-            };
-            if !fine {
+            }
+            if !fine(word) {
                 return Err(self.unexpected(word, "a number of the array's type"));
             }
         }
@@ -649,6 +663,10 @@ impl<'a> Walker<'a> {
             return Ok(());
         }
         self.pos = at;
+        // (A block glued to the last value keeps the line end it closes
+        // with, when it is cut from the file: the value stays apart from
+        // the next line.)
+        let glued = at > 0 && self.b[at - 1] != b'\n';
         self.line(); // METADATA
         let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
         let block = at;
@@ -661,7 +679,8 @@ impl<'a> Walker<'a> {
             // "METADATA" as a keyword and read no more arrays).
             if line.first().is_none_or(|&b| b == 0) {
                 if line.is_empty() {
-                    self.metadata.push(block..self.pos);
+                    let kept = usize::from(glued && self.b[self.pos - 1] == b'\n');
+                    self.metadata.push(block..self.pos - kept);
                 }
                 return Ok(());
             }
