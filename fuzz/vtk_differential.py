@@ -13,12 +13,17 @@ and the point-data scalar, all exactly. Prints one line per accepted file:
     VTKFAIL   path  VTK's first error line [how what VTK read anyway compares]
     VTKCRASH  path  the worker's exit status
     KEYERROR  path  VTK's first error line
+    COMPRESSOR path VTK's first error line
 
 and a count of each at the end. KEYERROR is VTK reporting only errors about
 an array's `InformationKey` metadata (a malformed `L2_NORM_RANGE`, which
 psi-render does not read) and reading the same mesh all the same: VTK's
 reader ignores the failure (`vtkXMLReader::CreateArray`), and so does
-psi-render. A DIFF is psi-render reading a mesh other than the one VTK
+psi-render. COMPRESSOR is VTK reporting only that it cannot create the
+file's `compressor` ("Error creating vtkZLibDataCmpressor", a fuzzed name)
+and reading the same mesh: in a file whose arrays are ASCII, where the
+compressor is not used (psi-render refuses an unknown compressor where an
+array is binary or appended; session 16). A DIFF is psi-render reading a mesh other than the one VTK
 reads: a silent wrong answer, unless VTK's reading is the wrong one.
 VTKFAIL is psi-render accepting what VTK refuses.
 
@@ -139,7 +144,7 @@ def main():
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
     files = oracle.files(args.paths)
-    counts = {"SAME": 0, "KEYERROR": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
+    counts = {"SAME": 0, "KEYERROR": 0, "COMPRESSOR": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
     refused = vtk_reads = 0
     reader = oracle.Worker(__file__)
     cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
@@ -161,7 +166,12 @@ def main():
             # What VTK read despite the error, compared all the same.
             differs = compare(ours, theirs) if "points" in theirs else "no output"
             metadata = all("InformationKey" in e or "vtkInformation" in e for e in theirs["errors"])
-            kind = "KEYERROR" if metadata and not differs else "VTKFAIL"
+            compressor = all("Error creating vtk" in e for e in theirs["errors"])
+            kind = "VTKFAIL"
+            if metadata and not differs:
+                kind = "KEYERROR"
+            elif compressor and not differs:
+                kind = "COMPRESSOR"
             what = theirs["errors"][0].strip()[:200] + (
                 f"  [what VTK read: {differs}]" if differs else "  [what VTK read: the same]"
             )
