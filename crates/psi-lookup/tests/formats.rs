@@ -1667,6 +1667,45 @@ mod exr_format {
         }
     }
 
+    /// An attribute given twice: OpenEXR 3.5.3 read the first copy of a
+    /// string (`psi.mapping.back`) and of `channels`, and the last of
+    /// `compression`, `lineOrder` and a double; the `exr` crate the last of
+    /// each. Refused (a fuzzed file gave `channels` twice, HALF then FLOAT,
+    /// which OpenEXR refused and psi-lookup read; session 16).
+    #[test]
+    fn an_attribute_given_twice_is_refused() {
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let (attrs, end) = attributes(&b, 8);
+        for name in [
+            "psi.mapping.back",
+            "compression",
+            "channels",
+            "psi.tolerance",
+        ] {
+            let (n, kind, value) = attrs.iter().find(|a| a.0 == name.as_bytes()).unwrap();
+            let mut copy = n.clone();
+            copy.push(0);
+            copy.extend_from_slice(kind);
+            copy.push(0);
+            copy.extend_from_slice(&(value.len() as i32).to_le_bytes());
+            copy.extend_from_slice(value);
+            let mut twice = b[..end].to_vec();
+            twice.extend_from_slice(&copy);
+            twice.extend_from_slice(&b[end..]);
+            match err(&twice) {
+                TableError::BadHeader {
+                    field: "attributes",
+                    detail,
+                } => assert!(
+                    detail.contains(&format!("attribute {name} given twice")),
+                    "{detail}"
+                ),
+                e => panic!("{name}: {e}"),
+            }
+        }
+    }
+
     /// HTJ2K (OpenEXR 3.4, codes 10 and 11), which the `exr` crate names
     /// and does not decode, is refused from the header (31 fuzzed files of
     /// the corpus failed at their first chunk instead).

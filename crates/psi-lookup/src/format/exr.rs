@@ -739,9 +739,9 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
         .map_err(|_| TableError::Exr("the decoder failed on malformed data".into()))
 }
 
-/// Refuse a file whose headers hold more than [`MAX_ATTRIBUTES`]
-/// attributes or take more than [`MAX_HEADER_BYTES`], walked as the file
-/// lays them out (`name\0type\0size value`; a multi-part file's headers
+/// Refuse a file whose headers give an attribute twice, hold more than
+/// [`MAX_ATTRIBUTES`] attributes or take more than [`MAX_HEADER_BYTES`],
+/// walked as the file lays them out (`name\0type\0size value`; a multi-part file's headers
 /// follow one another to an empty one), before the `exr` crate reads them.
 /// A walk that meets the end of the file stops: the crate reports that.
 fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
@@ -749,7 +749,24 @@ fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
     let (mut at, mut count) = (8usize, 0usize);
     loop {
         let mut walk = RawAttributes::from(bytes, at);
-        for (_, _, value, size) in walk.by_ref() {
+        let mut names = std::collections::HashSet::new();
+        for (name, _, value, size) in walk.by_ref() {
+            // An attribute given twice: OpenEXR 3.5.3 keeps the first copy
+            // of some (`channels`, a string) and the last of others
+            // (`compression`, `lineOrder`, a double), the `exr` crate the
+            // last of each, so the two would read different tables, or
+            // mappings (session 16: fuzzed `channels` twice, HALF then
+            // FLOAT; a `psi.mapping.back` given twice).
+            if !names.insert(name) {
+                return Err(TableError::header(
+                    "attributes",
+                    format!(
+                        "attribute {} given twice (OpenEXR reads the first copy of some \
+                         attributes and the last of others)",
+                        String::from_utf8_lossy(name)
+                    ),
+                ));
+            }
             count += 1;
             if count > MAX_ATTRIBUTES {
                 return Err(TableError::header(
