@@ -157,7 +157,24 @@ def compare(ours, theirs):
     for key in ("tolerance", "max_error_estimate"):
         if theirs[key] is not None and ours[key] != theirs[key]:
             return f"{key}: {ours[key]} vs OpenEXR's {theirs[key]}"
+    # (Session 16: a mapping given twice, which the two read differently.)
+    for side, a, b in zip(("back", "front"), ours["mappings"], theirs.get("mappings") or [None, None]):
+        if b is not None and mapping(a) != mapping(b):
+            return f"psi.mapping.{side}: {a} vs OpenEXR's {b}"
     return None
+
+
+def mapping(text):
+    """(power, scale) of a mapping's text, read as psi-lookup's `AxisMapping`
+    parses it (`power:P[,scale=S]`), or the text if it does not parse."""
+    try:
+        family, rest = text.strip().split(":", 1)
+        power, _, scale = rest.partition(",")
+        if family != "power" or (scale and not scale.startswith("scale=")):
+            return text
+        return float(power.strip()), float(scale[6:].strip()) if scale else 1.0
+    except (ValueError, AttributeError):
+        return text
 
 
 def main():

@@ -1,7 +1,8 @@
 //! Print psi-lookup's reading of each table file as one JSON line, for the
 //! differential check against OpenEXR (`fuzz/exr_differential.py`):
-//! `{"path", "ok": true, "width", "height", "tolerance",
-//! "max_error_estimate", "bits": [entry bits as u32, row-major]}` or
+//! `{"path", "ok": true, "width", "height", "mappings": [back, front],
+//! "tolerance", "max_error_estimate", "bits": [entry bits as u32,
+//! row-major]}` or
 //! `{"path", "ok": false, "error"}`.
 //!
 //! ```sh
@@ -24,6 +25,7 @@ fn main() {
                     "ok": true,
                     "width": meta.width,
                     "height": meta.height,
+                    "mappings": [meta.mapping_back.to_string(), meta.mapping_front.to_string()],
                     "tolerance": meta.tolerance,
                     "max_error_estimate": meta.max_error_estimate,
                     "bits": table.values().iter().map(|v| v.to_bits()).collect::<Vec<u32>>(),
