@@ -741,8 +741,9 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
 
 /// Refuse a file whose headers give an attribute twice, hold more than
 /// [`MAX_ATTRIBUTES`] attributes or take more than [`MAX_HEADER_BYTES`],
-/// walked as the file lays them out (`name\0type\0size value`; a multi-part file's headers
-/// follow one another to an empty one), before the `exr` crate reads them.
+/// walked as the file lays them out (`name\0type\0size value`; a
+/// multi-part file's headers follow one another to an empty one), before
+/// the `exr` crate reads them.
 /// A walk that meets the end of the file stops: the crate reports that.
 fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
     let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);

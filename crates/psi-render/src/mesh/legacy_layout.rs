@@ -31,8 +31,9 @@
 //! skips up to 255 bytes there), and must lie inside the file.
 //!
 //! After each array a `METADATA` block may follow (VTK 8+ writes one), on
-//! the next line or right after the last value: it ends at an empty line, and its `INFORMATION` keys are read by their
-//! counts as VTK reads them ([`Walker::metadata`]).
+//! the next line or right after the last value: it ends at an empty line,
+//! and its `INFORMATION` keys are read by their counts as VTK reads them
+//! ([`Walker::metadata`]).
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
 fn is_space(b: u8) -> bool {
@@ -620,7 +621,7 @@ impl<'a> Walker<'a> {
                 let glued = (word.iter())
                     .position(|&b| b.eq_ignore_ascii_case(&b'm'))
                     .filter(|&m| {
-                        word[m..].len() >= 8 && word[m..m + 8].eq_ignore_ascii_case(b"metadata")
+                        (word[m..].get(..8)).is_some_and(|w| w.eq_ignore_ascii_case(b"metadata"))
                     });
                 if let Some(m) = glued.filter(|&m| fine(&word[..m])) {
                     self.pos -= word.len() - m;
