@@ -1276,6 +1276,50 @@ mod exr_format {
         assert!(e.contains("does not find chunk 5"), "{e}");
     }
 
+    /// The attributes a part of a multi-part file gives besides a
+    /// single-part file's, for an 8 × 8 scanline table: `name`, `type`,
+    /// `chunkCount`.
+    fn part_attributes() -> Vec<Attribute> {
+        let text = |s: &str| s.as_bytes().to_vec();
+        vec![
+            (text("name"), text("string"), text("psi")),
+            (text("type"), text("string"), text("scanlineimage")),
+            (text("chunkCount"), text("int"), 8i32.to_le_bytes().to_vec()),
+        ]
+    }
+
+    /// An uncompressed 8-line single-part file `b` made a multi-part file of
+    /// one part with the attributes `part` besides its own, each chunk's
+    /// leader naming part `number`.
+    fn one_part_multipart(b: &[u8], number: i32, part: Vec<Attribute>) -> Vec<u8> {
+        let (mut attrs, end) = attributes(b, 8);
+        let at = end + 1;
+        attrs.extend(part);
+        attrs.sort();
+        let mut out = b[..4].to_vec();
+        out.extend_from_slice(&(2u32 | 0x1000).to_le_bytes());
+        for (name, kind, value) in &attrs {
+            for field in [name, kind] {
+                out.extend_from_slice(field);
+                out.push(0);
+            }
+            out.extend_from_slice(&(value.len() as u32).to_le_bytes());
+            out.extend_from_slice(value);
+        }
+        out.extend_from_slice(&[0, 0]);
+        let mut chunks = Vec::new();
+        let first = out.len() + 64;
+        for y in 0..8 {
+            let chunk = u64_at(b, at + 8 * y) as usize;
+            let size = u32_at(b, chunk + 4) as usize;
+            out.extend_from_slice(&((first + chunks.len()) as u64).to_le_bytes());
+            chunks.extend_from_slice(&number.to_le_bytes());
+            chunks.extend_from_slice(&b[chunk..chunk + 8 + size]);
+        }
+        out.extend_from_slice(&chunks);
+        out
+    }
+
     /// A multi-part file with one part is a table, as OpenEXR reads it: its
     /// headers end with an empty one and each chunk's leader names part 0
     /// first. psi-lookup read the offset table a byte early and refused
@@ -1284,37 +1328,7 @@ mod exr_format {
     fn a_multi_part_file_of_one_part_loads() {
         let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
         let b = psi_exr::encode(&t);
-        let multi = |part: i32| -> Vec<u8> {
-            let (mut attrs, end) = attributes(&b, 8);
-            let at = end + 1;
-            let text = |s: &str| s.as_bytes().to_vec();
-            attrs.push((text("name"), text("string"), text("psi")));
-            attrs.push((text("type"), text("string"), text("scanlineimage")));
-            attrs.push((text("chunkCount"), text("int"), 8i32.to_le_bytes().to_vec()));
-            attrs.sort();
-            let mut out = b[..4].to_vec();
-            out.extend_from_slice(&(2u32 | 0x1000).to_le_bytes());
-            for (name, kind, value) in &attrs {
-                for field in [name, kind] {
-                    out.extend_from_slice(field);
-                    out.push(0);
-                }
-                out.extend_from_slice(&(value.len() as u32).to_le_bytes());
-                out.extend_from_slice(value);
-            }
-            out.extend_from_slice(&[0, 0]);
-            let mut chunks = Vec::new();
-            let first = out.len() + 64;
-            for y in 0..8 {
-                let chunk = u64_at(&b, at + 8 * y) as usize;
-                let size = u32_at(&b, chunk + 4) as usize;
-                out.extend_from_slice(&((first + chunks.len()) as u64).to_le_bytes());
-                chunks.extend_from_slice(&part.to_le_bytes());
-                chunks.extend_from_slice(&b[chunk..chunk + 8 + size]);
-            }
-            out.extend_from_slice(&chunks);
-            out
-        };
+        let multi = |number: i32| one_part_multipart(&b, number, part_attributes());
         assert_same(&decode(&multi(0)).unwrap(), &t);
         let e = err(&multi(1)).to_string();
         assert!(
@@ -1338,6 +1352,50 @@ mod exr_format {
         ] {
             assert_eq!(read(one_part).values(), read(single).values(), "{one_part}");
         }
+    }
+
+    /// A part of a multi-part file without `name` or `type`, or with either
+    /// not a string, is refused, as OpenEXR 3.5.3 refuses it ("Invalid or
+    /// missing attribute"); the `exr` crate read it. Without `chunkCount`,
+    /// or with an empty name, OpenEXR reads it, and so does psi-lookup.
+    #[test]
+    fn a_part_without_name_or_type_is_refused() {
+        let t = table(8, 8, "power:0.25", "power:0.5", Precision::F32);
+        let b = psi_exr::encode(&t);
+        let without = |field: &str| -> Vec<u8> {
+            let part = part_attributes().into_iter();
+            one_part_multipart(&b, 0, part.filter(|a| a.0 != field.as_bytes()).collect())
+        };
+        let retyped = |field: &str| -> Vec<u8> {
+            let part = part_attributes().into_iter().map(|(name, kind, value)| {
+                if name == field.as_bytes() {
+                    (name, b"int".to_vec(), 3i32.to_le_bytes().to_vec())
+                } else {
+                    (name, kind, value)
+                }
+            });
+            one_part_multipart(&b, 0, part.collect())
+        };
+        for field in ["name", "type"] {
+            for file in [without(field), retyped(field)] {
+                match err(&file) {
+                    TableError::BadHeader { field: f, detail } => {
+                        assert_eq!(f, field);
+                        assert!(detail.contains("missing or not a string"), "{detail}");
+                    }
+                    e => panic!("{field}: {e}"),
+                }
+            }
+        }
+        assert_same(&decode(&without("chunkCount")).unwrap(), &t);
+        let empty = part_attributes().into_iter().map(|(name, kind, value)| {
+            let value = if name == b"name" { Vec::new() } else { value };
+            (name, kind, value)
+        });
+        assert_same(
+            &decode(&one_part_multipart(&b, 0, empty.collect())).unwrap(),
+            &t,
+        );
     }
 
     /// A window whose corners are reversed is refused, as OpenEXR refuses

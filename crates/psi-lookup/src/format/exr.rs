@@ -154,6 +154,24 @@ struct Leaders {
 }
 
 impl Leaders {
+    /// The leaders of `header`'s chunks, in a multi-part file or not.
+    fn of(header: &exr::meta::header::Header, multi_part: bool) -> Self {
+        let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
+        Leaders {
+            part: usize::from(multi_part),
+            fields: if tiled { 4 } else { 1 },
+            lines: header.compression.scan_lines_per_block() as i64,
+            top: i64::from(header.own_attributes.layer_position.y()),
+        }
+    }
+
+    /// The scanline block, in increasing y order, whose lines include
+    /// `y`. (OpenEXR divides toward zero: a y inside a block names it, and
+    /// reading it then finds the leader corrupt.)
+    fn block_of_line(&self, y: i64) -> Option<usize> {
+        usize::try_from((y - self.top) / self.lines.max(1)).ok()
+    }
+
     /// The fields a chunk's leader must hold for `block` (part 0).
     fn names(&self, block: exr::block::chunk::TileCoordinates) -> Vec<i64> {
         let mut want = vec![0; self.part];
@@ -224,10 +242,9 @@ fn walk_chunks(
         let found = if layout.fields == 4 {
             tiles.get(names).copied()
         } else {
-            // (OpenEXR divides toward zero: a y inside a block names it,
-            // and reading it then finds the leader corrupt.)
-            let block = (names[layout.part] - layout.top) / layout.lines.max(1);
-            usize::try_from(block).ok().filter(|&b| b == expected)
+            layout
+                .block_of_line(names[layout.part])
+                .filter(|&b| b == expected)
         };
         if let Some(found) = found.filter(|&b| b < n) {
             if rebuilt[found] == 0 {
@@ -285,13 +302,7 @@ fn check_chunks(
             actual: bytes.len() as u64,
         });
     }
-    let tiled = matches!(header.blocks, exr::meta::BlockDescription::Tiles(_));
-    let layout = Leaders {
-        part: usize::from(multi_part),
-        fields: if tiled { 4 } else { 1 },
-        lines: header.compression.scan_lines_per_block() as i64,
-        top: i64::from(header.own_attributes.layer_position.y()),
-    };
+    let layout = Leaders::of(header, multi_part);
     // (In the file: chunks_at ≤ bytes.len().)
     let mut table: Vec<u64> = bytes[table_at..chunks_at]
         .chunks_exact(8)
@@ -624,13 +635,24 @@ impl<'a> Iterator for RawAttributes<'a> {
 /// The header's attributes as the file lays them out (the header has
 /// parsed already): where the offset table starts, after the header's
 /// closing 0 byte, and every `box2i` value with its name.
-fn raw_attributes(bytes: &[u8]) -> Result<(usize, Vec<NamedBox<'_>>), TableError> {
+///
+/// A part of a multi-part file must give `name` and `type` as strings, as
+/// OpenEXR 3.5.3 requires ("Invalid or missing attribute"); the `exr` crate
+/// read a one-part file without either (session 17, fuzz/exr_headers.py).
+/// `chunkCount` OpenEXR works out when it is missing, as the crate does.
+fn raw_attributes(
+    bytes: &[u8],
+    multi_part: bool,
+) -> Result<(usize, Vec<NamedBox<'_>>), TableError> {
     let i32_at = |at: usize| -> Option<i32> {
         Some(i32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
     };
     let mut boxes = Vec::new();
+    let (mut named, mut typed) = (false, false);
     let mut walk = RawAttributes::from(bytes, 8); // after magic number and version
     for (name, kind, at, size) in walk.by_ref() {
+        named |= name == b"name" && kind == b"string";
+        typed |= name == b"type" && kind == b"string";
         // Attributes of a fixed size have it, as OpenEXR requires ("Invalid
         // or missing attribute"); the `exr` crate reads an `int` of 5
         // bytes as its first 4 and the next attribute's name a byte late
@@ -662,6 +684,14 @@ fn raw_attributes(bytes: &[u8]) -> Result<(usize, Vec<NamedBox<'_>>), TableError
             }
         }
     }
+    for (given, field) in [(named, "name"), (typed, "type")] {
+        if multi_part && !given {
+            return Err(TableError::header(
+                field,
+                "missing or not a string: a part of a multi-part file must give it",
+            ));
+        }
+    }
     Ok((walk.at, boxes))
 }
 
@@ -686,6 +716,11 @@ fn windows_ordered(boxes: &[NamedBox<'_>]) -> Result<(), TableError> {
     Ok(())
 }
 
+/// Whether the version field marks a multi-part file (bit 12).
+fn multi_part(bytes: &[u8]) -> bool {
+    bytes.get(5).is_some_and(|f| f & 0x10 != 0)
+}
+
 fn exr_error(e: exr::error::Error) -> TableError {
     TableError::Exr(e.to_string())
 }
@@ -706,17 +741,14 @@ fn failing_chunk(bytes: &[u8]) -> Option<usize> {
         .blocks_increasing_y_order()
         .map(|b| b.location)
         .collect();
-    let lines = header.compression.scan_lines_per_block().max(1) as i64;
-    let top = i64::from(header.own_attributes.layer_position.y());
+    let layout = Leaders::of(header, multi_part(bytes));
     let chunks = reader
         .filter_chunks(true, |_, tile, _| tile.level_index == Vec2(0, 0))
         .ok()?;
     for chunk in chunks {
         let chunk = chunk.ok()?;
         let k = match &chunk.compressed_block {
-            CompressedBlock::ScanLine(b) => {
-                usize::try_from((i64::from(b.y_coordinate) - top) / lines).ok()?
-            }
+            CompressedBlock::ScanLine(b) => layout.block_of_line(i64::from(b.y_coordinate))?,
             CompressedBlock::Tile(t) => blocks.iter().position(|&b| b == t.coordinates)?,
             _ => return None,
         };
@@ -746,7 +778,7 @@ fn contained<T>(read: impl FnOnce() -> T) -> Result<T, TableError> {
 /// the `exr` crate reads them.
 /// A walk that meets the end of the file stops: the crate reports that.
 fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
-    let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);
+    let multi_part = multi_part(bytes);
     let (mut at, mut count) = (8usize, 0usize);
     loop {
         let mut walk = RawAttributes::from(bytes, at);
@@ -813,8 +845,8 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
     }
     let size = header.layer_size;
     let (width, height) = check_dimensions(size.0 as u64, size.1 as u64)?;
-    let multi_part = bytes.get(5).is_some_and(|f| f & 0x10 != 0);
-    let (header_end, boxes) = raw_attributes(bytes)?;
+    let multi_part = multi_part(bytes);
+    let (header_end, boxes) = raw_attributes(bytes, multi_part)?;
     // (A multi-part file's headers end with an empty one: its 0 byte.)
     let table_at = header_end + usize::from(multi_part);
     windows_ordered(&boxes)?;
