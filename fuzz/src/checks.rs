@@ -105,22 +105,47 @@ const PROBES: [f32; 16] = [
 
 /// `PsiTable::from_bytes` on arbitrary bytes (either format, told by content).
 pub fn table_bytes(data: &[u8]) {
-    if let Ok(table) = PsiTable::from_bytes(data) {
-        check_table(&table);
+    match PsiTable::from_bytes(data) {
+        Ok(table) => check_table(&table),
+        Err(e) => check_message(&e),
     }
+}
+
+/// The longest refusal a reader may give, in characters: psi-render keeps
+/// 400 of a message and the path ("<memory>") and what failed come
+/// before them.
+pub const MAX_MESSAGE_CHARS: usize = 600;
+
+/// A refusal is one line, not empty, of at most [`MAX_MESSAGE_CHARS`]
+/// characters (the command-line tools print it as their one line).
+pub fn check_message(e: &dyn std::fmt::Display) {
+    let message = e.to_string();
+    assert!(!message.trim().is_empty(), "an empty message");
+    assert!(
+        !message.contains(['\n', '\r']),
+        "a message of more than one line: {message:?}"
+    );
+    let chars = message.chars().count();
+    assert!(
+        chars <= MAX_MESSAGE_CHARS,
+        "a message of {chars} characters: {}",
+        message.chars().take(MAX_MESSAGE_CHARS).collect::<String>()
+    );
 }
 
 /// `format::psit::parse_header` on arbitrary bytes; an accepted header must
 /// describe a table within the limits.
 pub fn psit_header(data: &[u8]) {
-    if let Ok(meta) = psit::parse_header(data) {
-        assert!((2..=psi_lookup::MAX_SIDE).contains(&meta.width));
-        assert!((2..=psi_lookup::MAX_SIDE).contains(&meta.height));
-        assert!(meta.width * meta.height <= psi_lookup::MAX_ENTRIES);
-        assert!(meta.tolerance.is_finite() && meta.tolerance >= 0.0);
-        assert!(meta.max_error_estimate.is_finite() && meta.max_error_estimate >= 0.0);
-        assert!(meta.generator.len() <= psit::GENERATOR_BYTES);
-    }
+    let meta = match psit::parse_header(data) {
+        Ok(meta) => meta,
+        Err(e) => return check_message(&e),
+    };
+    assert!((2..=psi_lookup::MAX_SIDE).contains(&meta.width));
+    assert!((2..=psi_lookup::MAX_SIDE).contains(&meta.height));
+    assert!(meta.width * meta.height <= psi_lookup::MAX_ENTRIES);
+    assert!(meta.tolerance.is_finite() && meta.tolerance >= 0.0);
+    assert!(meta.max_error_estimate.is_finite() && meta.max_error_estimate >= 0.0);
+    assert!(meta.generator.len() <= psit::GENERATOR_BYTES);
 }
 
 /// `.psit` decoding past the checksums: the first byte picks what to repair
@@ -180,8 +205,9 @@ fn crc32(bytes: &[u8]) -> u32 {
 
 /// `format::exr::decode` on arbitrary bytes.
 pub fn exr(data: &[u8]) {
-    if let Ok(table) = psi_lookup::format::exr::decode(data) {
-        check_table(&table);
+    match psi_lookup::format::exr::decode(data) {
+        Ok(table) => check_table(&table),
+        Err(e) => check_message(&e),
     }
 }
 
@@ -499,15 +525,17 @@ fn small_table(pick: u8) -> &'static PsiTable {
 
 /// psi-render's `.vtu` reader; an accepted mesh is rendered at 6×5.
 pub fn vtu(data: &[u8]) {
-    if let Ok(m) = mesh::from_bytes(data, false, "density") {
-        check_mesh(&m);
+    match mesh::from_bytes(data, false, "density") {
+        Ok(m) => check_mesh(&m),
+        Err(e) => check_message(&e),
     }
 }
 
 /// psi-render's legacy `.vtk` reader; an accepted mesh is rendered at 6×5.
 pub fn vtk(data: &[u8]) {
-    if let Ok(m) = mesh::from_bytes(data, true, "density") {
-        check_mesh(&m);
+    match mesh::from_bytes(data, true, "density") {
+        Ok(m) => check_mesh(&m),
+        Err(e) => check_message(&e),
     }
 }
 
@@ -587,8 +615,9 @@ pub fn tf(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let Ok(tf) = TransferFunction::parse(text) else {
-        return;
+    let tf = match TransferFunction::parse(text) {
+        Ok(tf) => tf,
+        Err(e) => return check_message(&e),
     };
     let pts = tf.points();
     let max: [f64; 4] = [0, 1, 2, 3].map(|c| {

@@ -98,3 +98,42 @@ impl TableError {
         }
     }
 }
+
+/// The longest excerpt of a file's text a message quotes, in characters.
+const EXCERPT_CHARS: usize = 64;
+
+/// Text from a file, as a message quotes it: invalid UTF-8 replaced, control
+/// characters escaped (`\n`), and at most [`EXCERPT_CHARS`] characters, then
+/// `…`. A message stays one short line whatever the file holds (an OpenEXR
+/// attribute's name or a mapping's text may run to the header's 16 MiB).
+pub(crate) fn excerpt(text: impl AsRef<[u8]>) -> String {
+    let text = String::from_utf8_lossy(text.as_ref());
+    let mut out: String = text
+        .chars()
+        .take(EXCERPT_CHARS)
+        .flat_map(|c| {
+            let escaped: Vec<char> = if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            escaped
+        })
+        .collect();
+    if text.chars().nth(EXCERPT_CHARS).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_excerpt_is_one_short_line() {
+        use super::excerpt;
+        assert_eq!(excerpt("power:1"), "power:1");
+        assert_eq!(excerpt(b"a\nb\xff"), "a\\nb\u{fffd}");
+        let long = excerpt("x".repeat(1 << 20));
+        assert_eq!(long, format!("{}…", "x".repeat(64)));
+    }
+}

@@ -38,10 +38,10 @@ use std::str::FromStr;
 #[non_exhaustive]
 pub enum MappingError {
     /// The family name before the first `:` is not one we know.
-    #[error("unknown mapping family {0:?} (expected `power:P` or `power:P,scale=S`)")]
+    #[error("unknown mapping family \"{}\" (expected `power:P` or `power:P,scale=S`)", crate::error::excerpt(.0))]
     UnknownFamily(String),
     /// The text does not follow `power:P[,scale=S]`.
-    #[error("malformed mapping {0:?} (expected `power:P` or `power:P,scale=S`)")]
+    #[error("malformed mapping \"{}\" (expected `power:P` or `power:P,scale=S`)", crate::error::excerpt(.0))]
     Malformed(String),
     /// The exponent must satisfy 0 < P ≤ 1.
     #[error("mapping power {0} is outside (0, 1]")]

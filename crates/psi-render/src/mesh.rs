@@ -8,6 +8,7 @@
 
 mod legacy_layout;
 mod legacy_types;
+mod vtkio_errors;
 mod vtu_arrays;
 mod xml_syntax;
 
@@ -193,11 +194,11 @@ pub fn from_bytes(bytes: &[u8], legacy: bool, scalar: &str) -> Result<TetMesh, E
 fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<TetMesh, Error> {
     let mesh_err = |message: String| Error::Mesh {
         path: path.to_path_buf(),
-        message,
+        message: crate::error::one_line(message),
     };
     let parse_err = |message: String| Error::Parse {
         path: path.to_path_buf(),
-        message,
+        message: crate::error::one_line(message),
     };
     let parsed = std::panic::catch_unwind(|| -> Result<(Vtk, ReadNotes), String> {
         if !legacy {
@@ -228,17 +229,8 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // What vtkio reads: arrays holding more values than VTK reads
             // of them cut to those; the checks after it look at `data`.
             let cut = doc.as_ref().and_then(|doc| doc.cut_excess(data));
-            let vtk = Vtk::parse_xml(cut.as_deref().unwrap_or(data)).map_err(|e| {
-                let e = e.to_string();
-                if e.contains("MissingCompressionLibrary(LZMA)") {
-                    "its arrays are LZMA-compressed, which psi-render's VTK XML reader \
-                     (vtkio 0.7, built without LZMA) cannot read; save it with zlib or LZ4 \
-                     compression, or none"
-                        .to_string()
-                } else {
-                    e
-                }
-            })?;
+            let vtk = Vtk::parse_xml(cut.as_deref().unwrap_or(data))
+                .map_err(|e| vtkio_errors::describe(&e))?;
             if let Some(doc) = &doc {
                 doc.check_dropped(&vtk)?;
                 doc.check_appended(data, &vtk)?;

@@ -215,7 +215,8 @@ impl TransferFunction {
 fn tf_error(message: String) -> Error {
     Error::TransferFunction {
         path: PathBuf::from("<transfer function>"),
-        message,
+        // (serde_json's errors quote the file: a fuzzed key `attla\r`.)
+        message: crate::error::one_line(message),
     }
 }
 

@@ -2006,3 +2006,60 @@ fn thousands_of_arrays_and_pieces_are_read_in_linear_time() {
     let took = start.elapsed();
     assert!(took.as_secs_f64() < 20.0, "{took:?}");
 }
+
+/// What vtkio's XML reader refuses is said in words, on one line of at
+/// most a few hundred characters: vtkio prints its errors in Rust's debug
+/// notation ("Deserialization error: InvalidXml(IllFormed(MismatchedEndTag
+/// { … }))"), and quotes whatever text its deserializer met (a fuzzed
+/// corpus file's message ran to 131,676 characters, session 17).
+#[test]
+fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
+    let ascii = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vtk-ascii.vtu"),
+    )
+    .unwrap();
+    let after = |name: &str, insert: &str| -> String {
+        let at = ascii.find(&format!("Name=\"{name}\"")).unwrap();
+        let at = at + ascii[at..].find('>').unwrap() + 1;
+        format!("{}{insert}{}", &ascii[..at], &ascii[at..])
+    };
+    let refused = |xml: &str| mesh::from_bytes(xml.as_bytes(), false, "density").unwrap_err();
+    for (xml, says) in [
+        (
+            ascii.replacen("</PointData>", "</Cells>", 1),
+            "the XML is not well-formed: ill-formed document: expected `</PointData>`, \
+             but `</Cells>` was found",
+        ),
+        (
+            after("connectivity", " 1x "),
+            "an array's ASCII values are not all integers (invalid digit found in string)",
+        ),
+        (
+            ascii.replacen("0 0 0 1 0 0", "0 0 0 1 0 x", 1),
+            "an array's ASCII values are not all numbers (invalid float literal)",
+        ),
+        (
+            after("offsets", " -4 "),
+            "the cells' connectivity, offsets or types hold a value out of range",
+        ),
+        (
+            ascii.replacen("<Cells>", "<Cells> junk", 1),
+            "its elements are not those of a VTK XML file: unknown field `$text`, expected \
+             `DataArray`",
+        ),
+    ] {
+        let e = refused(&xml).to_string();
+        assert!(e.contains(says), "{e}");
+        assert!(!e.contains("error: "), "{e}");
+    }
+    let quoting = regression("vtu", "message-quotes-131676-characters-3dec7239");
+    let e = mesh::from_bytes(&quoting, false, "density")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("its elements are not those of a VTK XML file: invalid type: string"),
+        "{e}"
+    );
+    assert!(e.contains(" characters) … "), "{e}");
+    assert!(e.chars().count() < 500 && !e.contains('\n'), "{e}");
+}

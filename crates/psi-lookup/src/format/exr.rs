@@ -34,7 +34,7 @@ use std::io::Cursor;
 
 use exr::meta::attribute::{AttributeValue, SampleType, Text};
 
-use crate::error::TableError;
+use crate::error::{excerpt, TableError};
 use crate::format::{check_dimensions, Precision, TableMeta, EXR_MAGIC, FORMAT_VERSION};
 use crate::mapping::AxisMapping;
 use crate::table::PsiTable;
@@ -671,8 +671,8 @@ fn raw_attributes(
                 "attributes",
                 format!(
                     "{} of type {} has {size} bytes",
-                    String::from_utf8_lossy(name),
-                    String::from_utf8_lossy(kind)
+                    excerpt(name),
+                    excerpt(kind)
                 ),
             ));
         }
@@ -796,7 +796,7 @@ fn header_within_caps(bytes: &[u8]) -> Result<(), TableError> {
                     format!(
                         "attribute {} given twice (OpenEXR reads the first copy of some \
                          attributes and the last of others)",
-                        String::from_utf8_lossy(name)
+                        excerpt(name)
                     ),
                 ));
             }
