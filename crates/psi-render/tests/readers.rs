@@ -188,7 +188,8 @@ fn cells_arrays_other_than_the_three_are_ignored_as_vtk_ignores_them() {
     }
     // A mesh of tetrahedra with such arrays (or any other: VTK reads the
     // three by name and ignores the rest) reads as VTK reads it, whatever
-    // the arrays' format, empty or not.
+    // the arrays' format, empty or not, and so does one with other elements
+    // in its Cells (VTK 9.7.2 read the seven files of session 17 so).
     let reference = load("vtu", "two-arrays-ascii.vtu").unwrap();
     let extras = [
         r#"<DataArray type="Int64" Name="faces" format="ascii">1 3 0 1 2</DataArray>"#,
@@ -196,6 +197,13 @@ fn cells_arrays_other_than_the_three_are_ignored_as_vtk_ignores_them() {
         r#"<DataArray type="String" Name="note" format="ascii">104 105 0</DataArray>"#,
         r#"<DataArray type="Float32" format="binary">AAAAAA==</DataArray>"#,
         r#"<Array type="Int32" Name="tags" format="ascii">1</Array>"#,
+        // Elements that are not arrays, with all they hold (session 17: a
+        // fuzzed file's copy of the piece's PointData, which vtkio refused
+        // with "unknown field `PointData`, expected `DataArray`").
+        r#"<PointData><DataArray type="Float32" Name="density" format="ascii">1 2 3</DataArray></PointData>"#,
+        r#"<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">0 0 0</DataArray></Points>"#,
+        r#"<Foo a="1">text <b>x</b></Foo>"#,
+        r#"<Foo/>"#,
     ];
     for (stem, target) in [
         ("two-arrays-ascii.vtu", "vtu"),

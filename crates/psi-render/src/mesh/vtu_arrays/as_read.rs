@@ -67,7 +67,11 @@ enum Edit {
 ///   finding 48, session 11: every polyhedral mesh VTK writes got that
 ///   message). Blanked, a polyhedral mesh reads and is refused by its cell
 ///   types, as any mesh that is not all tetrahedra is, and a mesh of
-///   tetrahedra reads as VTK reads it.
+///   tetrahedra reads as VTK reads it. An element there that is not an
+///   array VTK ignores too, with all it holds; vtkio refuses it ("unknown
+///   field `PointData`, expected `DataArray`"). Session 17: a fuzzed file
+///   held a copy of the piece's `PointData`, `CellData` and `Points` in
+///   its `Cells`, which VTK 9.7.2 read as the mesh without them.
 ///
 /// Names are compared as read (references resolved). The start tags are
 /// read up to the `AppendedData` element (its data may be raw bytes).
@@ -111,7 +115,15 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
             pieces += 1;
         }
         let array = matches!(local.as_ref(), b"DataArray" | b"Array");
-        if skipping.is_none() && array {
+        let in_cells = matches!(frames.last(), Some((Holder::Cells, _)));
+        if skipping.is_none() && in_cells && !array {
+            // Any other element in `Cells`, and what it holds.
+            if empty {
+                edits.push((start..end, Edit::Blank));
+            } else {
+                skipping = Some((start, frames.len()));
+            }
+        } else if skipping.is_none() && array {
             if !skipped(&e, frames.last_mut(), pieces <= 1) {
                 edits.extend(format_as_read(xml, &e));
             } else if empty {
