@@ -13,6 +13,7 @@ Prints one line per accepted file:
     DIFF      path  what differs
     EXRFAIL   path  OpenEXR's error
     EXRCRASH  path  the worker's exit status
+    EXRSLOW   path  OpenEXR took longer than --timeout seconds (killed)
 
 and a count of each at the end. A DIFF is psi-lookup reading a table other
 than the one OpenEXR reads: a silent wrong answer, unless OpenEXR's reading
@@ -27,7 +28,8 @@ and those it reads as a Ψ table are listed with psi-lookup's message:
 tolerance and error estimate >= 0, a lossless compression for the
 channel's type, every entry in [0, 1]). Each is a refusal to look at:
 by design (a mapping psi-lookup does not parse, a size over its limits),
-or a file psi-lookup should read.
+or a file psi-lookup should read. EXRSLOW is a refused file OpenEXR spent
+more than --timeout seconds on.
 
     cargo build --release -p psi-lookup --example table_json
     pip install OpenEXR==3.5.3 numpy
@@ -184,12 +186,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dump", required=True, help="psi-lookup's table_json example")
     ap.add_argument("--refused", action="store_true", help="also ask OpenEXR of the files psi-lookup refuses")
+    oracle.add_timeout(ap, "OpenEXR")
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
     files = oracle.files(args.paths)
-    counts = {"SAME": 0, "DIFF": 0, "EXRFAIL": 0, "EXRCRASH": 0}
-    refused = exr_reads = 0
-    reader = oracle.Worker(__file__)
+    counts = {"SAME": 0, "DIFF": 0, "EXRFAIL": 0, "EXRCRASH": 0, "EXRSLOW": 0}
+    refused = exr_reads = exr_slow = 0
+    reader = oracle.Worker(__file__, args.timeout)
     exr = []
     for path in files:
         with open(path, "rb") as f:
@@ -199,14 +202,19 @@ def main():
         if not ours["ok"]:
             refused += 1
             if args.refused:
-                theirs, _ = reader.ask({"path": ours["path"]})
-                if reads_a_table(theirs):
+                theirs, code = reader.ask({"path": ours["path"]})
+                if code == oracle.TIMEOUT:
+                    exr_slow += 1
+                    print(f"EXRSLOW   {ours['path']}  {ours['error'][:300]}", flush=True)
+                elif reads_a_table(theirs):
                     exr_reads += 1
                     print(f"EXRREADS  {ours['path']}  {ours['error'][:300]}", flush=True)
             continue
         path = ours["path"]
         theirs, code = reader.ask({"path": path})
-        if theirs is None:
+        if code == oracle.TIMEOUT:
+            kind, what = "EXRSLOW", f"more than {args.timeout:g} s"
+        elif theirs is None:
             kind, what = "EXRCRASH", f"exit status {code}"
         elif "error" in theirs:
             kind, what = "EXRFAIL", theirs["error"]
@@ -216,7 +224,10 @@ def main():
         oracle.tally(counts, kind, path, what)
     oracle.summary(counts, f"{len(files)} files, {len(exr)} OpenEXR", refused, "psi-lookup")
     if args.refused:
-        print(f"{exr_reads} of the {refused} refused files OpenEXR reads as a Ψ table")
+        print(
+            f"{exr_reads} of the {refused} refused files OpenEXR reads as a Ψ table;"
+            f" on {exr_slow} OpenEXR took longer than {args.timeout:g} s"
+        )
 
 
 if __name__ == "__main__":

@@ -6,19 +6,29 @@ files, from an example that prints one JSON line per file."""
 
 import json
 import os
+import select
 import subprocess
 import sys
 
+TIMEOUT = "timeout"
+"""What `Worker.ask` gives in place of an exit status when the worker took
+longer than its limit over one file (and was killed)."""
+
 
 class Worker:
-    """`python3 SCRIPT --worker`, restarted after a crash."""
+    """`python3 SCRIPT --worker`, restarted after a crash, and killed (then
+    restarted) when one request takes longer than `timeout` seconds (session
+    18: VTK 9.7.2 spent more than three minutes on a 16 kB `.vtu` that
+    psi-render refuses in 30 ms)."""
 
-    def __init__(self, script):
+    def __init__(self, script, timeout=None):
         self.script = script
+        self.timeout = timeout
         self.proc = None
 
     def ask(self, request):
-        """The worker's answer to `request`, or (None, exit status)."""
+        """The worker's answer to `request`, or (None, exit status), or
+        (None, TIMEOUT)."""
         if self.proc is None or self.proc.poll() is not None:
             self.proc = subprocess.Popen(
                 [sys.executable, self.script, "--worker"],
@@ -30,6 +40,14 @@ class Worker:
         try:
             self.proc.stdin.write(json.dumps(request) + "\n")
             self.proc.stdin.flush()
+            # One line a request, so nothing is left buffered between them
+            # and the pipe's descriptor says when the answer has begun.
+            ready, _, _ = select.select([self.proc.stdout], [], [], self.timeout)
+            if not ready:
+                self.proc.kill()
+                self.proc.wait()
+                self.proc = None
+                return None, TIMEOUT
             line = self.proc.stdout.readline()
         except BrokenPipeError:
             line = ""
@@ -49,6 +67,16 @@ def serve(answer):
     for line in sys.stdin:
         protocol.write(json.dumps(answer(json.loads(line))) + "\n")
         protocol.flush()
+
+
+def add_timeout(ap, library):
+    """The `--timeout SECONDS` option of a differential check."""
+    ap.add_argument(
+        "--timeout",
+        type=float,
+        default=60.0,
+        help=f"seconds {library} may spend on one file before it is killed (default 60)",
+    )
 
 
 def mutant_args(doc):

@@ -12,6 +12,7 @@ and the point-data scalar, all exactly. Prints one line per accepted file:
     DIFF      path  what differs
     VTKFAIL   path  VTK's first error line [how what VTK read anyway compares]
     VTKCRASH  path  the worker's exit status
+    VTKSLOW   path  VTK took longer than --timeout seconds (killed)
     KEYERROR  path  VTK's first error line
     COMPRESSOR path VTK's first error line
 
@@ -37,7 +38,11 @@ only, every index a point's) with a one-component point array of the
 scalar's name, one value a point. Such a refusal is psi-render being stricter than VTK: by design
 where vtkio would read the file another way (the message says so), a fault
 where the message is wrong (finding 48: every polyhedral `.vtu` got
-vtkio's false "Cells data arrays must contain three DataArrays").
+vtkio's false "Cells data arrays must contain three DataArrays"). A line
+
+    VTKSLOW   path  psi-render's message
+
+is a refused file VTK spent more than --timeout seconds on (and was killed).
 
     cargo build --release -p psi-render --example mesh_json
     pip install vtk
@@ -141,12 +146,13 @@ def main():
     ap.add_argument("--legacy", action="store_true")
     ap.add_argument("--scalar", default="density")
     ap.add_argument("--refused", action="store_true", help="also ask VTK of the files psi-render refuses")
+    oracle.add_timeout(ap, "VTK")
     ap.add_argument("paths", nargs="+")
     args = ap.parse_args()
     files = oracle.files(args.paths)
-    counts = {"SAME": 0, "KEYERROR": 0, "COMPRESSOR": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0}
-    refused = vtk_reads = 0
-    reader = oracle.Worker(__file__)
+    counts = {"SAME": 0, "KEYERROR": 0, "COMPRESSOR": 0, "DIFF": 0, "VTKFAIL": 0, "VTKCRASH": 0, "VTKSLOW": 0}
+    refused = vtk_reads = vtk_slow = 0
+    reader = oracle.Worker(__file__, args.timeout)
     cmd = [args.dump, "--scalar", args.scalar] + (["--legacy"] if args.legacy else [])
     for ours in oracle.ours(cmd, files):
         path = ours["path"]
@@ -154,13 +160,18 @@ def main():
         if not ours["ok"]:
             refused += 1
             if args.refused:
-                theirs, _ = reader.ask({"path": path, "legacy": legacy, "scalar": args.scalar})
-                if reads_a_mesh(theirs):
+                theirs, code = reader.ask({"path": path, "legacy": legacy, "scalar": args.scalar})
+                if code == oracle.TIMEOUT:
+                    vtk_slow += 1
+                    print(f"VTKSLOW   {path}  {ours['error'][:300]}", flush=True)
+                elif reads_a_mesh(theirs):
                     vtk_reads += 1
                     print(f"VTKREADS  {path}  {ours['error'][:300]}", flush=True)
             continue
         theirs, code = reader.ask({"path": path, "legacy": legacy, "scalar": args.scalar})
-        if theirs is None:
+        if code == oracle.TIMEOUT:
+            kind, what = "VTKSLOW", f"more than {args.timeout:g} s"
+        elif theirs is None:
             kind, what = "VTKCRASH", f"exit status {code}"
         elif theirs["errors"]:
             # What VTK read despite the error, compared all the same.
@@ -181,7 +192,10 @@ def main():
         oracle.tally(counts, kind, path, what)
     oracle.summary(counts, f"{len(files)} files", refused, "psi-render")
     if args.refused:
-        print(f"{vtk_reads} of the {refused} refused files VTK reads as a mesh of tetrahedra")
+        print(
+            f"{vtk_reads} of the {refused} refused files VTK reads as a mesh of tetrahedra;"
+            f" on {vtk_slow} VTK took longer than {args.timeout:g} s"
+        )
 
 
 def reads_a_mesh(theirs):

@@ -608,6 +608,75 @@ fn xml_that_is_not_utf8_is_refused_unless_it_declares_its_encoding() {
 }
 
 #[test]
+fn text_between_elements_is_ignored_as_vtk_ignores_it() {
+    // Finding 70 (session 18): VTK 9.7.2 read a fuzzed `%` between two
+    // `Cells` arrays, and text anywhere between elements; vtkio refused it
+    // ("unknown field `$text`"), or, in a `Piece`, dropped the point data.
+    let find = |hay: &[u8], needle: &str| {
+        hay.windows(needle.len())
+            .position(|w| w == needle.as_bytes())
+            .unwrap_or_else(|| panic!("no {needle}"))
+    };
+    let insert =
+        |file: &[u8], at: usize, stray: &str| [&file[..at], stray.as_bytes(), &file[at..]].concat();
+    // (The raw seed's appended data are not UTF-8.)
+    for name in ["two-arrays-ascii.vtu", "two-arrays-appended-raw.vtu"] {
+        let file = std::fs::read(seed("vtu", name)).unwrap();
+        let want = mesh::from_bytes(&file, false, "density").unwrap();
+        for (at, stray) in [
+            ("<Cells>", "%"),
+            ("<Piece ", "x y"),
+            ("</PointData>", "<![CDATA[z]]>"),
+            ("</Points>", "&amp; 1 2 3"),
+            ("</UnstructuredGrid>", "junk"),
+            ("</VTKFile>", "after"),
+        ] {
+            let mut i = find(&file, at);
+            if !at.starts_with("</") {
+                i += find(&file[i..], ">") + 1; // after the start tag
+            }
+            let got = mesh::from_bytes(&insert(&file, i, stray), false, "density");
+            let got = got.unwrap_or_else(|e| panic!("{name}, {stray:?} at {at}: {e}"));
+            assert_eq!(got.points, want.points, "{name}, {stray:?} at {at}");
+            assert_eq!(got.tets, want.tets, "{name}, {stray:?} at {at}");
+            assert_eq!(got.scalars, want.scalars, "{name}, {stray:?} at {at}");
+        }
+        // Text VTK's parser refuses is refused all the same.
+        let i = find(&file, "<Cells>") + "<Cells>".len();
+        let err = mesh::from_bytes(&insert(&file, i, "&bogus;"), false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains("undefined entity"),
+            "{name}: {err}"
+        );
+    }
+}
+
+#[test]
+fn an_xml_declaration_version_is_read_as_expat_reads_it() {
+    // Finding 69 (session 18): expat takes any version of ASCII letters,
+    // digits, `.`, `-` and `_`, and VTK 9.7.2 read three fuzzed files
+    // declaring version 2, which psi-render refused; XML 1.0 wants `1.`
+    // and digits. The 44 declarations of that session's probe read alike.
+    let text = two_arrays_ascii();
+    let body = &text["<?xml version=\"1.0\"?>".len()..];
+    let with = |version: &str| format!("<?xml version=\"{version}\"?>{body}");
+    let want = mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+    for version in ["2", "2.0", "", "x", "1.x", "1.0-a_B"] {
+        let got = mesh::from_bytes(with(version).as_bytes(), false, "density");
+        let got = got.unwrap_or_else(|e| panic!("{version:?}: {e}"));
+        assert_eq!(got.points, want.points, "{version:?}");
+        assert_eq!(got.tets, want.tets, "{version:?}");
+    }
+    for version in ["1.0+", " 1.0", "1.0 ", "\u{e9}", "1,0"] {
+        let err = mesh::from_bytes(with(version).as_bytes(), false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains("a malformed XML declaration"),
+            "{version:?}: {err}"
+        );
+    }
+}
+
+#[test]
 fn meshes_psi_render_writes_load_when_their_arrays_fill_whole_blocks() {
     // vtkio's writer marks a full last block differently from VTK's: an
     // extra empty block with a last-block size of 0. 6·8³ = 3,072
@@ -2032,6 +2101,10 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
         format!("{}{insert}{}", &ascii[..at], &ascii[at..])
     };
     let refused = |xml: &str| mesh::from_bytes(xml.as_bytes(), false, "density").unwrap_err();
+    let types = ascii.find("Name=\"types\"").unwrap();
+    let from = ascii[..types].rfind("<DataArray").unwrap();
+    let to = types + ascii[types..].find("</DataArray>").unwrap() + "</DataArray>".len();
+    let without_types = format!("{}{}", &ascii[..from], &ascii[to..]);
     for (xml, says) in [
         (
             ascii.replacen("</PointData>", "</Cells>", 1),
@@ -2051,9 +2124,9 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
             "the cells' connectivity, offsets or types hold a value out of range",
         ),
         (
-            ascii.replacen("<Cells>", "<Cells> junk", 1),
-            "its elements are not those of a VTK XML file: unknown field `$text`, expected \
-             `DataArray`",
+            without_types,
+            "its elements are not those of a VTK XML file: Cells data arrays must contain \
+             three DataArrays",
         ),
     ] {
         let e = refused(&xml).to_string();

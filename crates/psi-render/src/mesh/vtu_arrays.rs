@@ -796,6 +796,9 @@ enum Holder {
     FieldData,
     Points,
     Cells,
+    /// The root, `UnstructuredGrid` or a `Piece` (only [`as_vtk_reads`]
+    /// tells them from the others).
+    Grid,
     Other,
 }
 

@@ -199,8 +199,13 @@ fn reference(rest: &[u8]) -> Result<(), String> {
 }
 
 /// An XML declaration's content, `xml` and its pseudo-attributes (§2.8):
-/// `version="1.x"`, then optionally `encoding` and `standalone` (`yes` or
-/// `no`), in that order and once each.
+/// `version`, then optionally `encoding` and `standalone` (`yes` or `no`),
+/// in that order and once each. The version is checked as expat checks it
+/// (`doParseXmlDecl` in `xmltok.c`: any run of ASCII letters, digits, `.`,
+/// `-` and `_`, empty included), not as §2.8's `VersionNum` (`1.` and
+/// digits): VTK 9.7.2 reads a file declaring `version="2"`, `"x"` or `""`
+/// (session 18, finding 69: three fuzzed `.vtu` files declaring version 2,
+/// refused with the false "VTK's parser (expat) refuses the file").
 fn declaration(raw: &[u8]) -> Result<(), String> {
     start_tag(raw).map_err(|e| e.replace("start tag", "XML declaration"))?;
     let text = String::from_utf8_lossy(raw);
@@ -220,8 +225,8 @@ fn declaration(raw: &[u8]) -> Result<(), String> {
         let known = order.by_ref().any(|&n| n == name);
         let valid = match name {
             "version" => value
-                .strip_prefix("1.")
-                .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())),
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'-' | b'_')),
             "encoding" => value
                 .bytes()
                 .next()
@@ -414,13 +419,18 @@ mod tests {
             "xml version=\"1.0\"",
             "xml version='1.1' encoding=\"UTF-8\" standalone=\"yes\"",
             "xml version=\"1.0\" standalone='no' ",
+            // (expat's reading of a version, which VTK 9.7.2 follows.)
+            "xml version=\"2.0\"",
+            "xml version=\"\"",
+            "xml version='1.x-a_B'",
         ] {
             declaration(ok.as_bytes()).unwrap();
         }
         for bad in [
             "xml",
             "xml encoding=\"UTF-8\" version=\"1.0\"",
-            "xml version=\"2.0\"",
+            "xml version=\"1.0+\"",
+            "xml version=\" 1.0\"",
             "xml version=\"1.0\" note=\"x\"",
             "xml version=\"1.0\" version=\"1.0\"",
             "xml version=\"1.0\" standalone=\"maybe\"",

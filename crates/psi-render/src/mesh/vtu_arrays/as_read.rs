@@ -73,8 +73,20 @@ enum Edit {
 ///   held a copy of the piece's `PointData`, `CellData` and `Points` in
 ///   its `Cells`, which VTK 9.7.2 read as the mesh without them.
 ///
+/// **Text between elements** is blanked too: text or a CDATA section
+/// directly inside the root, `UnstructuredGrid`, `Piece`, `PointData`,
+/// `CellData`, `FieldData`, `Points` or `Cells`. VTK ignores it; vtkio
+/// refuses it ("unknown field `$text`", "duplicate field `$value`") or,
+/// in a `Piece`, drops the point data after it without a word. Session 18,
+/// finding 70: a fuzzed `%` between two `Cells` arrays, which VTK 9.7.2
+/// read; then 350 variants (`%`, `x y`, `&amp;`, CDATA, `1 2 3` at the
+/// start or end of each of those elements, five seeds in ASCII, base64,
+/// raw and zlib encodings), which VTK read every one of, as psi-render now
+/// reads them. Text after the `AppendedData` element counts too.
+///
 /// Names are compared as read (references resolved). The start tags are
-/// read up to the `AppendedData` element (its data may be raw bytes).
+/// read up to the `AppendedData` element (its data may be raw bytes), and
+/// the text after it.
 pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
     let mut reader = quick_xml::Reader::from_reader(xml);
     let mut edits: Vec<(Range<usize>, Edit)> = Vec::new();
@@ -99,6 +111,14 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
                 }
                 continue;
             }
+            Ok(Event::Text(t)) => {
+                blank_text(&t, start..end, frames.last(), skipping, &mut edits);
+                continue;
+            }
+            Ok(Event::CData(t)) => {
+                blank_text(&t, start..end, frames.last(), skipping, &mut edits);
+                continue;
+            }
             Ok(Event::Eof) | Err(_) => break,
             Ok(_) => continue,
         };
@@ -108,7 +128,14 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
             b"CellData" => Holder::CellData,
             b"Points" => Holder::Points,
             b"Cells" => Holder::Cells,
-            b"AppendedData" => break,
+            b"FieldData" => Holder::FieldData,
+            b"VTKFile" | b"UnstructuredGrid" | b"Piece" => Holder::Grid,
+            b"AppendedData" => {
+                if !empty {
+                    after_appended_data(xml, frames.last(), &mut edits);
+                }
+                break;
+            }
             _ => Holder::Other,
         };
         if local.as_ref() == b"Piece" && !empty {
@@ -151,6 +178,49 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
     }
     out.extend_from_slice(&xml[at..]);
     Some(out)
+}
+
+/// Blank text (or a CDATA section) `text`, at `range` in the file, where
+/// VTK ignores it: directly in an element that holds elements, not data
+/// (the root, `UnstructuredGrid`, `Piece`, point, cell and field data,
+/// `Points`, `Cells`), and not already inside a skipped array.
+fn blank_text(
+    text: &[u8],
+    range: Range<usize>,
+    parent: Option<&(Holder, HashSet<Vec<u8>>)>,
+    skipping: Option<(usize, usize)>,
+    edits: &mut Vec<(Range<usize>, Edit)>,
+) {
+    let holds_elements = parent.is_some_and(|(holder, _)| *holder != Holder::Other);
+    if holds_elements && skipping.is_none() && !text.trim_ascii().is_empty() {
+        edits.push((range, Edit::Blank));
+    }
+}
+
+/// Blank the text between the end of the `AppendedData` element (the last
+/// `</AppendedData>`: its data may be raw bytes) and the end of its
+/// parent, as [`blank_text`] does before it.
+fn after_appended_data(
+    xml: &[u8],
+    parent: Option<&(Holder, HashSet<Vec<u8>>)>,
+    edits: &mut Vec<(Range<usize>, Edit)>,
+) {
+    const END: &[u8] = b"</AppendedData>";
+    let Some(from) = memchr::memmem::rfind(xml, END).map(|at| at + END.len()) else {
+        return;
+    };
+    let mut reader = quick_xml::Reader::from_reader(&xml[from..]);
+    loop {
+        let start = from + usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        let event = reader.read_event();
+        let end = from + usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        match event {
+            Ok(Event::Text(t)) => blank_text(&t, start..end, parent, None, edits),
+            Ok(Event::CData(t)) => blank_text(&t, start..end, parent, None, edits),
+            Ok(Event::Comment(_) | Event::PI(_)) => {}
+            _ => return,
+        }
+    }
 }
 
 /// Whether VTK skips the array `e` opens in the element `parent`, whose
