@@ -229,8 +229,13 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // What vtkio reads: arrays holding more values than VTK reads
             // of them cut to those; the checks after it look at `data`.
             let cut = doc.as_ref().and_then(|doc| doc.cut_excess(data));
-            let vtk = Vtk::parse_xml(cut.as_deref().unwrap_or(data))
-                .map_err(|e| vtkio_errors::describe(&e))?;
+            let handed = cut.as_deref().unwrap_or(data);
+            let vtk = Vtk::parse_xml(handed).map_err(|e| {
+                vtkio_errors::is_ascii_word(&e)
+                    .then(|| vtu_arrays::unparsed_ascii_word(handed))
+                    .flatten()
+                    .unwrap_or_else(|| vtkio_errors::describe(&e))
+            })?;
             if let Some(doc) = &doc {
                 doc.check_dropped(&vtk)?;
                 doc.check_appended(data, &vtk)?;

@@ -2113,11 +2113,31 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
         ),
         (
             after("connectivity", " 1x "),
-            "an array's ASCII values are not all integers (invalid digit found in string)",
+            "the array \"connectivity\" holds \"1x\", which does not read as Int64 (invalid \
+             digit found in string)",
         ),
         (
             ascii.replacen("0 0 0 1 0 0", "0 0 0 1 0 x", 1),
-            "an array's ASCII values are not all numbers (invalid float literal)",
+            "the array \"Points\" holds \"x\", which does not read as Float64 (invalid float \
+             literal)",
+        ),
+        (
+            after("types", &format!(" 256 {} ", "9".repeat(50))),
+            "the array \"types\" holds \"256\", which does not read as UInt8 (number too large \
+             to fit in target type)",
+        ),
+        (
+            after("offsets", &format!(" {} ", "x".repeat(50))),
+            &format!(
+                "the array \"offsets\" holds \"{}…\", which does not read as Int64",
+                "x".repeat(40)
+            ),
+        ),
+        // Text that is not one plain run of the file (a reference in it):
+        // vtkio's words alone.
+        (
+            after("connectivity", " &#49;x "),
+            "an array's ASCII values are not all integers (invalid digit found in string)",
         ),
         (
             after("offsets", " -4 "),

@@ -19,6 +19,17 @@ pub(crate) fn describe(e: &vtkio::Error) -> String {
     }
 }
 
+/// Whether `e` is vtkio refusing a word of an ASCII array as no value of
+/// the array's type (its message then names no array).
+pub(crate) fn is_ascii_word(e: &vtkio::Error) -> bool {
+    matches!(
+        e,
+        vtkio::Error::XML(XmlError::Validation(
+            ValidationError::ParseInt(_) | ValidationError::ParseFloat(_)
+        ))
+    )
+}
+
 fn xml(e: &XmlError) -> String {
     match e {
         XmlError::XML(e) => not_well_formed(e),

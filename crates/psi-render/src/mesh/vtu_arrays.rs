@@ -29,6 +29,7 @@ mod cut;
 mod unread;
 
 pub(crate) use as_read::as_vtk_reads;
+pub(crate) use cut::unparsed_ascii_word;
 
 /// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
 /// trailing bits allowed): what it decodes, this reads too. (A strict

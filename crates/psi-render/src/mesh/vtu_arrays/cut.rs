@@ -54,6 +54,52 @@ pub(super) enum ReadData {
     Unknown,
 }
 
+/// The first word of an ASCII array vtkio reads, in the file `xml` it is
+/// handed, that does not parse as a value of the array's type, as vtkio
+/// parses it (the type's `FromStr`, word by word), said with the array's
+/// name; `None` where no array's text is one plain run of the file (vtkio
+/// then says only "not all integers"). Session 18: vtkio's own message
+/// names no array ("invalid digit found in string").
+pub(crate) fn unparsed_ascii_word(xml: &[u8]) -> Option<String> {
+    fn error<T: std::str::FromStr>(word: &str) -> Option<String>
+    where
+        T::Err: std::fmt::Display,
+    {
+        word.parse::<T>().err().map(|e| e.to_string())
+    }
+    let doc = XmlArrays::scan(xml)?;
+    doc.read_arrays.iter().find_map(|a| {
+        let ReadData::Ascii(Some(range)) = &a.data else {
+            return None;
+        };
+        let text = std::str::from_utf8(xml.get(range.clone())?).ok()?;
+        text.split_ascii_whitespace().find_map(|word| {
+            let why = match a.ty.as_str() {
+                "Int8" => error::<i8>(word),
+                "UInt8" => error::<u8>(word),
+                "Int16" => error::<i16>(word),
+                "UInt16" => error::<u16>(word),
+                "Int32" => error::<i32>(word),
+                "UInt32" => error::<u32>(word),
+                "Int64" => error::<i64>(word),
+                "UInt64" => error::<u64>(word),
+                "Float32" => error::<f32>(word),
+                "Float64" => error::<f64>(word),
+                _ => None,
+            }?;
+            const SHOWN: usize = 40;
+            let mut shown: String = word.chars().take(SHOWN).collect();
+            if word.chars().nth(SHOWN).is_some() {
+                shown.push('…');
+            }
+            Some(format!(
+                "the array \"{}\" holds \"{shown}\", which does not read as {} ({why})",
+                a.name, a.ty
+            ))
+        })
+    })
+}
+
 /// What an array holds, in bytes (binary) or numbers (ASCII), as VTK
 /// counts them; `None` where that is not read here.
 fn ascii_numbers(text: &[u8]) -> u64 {
