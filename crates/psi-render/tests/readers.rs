@@ -926,6 +926,43 @@ fn one_tet(point_data: &str, field: &str) -> String {
 }
 
 #[test]
+fn empty_compressed_arrays_vtkio_skips_are_read_as_vtk_reads_them() {
+    // Finding 71 (session 18): an empty compressed array (0 blocks of
+    // 32 KiB, as VTK writes one) that vtkio does not read, a field-data
+    // array of 0 tuples, was refused as one vtkio cannot read; VTK 9.7.2
+    // reads it. One of cell data, where 5 cells want 5 values, VTK refuses,
+    // and the message now says why in words that parse.
+    let zlib = String::from_utf8(std::fs::read(seed("vtu", "tiny-zlib.vtu")).unwrap()).unwrap();
+    let want = mesh::from_bytes(zlib.as_bytes(), false, "density").unwrap();
+    let empty = "AAAAAACAAAAAAAAA"; // [0 blocks][32768][0], UInt32
+    for element in ["DataArray", "Array"] {
+        let field = format!(
+            r#"<UnstructuredGrid><FieldData><{element} type="Float32" Name="t" NumberOfTuples="0" format="binary">{empty}</{element}></FieldData>"#
+        );
+        let file = zlib.replacen("<UnstructuredGrid>", &field, 1);
+        let got = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{element}: {e}"));
+        assert_eq!(got.scalars, want.scalars);
+    }
+    for (array, says) in [
+        (
+            format!(r#"<Array type="Float32" Name="q" format="binary">{empty}</Array>"#),
+            "the cell-data array \"q\" holds 0 bytes of 4-byte values, where NumberOfCells × \
+             NumberOfComponents = 5 (VTK cannot read the file)",
+        ),
+        (
+            format!(r#"<DataArray type="String" Name="q" format="binary">{empty}</DataArray>"#),
+            "the cell-data array \"q\" holds 0 strings, where NumberOfCells × \
+             NumberOfComponents = 5 (VTK cannot read the file)",
+        ),
+    ] {
+        let file = zlib.replacen("<CellData>", &format!("<CellData>{array}"), 1);
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(says), "{err}");
+    }
+}
+
+#[test]
 fn arrays_vtkio_skips_may_hold_more_than_vtk_reads_of_them() {
     // VTK 9.7.2 reads the values it wants of such an array and ignores what
     // follows; fewer it refuses (field data: it reads nothing of the file).

@@ -163,7 +163,16 @@ impl XmlArrays {
         if *codec == Compressor::Lzma {
             return Ok(None);
         }
-        check_block_header(text, *layout, limit, file_len)?;
+        // An empty array as VTK writes it, 0 blocks of its block size,
+        // holds nothing. (vtkio's trouble with such a header, which
+        // `check_block_header` refuses, is its own: it does not read this
+        // array. Session 18: a fuzzed file's empty compressed cell array
+        // of another type was refused for it, in words that did not parse.)
+        if BlockHeader::read(text, *layout).is_some_and(|h| h.nb == 0) {
+            return Ok(Some(held));
+        }
+        check_block_header(text, *layout, limit, file_len)
+            .map_err(|why| format!("cannot be read: {why}"))?;
         let header = BlockHeader::read(text, *layout).ok_or("has no readable block header")?;
         // (Padding inside the text decodes to fewer bytes than the sizes sum
         // to: AFL++, session 9, when these slices were taken unchecked.)
