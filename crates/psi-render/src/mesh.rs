@@ -230,6 +230,11 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // of them cut to those; the checks after it look at `data`.
             let cut = doc.as_ref().and_then(|doc| doc.cut_excess(data));
             let handed = cut.as_deref().unwrap_or(data);
+            let unlisted = doc
+                .as_ref()
+                .filter(|doc| doc.array_between_data_arrays())
+                .and_then(|_| vtu_arrays::without_array_elements(handed));
+            let handed = unlisted.as_deref().unwrap_or(handed);
             let vtk = Vtk::parse_xml(handed).map_err(|e| {
                 vtkio_errors::is_ascii_word(&e)
                     .then(|| vtu_arrays::unparsed_ascii_word(handed))

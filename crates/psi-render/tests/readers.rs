@@ -926,6 +926,34 @@ fn one_tet(point_data: &str, field: &str) -> String {
 }
 
 #[test]
+fn an_array_element_between_data_arrays_is_read_as_vtk_reads_it() {
+    // Finding 72 (session 18): vtkio refuses an `Array` element between two
+    // `DataArray`s of point data ("duplicate field `DataArray`"), where VTK
+    // writes a string array among the others; VTK 9.7.2 reads it. It is
+    // still checked as VTK reads it.
+    let text = two_arrays_ascii();
+    let want = mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+    let first_end = text.find("</DataArray>").unwrap() + "</DataArray>".len();
+    let between = |array: &str| format!("{}{array}{}", &text[..first_end], &text[first_end..]);
+    for array in [
+        r#"<Array type="Float32" Name="extra" format="ascii">1 1 1 1 1 1 1 1</Array>"#,
+        r#"<Array type="String" Name="s" format="ascii">97 0 98 0 99 0 100 0 101 0 102 0 103 0 104 0</Array>"#,
+    ] {
+        let got = mesh::from_bytes(between(array).as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{array}: {e}"));
+        assert_eq!(got.scalars, want.scalars, "{array}");
+        assert_eq!(got.tets, want.tets, "{array}");
+    }
+    let short = r#"<Array type="String" Name="s" format="ascii">97 0 98 0</Array>"#;
+    let err = mesh::from_bytes(between(short).as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("the point-data array \"s\" holds 2 strings"),
+        "{err}"
+    );
+}
+
+#[test]
 fn empty_compressed_arrays_vtkio_skips_are_read_as_vtk_reads_them() {
     // Finding 71 (session 18): an empty compressed array (0 blocks of
     // 32 KiB, as VTK writes one) that vtkio does not read, a field-data

@@ -28,7 +28,7 @@ mod as_read;
 mod cut;
 mod unread;
 
-pub(crate) use as_read::as_vtk_reads;
+pub(crate) use as_read::{as_vtk_reads, without_array_elements};
 pub(crate) use cut::unparsed_ascii_word;
 
 /// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
@@ -958,6 +958,28 @@ impl XmlArrays {
             doc.refusal = Some(error);
         }
         root_seen.then_some(doc)
+    }
+
+    /// Whether a piece's point or cell data hold an `Array` element between
+    /// two `DataArray`s, which vtkio refuses
+    /// ([`without_array_elements`]).
+    pub(crate) fn array_between_data_arrays(&self) -> bool {
+        // Per point or cell data element (piece, holder), once a data array
+        // is seen there: whether an `Array` came after it.
+        let mut seen: Vec<((usize, Holder), bool)> = Vec::new();
+        for a in &self.piece_arrays {
+            if !matches!(a.holder, Holder::PointData | Holder::CellData) {
+                continue;
+            }
+            let key = (a.piece, a.holder);
+            match (seen.iter_mut().find(|(k, _)| *k == key), a.abstract_array) {
+                (None, false) => seen.push((key, false)),
+                (None, true) | (Some((_, false)), false) => {}
+                (Some((_, array_after)), true) => *array_after = true,
+                (Some((_, true)), false) => return true,
+            }
+        }
+        false
     }
 
     /// Note a `DataArray` (or, `abstract_array`, an `Array`) start tag: its

@@ -163,6 +163,11 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
             frames.push((holder, HashSet::new()));
         }
     }
+    apply(xml, edits)
+}
+
+/// `xml` with `edits` (in order, not overlapping) made; `None` for none.
+fn apply(xml: &[u8], edits: Vec<(Range<usize>, Edit)>) -> Option<Vec<u8>> {
     if edits.is_empty() {
         return None;
     }
@@ -178,6 +183,60 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
     }
     out.extend_from_slice(&xml[at..]);
     Some(out)
+}
+
+/// `xml` without the `Array` elements of its point and cell data, blanked
+/// start tag to end tag; `None` where it has none. vtkio 0.7 does not read
+/// them (psi-render reads them itself: [`super::XmlArrays`]'s unread
+/// arrays), but its deserializer wants the `DataArray` elements of point
+/// or cell data together, and refuses an `Array` between two ("duplicate
+/// field `DataArray`"). VTK writes a string array (`vtkStringArray`) of
+/// point data as an `Array`, in the point data's order. Session 18,
+/// finding 72: two fuzzed files moved an `Array` between data arrays,
+/// which VTK 9.7.2 read; so does a `String` array written there.
+pub(crate) fn without_array_elements(xml: &[u8]) -> Option<Vec<u8>> {
+    let mut reader = quick_xml::Reader::from_reader(xml);
+    let mut edits: Vec<(Range<usize>, Edit)> = Vec::new();
+    let mut frames: Vec<&'static [u8]> = Vec::new();
+    let mut skipping: Option<(usize, usize)> = None;
+    loop {
+        let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        let event = reader.read_event();
+        let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        let (e, empty) = match event {
+            Ok(Event::Start(e)) => (e, false),
+            Ok(Event::Empty(e)) => (e, true),
+            Ok(Event::End(_)) => {
+                frames.pop();
+                if let Some((from, _)) = skipping.filter(|&(_, depth)| depth == frames.len()) {
+                    edits.push((from..end, Edit::Blank));
+                    skipping = None;
+                }
+                continue;
+            }
+            Ok(Event::Eof) | Err(_) => break,
+            Ok(_) => continue,
+        };
+        let local = e.local_name();
+        let kind: &'static [u8] = match local.as_ref() {
+            b"PointData" => b"PointData",
+            b"CellData" => b"CellData",
+            b"AppendedData" => break,
+            _ => b"",
+        };
+        let in_data = matches!(frames.last(), Some(&(b"PointData" | b"CellData")));
+        if skipping.is_none() && in_data && local.as_ref() == b"Array" {
+            if empty {
+                edits.push((start..end, Edit::Blank));
+            } else {
+                skipping = Some((start, frames.len()));
+            }
+        }
+        if !empty {
+            frames.push(kind);
+        }
+    }
+    apply(xml, edits)
 }
 
 /// Blank text (or a CDATA section) `text`, at `range` in the file, where
