@@ -926,6 +926,30 @@ fn one_tet(point_data: &str, field: &str) -> String {
 }
 
 #[test]
+fn ascii_arrays_holding_more_values_are_cut_whatever_compressor_the_root_names() {
+    // Finding 73 (session 18): an ASCII file whose root names the LZMA
+    // compressor (which psi-render's reader cannot decode, and ASCII arrays
+    // do not use) was refused for a density holding a value more than its
+    // 8 points, where VTK 9.7.2 reads the first 8, as psi-render does for
+    // any other compressor.
+    let text = two_arrays_ascii();
+    let want = mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+    for compressor in [
+        "vtkZLibDataCompressor",
+        "vtkLZ4DataCompressor",
+        "vtkLZMADataCompressor",
+    ] {
+        let file = text.replacen("vtkZLibDataCompressor", compressor, 1);
+        let at = file.find("Name=\"density\"").unwrap();
+        let end = at + file[at..].find("</DataArray>").unwrap();
+        let file = format!("{} 0.9 {}", &file[..end], &file[end..]);
+        let got = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{compressor}: {e}"));
+        assert_eq!(got.scalars, want.scalars, "{compressor}");
+    }
+}
+
+#[test]
 fn an_array_element_between_data_arrays_is_read_as_vtk_reads_it() {
     // Finding 72 (session 18): vtkio refuses an `Array` element between two
     // `DataArray`s of point data ("duplicate field `DataArray`"), where VTK

@@ -316,7 +316,7 @@ impl XmlArrays {
         let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_values.iter())
             .map(|(r, v)| (r.clone(), v.to_vec()))
             .collect();
-        if let Some(cutter) = self.cutter(xml) {
+        if let Some(cutter) = self.cutter(xml).or_else(|| self.ascii_cutter(xml)) {
             edits.extend(cutter.cuts());
         }
         if edits.is_empty() {
@@ -337,6 +337,18 @@ impl XmlArrays {
         Some(out)
     }
 
+    /// The cutter of `xml`'s ASCII arrays alone, which need no reading of
+    /// the binary encoding: for a root whose encoding is not read here (an
+    /// LZMA compressor, which VTK does not use on ASCII arrays; finding 73,
+    /// session 18: a fuzzed ASCII file naming `vtkLZMADataCompressor` whose
+    /// density held one value more than its 8 points, which VTK 9.7.2
+    /// read), or has more than one reading.
+    fn ascii_cutter<'a>(&'a self, xml: &'a [u8]) -> Option<Cutter<'a>> {
+        let mut cutter = self.cutter_with(xml, None);
+        cutter.ascii_only = true;
+        Some(cutter)
+    }
+
     /// The cutter of `xml`'s arrays, where their encoding has one reading.
     fn cutter<'a>(&'a self, xml: &'a [u8]) -> Option<Cutter<'a>> {
         let codec = match (self.layouts.as_slice(), self.compressors.as_slice()) {
@@ -344,20 +356,29 @@ impl XmlArrays {
             ([layout], [codec]) if *codec != Compressor::Lzma => Some((*layout, *codec)),
             _ => return None,
         };
+        Some(self.cutter_with(xml, codec))
+    }
+
+    fn cutter_with<'a>(
+        &'a self,
+        xml: &'a [u8],
+        codec: Option<(HeaderLayout, Compressor)>,
+    ) -> Cutter<'a> {
         let mut offsets = HashMap::new();
         for (i, a) in self.read_arrays.iter().enumerate() {
             if a.holder == Holder::Cells && a.name == "offsets" {
                 offsets.entry(a.piece).or_insert(i);
             }
         }
-        Some(Cutter {
+        Cutter {
             doc: self,
             xml,
             codec,
+            ascii_only: false,
             hb: if self.header64 { 8 } else { 4 },
             blob: self.blob_range(xml),
             offsets,
-        })
+        }
     }
 
     /// The bytes VTK reads of each compressed array vtkio reads that holds
@@ -417,6 +438,8 @@ struct Cutter<'a> {
     doc: &'a XmlArrays,
     xml: &'a [u8],
     codec: Option<(HeaderLayout, Compressor)>,
+    /// Binary data are not read ([`XmlArrays::ascii_cutter`]).
+    ascii_only: bool,
     hb: usize,
     blob: Option<Range<usize>>,
     /// Each piece's first `Cells` `offsets` array, by index in
@@ -523,6 +546,9 @@ impl Cutter<'_> {
     /// A binary array's base64 text (appended: from its offset to the
     /// appended data's end), and whether it is inline.
     fn binary_text(&self, a: &ReadArray) -> Option<(&[u8], bool)> {
+        if self.ascii_only {
+            return None;
+        }
         match &a.data {
             ReadData::Binary(Some(range)) => Some((&self.xml[range.clone()], true)),
             ReadData::Appended(offset, _) => {
