@@ -611,7 +611,7 @@ fn xml_that_is_not_utf8_is_refused_unless_it_declares_its_encoding() {
 fn text_between_elements_is_ignored_as_vtk_ignores_it() {
     // Finding 70 (session 18): VTK 9.7.2 read a fuzzed `%` between two
     // `Cells` arrays, and text anywhere between elements; vtkio refused it
-    // ("unknown field `$text`"), or, in a `Piece`, dropped the point data.
+    // in most places ("unknown field `$text`", "duplicate field `$value`").
     let find = |hay: &[u8], needle: &str| {
         hay.windows(needle.len())
             .position(|w| w == needle.as_bytes())

@@ -76,8 +76,8 @@ enum Edit {
 /// **Text between elements** is blanked too: text or a CDATA section
 /// directly inside the root, `UnstructuredGrid`, `Piece`, `PointData`,
 /// `CellData`, `FieldData`, `Points` or `Cells`. VTK ignores it; vtkio
-/// refuses it ("unknown field `$text`", "duplicate field `$value`") or,
-/// in a `Piece`, drops the point data after it without a word. Session 18,
+/// refuses it in most of them ("unknown field `$text`", "duplicate field
+/// `$value`"). Session 18,
 /// finding 70: a fuzzed `%` between two `Cells` arrays, which VTK 9.7.2
 /// read; then 350 variants (`%`, `x y`, `&amp;`, CDATA, `1 2 3` at the
 /// start or end of each of those elements, five seeds in ASCII, base64,
