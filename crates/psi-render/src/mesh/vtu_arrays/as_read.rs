@@ -89,39 +89,13 @@ enum Edit {
 /// the text after it.
 pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
     let mut reader = quick_xml::Reader::from_reader(xml);
-    let mut edits: Vec<(Range<usize>, Edit)> = Vec::new();
+    let mut blanking = Blanking::default();
     // Every open element: which it is, and the names of the arrays it holds.
     let mut frames: Vec<(Holder, HashSet<Vec<u8>>)> = Vec::new();
-    // A skipped array being read past: where its start tag began, and how
-    // many elements were open outside it.
-    let mut skipping: Option<(usize, usize)> = None;
     let mut pieces = 0usize;
-    loop {
-        let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
-        let event = reader.read_event();
-        let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
-        let (e, empty) = match event {
-            Ok(Event::Start(e)) => (e, false),
-            Ok(Event::Empty(e)) => (e, true),
-            Ok(Event::End(_)) => {
-                frames.pop();
-                if let Some((from, _)) = skipping.filter(|&(_, depth)| depth == frames.len()) {
-                    edits.push((from..end, Edit::Blank));
-                    skipping = None;
-                }
-                continue;
-            }
-            Ok(Event::Text(t)) => {
-                blank_text(&t, start..end, frames.last(), skipping, &mut edits);
-                continue;
-            }
-            Ok(Event::CData(t)) => {
-                blank_text(&t, start..end, frames.last(), skipping, &mut edits);
-                continue;
-            }
-            Ok(Event::Eof) | Err(_) => break,
-            Ok(_) => continue,
-        };
+    while let Some((e, empty, Range { start, end })) =
+        next_tag(&mut reader, &mut frames, &mut blanking, blank_text)
+    {
         let local = e.local_name();
         let holder = match local.as_ref() {
             b"PointData" => Holder::PointData,
@@ -132,7 +106,7 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
             b"VTKFile" | b"UnstructuredGrid" | b"Piece" => Holder::Grid,
             b"AppendedData" => {
                 if !empty {
-                    after_appended_data(xml, frames.last(), &mut edits);
+                    after_appended_data(xml, frames.last(), &mut blanking);
                 }
                 break;
             }
@@ -143,27 +117,98 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
         }
         let array = matches!(local.as_ref(), b"DataArray" | b"Array");
         let in_cells = matches!(frames.last(), Some((Holder::Cells, _)));
-        if skipping.is_none() && in_cells && !array {
+        if !blanking.inside() && in_cells && !array {
             // Any other element in `Cells`, and what it holds.
-            if empty {
-                edits.push((start..end, Edit::Blank));
-            } else {
-                skipping = Some((start, frames.len()));
-            }
-        } else if skipping.is_none() && array {
+            blanking.element(start..end, empty, frames.len());
+        } else if !blanking.inside() && array {
             if !skipped(&e, frames.last_mut(), pieces <= 1) {
-                edits.extend(format_as_read(xml, &e));
-            } else if empty {
-                edits.push((start..end, Edit::Blank));
+                blanking.edits.extend(format_as_read(xml, &e));
             } else {
-                skipping = Some((start, frames.len()));
+                blanking.element(start..end, empty, frames.len());
             }
         }
         if !empty {
             frames.push((holder, HashSet::new()));
         }
     }
-    apply(xml, edits)
+    apply(xml, blanking.edits)
+}
+
+/// Where `reader` is in the file.
+fn position(reader: &quick_xml::Reader<&[u8]>) -> usize {
+    usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX)
+}
+
+/// The next start tag of a walk (`true`: an empty element's), and where
+/// in the file it ran; `None` at the end of the file or at an error. An
+/// end tag pops the innermost of `frames` (pushed by the walk for each
+/// element it opens) and ends what `blanking` reads past; text and CDATA
+/// go to `on_text` (the text, where it ran, the innermost frame).
+fn next_tag<'a, F>(
+    reader: &mut quick_xml::Reader<&'a [u8]>,
+    frames: &mut Vec<F>,
+    blanking: &mut Blanking,
+    mut on_text: impl FnMut(&[u8], Range<usize>, Option<&F>, &mut Blanking),
+) -> Option<(quick_xml::events::BytesStart<'a>, bool, Range<usize>)> {
+    loop {
+        let (range, event) = next_event(reader);
+        match event {
+            Ok(Event::Start(e)) => return Some((e, false, range)),
+            Ok(Event::Empty(e)) => return Some((e, true, range)),
+            Ok(Event::End(_)) => {
+                frames.pop();
+                blanking.end(range.end, frames.len());
+            }
+            Ok(Event::Text(t)) => on_text(&t, range, frames.last(), blanking),
+            Ok(Event::CData(t)) => on_text(&t, range, frames.last(), blanking),
+            Ok(Event::Eof) | Err(_) => return None,
+            Ok(_) => {}
+        }
+    }
+}
+
+/// The next event of `reader`, and where in the file it ran.
+fn next_event<'a>(
+    reader: &mut quick_xml::Reader<&'a [u8]>,
+) -> (Range<usize>, quick_xml::Result<Event<'a>>) {
+    let start = position(reader);
+    let event = reader.read_event();
+    (start..position(reader), event)
+}
+
+/// Elements blanked start tag to end tag, as a walk of the file reads
+/// them, and the other edits.
+#[derive(Default)]
+struct Blanking {
+    edits: Vec<(Range<usize>, Edit)>,
+    /// The element being read past: where its start tag began, and how
+    /// many elements were open outside it.
+    open: Option<(usize, usize)>,
+}
+
+impl Blanking {
+    /// Blank the element whose start tag is at `tag` (all of it where it is
+    /// `empty`), with `depth` elements open outside it.
+    fn element(&mut self, tag: Range<usize>, empty: bool, depth: usize) {
+        if empty {
+            self.edits.push((tag, Edit::Blank));
+        } else {
+            self.open = Some((tag.start, depth));
+        }
+    }
+
+    /// An end tag ending at `end`, `depth` elements open after it.
+    fn end(&mut self, end: usize, depth: usize) {
+        if let Some((from, _)) = self.open.filter(|&(_, d)| d == depth) {
+            self.edits.push((from..end, Edit::Blank));
+            self.open = None;
+        }
+    }
+
+    /// Inside an element being blanked.
+    fn inside(&self) -> bool {
+        self.open.is_some()
+    }
 }
 
 /// `xml` with `edits` (in order, not overlapping) made; `None` for none.
@@ -196,27 +241,12 @@ fn apply(xml: &[u8], edits: Vec<(Range<usize>, Edit)>) -> Option<Vec<u8>> {
 /// which VTK 9.7.2 read; so does a `String` array written there.
 pub(crate) fn without_array_elements(xml: &[u8]) -> Option<Vec<u8>> {
     let mut reader = quick_xml::Reader::from_reader(xml);
-    let mut edits: Vec<(Range<usize>, Edit)> = Vec::new();
+    let mut blanking = Blanking::default();
+    // Every open element: point or cell data, or another (empty).
     let mut frames: Vec<&'static [u8]> = Vec::new();
-    let mut skipping: Option<(usize, usize)> = None;
-    loop {
-        let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
-        let event = reader.read_event();
-        let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
-        let (e, empty) = match event {
-            Ok(Event::Start(e)) => (e, false),
-            Ok(Event::Empty(e)) => (e, true),
-            Ok(Event::End(_)) => {
-                frames.pop();
-                if let Some((from, _)) = skipping.filter(|&(_, depth)| depth == frames.len()) {
-                    edits.push((from..end, Edit::Blank));
-                    skipping = None;
-                }
-                continue;
-            }
-            Ok(Event::Eof) | Err(_) => break,
-            Ok(_) => continue,
-        };
+    while let Some((e, empty, Range { start, end })) =
+        next_tag(&mut reader, &mut frames, &mut blanking, |_, _, _, _| {})
+    {
         let local = e.local_name();
         let kind: &'static [u8] = match local.as_ref() {
             b"PointData" => b"PointData",
@@ -225,18 +255,14 @@ pub(crate) fn without_array_elements(xml: &[u8]) -> Option<Vec<u8>> {
             _ => b"",
         };
         let in_data = matches!(frames.last(), Some(&(b"PointData" | b"CellData")));
-        if skipping.is_none() && in_data && local.as_ref() == b"Array" {
-            if empty {
-                edits.push((start..end, Edit::Blank));
-            } else {
-                skipping = Some((start, frames.len()));
-            }
+        if !blanking.inside() && in_data && local.as_ref() == b"Array" {
+            blanking.element(start..end, empty, frames.len());
         }
         if !empty {
             frames.push(kind);
         }
     }
-    apply(xml, edits)
+    apply(xml, blanking.edits)
 }
 
 /// Blank text (or a CDATA section) `text`, at `range` in the file, where
@@ -247,12 +273,11 @@ fn blank_text(
     text: &[u8],
     range: Range<usize>,
     parent: Option<&(Holder, HashSet<Vec<u8>>)>,
-    skipping: Option<(usize, usize)>,
-    edits: &mut Vec<(Range<usize>, Edit)>,
+    blanking: &mut Blanking,
 ) {
     let holds_elements = parent.is_some_and(|(holder, _)| *holder != Holder::Other);
-    if holds_elements && skipping.is_none() && !text.trim_ascii().is_empty() {
-        edits.push((range, Edit::Blank));
+    if holds_elements && !blanking.inside() && !text.trim_ascii().is_empty() {
+        blanking.edits.push((range, Edit::Blank));
     }
 }
 
@@ -262,7 +287,7 @@ fn blank_text(
 fn after_appended_data(
     xml: &[u8],
     parent: Option<&(Holder, HashSet<Vec<u8>>)>,
-    edits: &mut Vec<(Range<usize>, Edit)>,
+    blanking: &mut Blanking,
 ) {
     const END: &[u8] = b"</AppendedData>";
     let Some(from) = memchr::memmem::rfind(xml, END).map(|at| at + END.len()) else {
@@ -270,12 +295,14 @@ fn after_appended_data(
     };
     let mut reader = quick_xml::Reader::from_reader(&xml[from..]);
     loop {
-        let start = from + usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
-        let event = reader.read_event();
-        let end = from + usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+        let (range, event) = next_event(&mut reader);
+        let (start, end) = (
+            from.saturating_add(range.start),
+            from.saturating_add(range.end),
+        );
         match event {
-            Ok(Event::Text(t)) => blank_text(&t, start..end, parent, None, edits),
-            Ok(Event::CData(t)) => blank_text(&t, start..end, parent, None, edits),
+            Ok(Event::Text(t)) => blank_text(&t, start..end, parent, blanking),
+            Ok(Event::CData(t)) => blank_text(&t, start..end, parent, blanking),
             Ok(Event::Comment(_) | Event::PI(_)) => {}
             _ => return,
         }
