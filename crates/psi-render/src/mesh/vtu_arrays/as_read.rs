@@ -106,7 +106,7 @@ pub(crate) fn as_vtk_reads(xml: &[u8]) -> Option<Vec<u8>> {
             b"VTKFile" | b"UnstructuredGrid" | b"Piece" => Holder::Grid,
             b"AppendedData" => {
                 if !empty {
-                    after_appended_data(xml, frames.last(), &mut blanking);
+                    after_appended_data(xml, end, frames.last(), &mut blanking);
                 }
                 break;
             }
@@ -211,7 +211,9 @@ impl Blanking {
     }
 }
 
-/// `xml` with `edits` (in order, not overlapping) made; `None` for none.
+/// `xml` with `edits` (in order, not overlapping, as the walks make them)
+/// made; `None` for none. An edit out of order is not made (checked, not
+/// assumed: finding 74).
 fn apply(xml: &[u8], edits: Vec<(Range<usize>, Edit)>) -> Option<Vec<u8>> {
     if edits.is_empty() {
         return None;
@@ -219,7 +221,10 @@ fn apply(xml: &[u8], edits: Vec<(Range<usize>, Edit)>) -> Option<Vec<u8>> {
     let mut out = Vec::with_capacity(xml.len() + 20 * edits.len());
     let mut at = 0;
     for (range, edit) in edits {
-        out.extend_from_slice(&xml[at..range.start]);
+        let (Some(kept), true) = (xml.get(at..range.start), range.end <= xml.len()) else {
+            continue;
+        };
+        out.extend_from_slice(kept);
         match edit {
             Edit::Text(text) => out.extend_from_slice(text),
             Edit::Blank => out.resize(out.len() + range.len(), b' '),
@@ -286,11 +291,19 @@ fn blank_text(
 /// parent, as [`blank_text`] does before it.
 fn after_appended_data(
     xml: &[u8],
+    tag_end: usize,
     parent: Option<&(Holder, HashSet<Vec<u8>>)>,
     blanking: &mut Blanking,
 ) {
     const END: &[u8] = b"</AppendedData>";
-    let Some(from) = memchr::memmem::rfind(xml, END).map(|at| at + END.len()) else {
+    // After the start tag, which ends at `tag_end`: a `</AppendedData>`
+    // before it (text of an earlier element) would put these edits before
+    // the walk's (session 18, finding 74: the fuzzer's panic in `apply`).
+    let Some(from) = xml
+        .get(tag_end..)
+        .and_then(|rest| memchr::memmem::rfind(rest, END))
+        .map(|at| tag_end + at + END.len())
+    else {
         return;
     };
     let mut reader = quick_xml::Reader::from_reader(&xml[from..]);
