@@ -316,9 +316,8 @@ impl XmlArrays {
         let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_values.iter())
             .map(|(r, v)| (r.clone(), v.to_vec()))
             .collect();
-        if let Some(cutter) = self.cutter(xml).or_else(|| self.ascii_cutter(xml)) {
-            edits.extend(cutter.cuts());
-        }
+        let cutter = self.cutter(xml).unwrap_or_else(|| self.ascii_cutter(xml));
+        edits.extend(cutter.cuts());
         if edits.is_empty() {
             return None;
         }
@@ -343,10 +342,11 @@ impl XmlArrays {
     /// session 18: a fuzzed ASCII file naming `vtkLZMADataCompressor` whose
     /// density held one value more than its 8 points, which VTK 9.7.2
     /// read), or has more than one reading.
-    fn ascii_cutter<'a>(&'a self, xml: &'a [u8]) -> Option<Cutter<'a>> {
-        let mut cutter = self.cutter_with(xml, None);
-        cutter.ascii_only = true;
-        Some(cutter)
+    fn ascii_cutter<'a>(&'a self, xml: &'a [u8]) -> Cutter<'a> {
+        Cutter {
+            ascii_only: true,
+            ..self.cutter_with(xml, None)
+        }
     }
 
     /// The cutter of `xml`'s arrays, where their encoding has one reading.

@@ -168,12 +168,13 @@ impl XmlArrays {
         // `check_block_header` refuses, is its own: it does not read this
         // array. Session 18: a fuzzed file's empty compressed cell array
         // of another type was refused for it, in words that did not parse.)
-        if BlockHeader::read(text, *layout).is_some_and(|h| h.nb == 0) {
+        let header = BlockHeader::read(text, *layout);
+        if header.as_ref().is_some_and(|h| h.nb == 0) {
             return Ok(Some(held));
         }
         check_block_header(text, *layout, limit, file_len)
             .map_err(|why| format!("cannot be read: {why}"))?;
-        let header = BlockHeader::read(text, *layout).ok_or("has no readable block header")?;
+        let header = header.ok_or("has no readable block header")?;
         // (Padding inside the text decodes to fewer bytes than the sizes sum
         // to: AFL++, session 9, when these slices were taken unchecked.)
         let (blocks, starts) = header
