@@ -242,7 +242,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                     .unwrap_or_else(|| vtkio_errors::describe(&e))
             })?;
             if let Some(doc) = &doc {
-                doc.check_dropped(&vtk)?;
+                doc.check_dropped(&vtk, handed)?;
                 doc.check_appended(data, &vtk)?;
             }
             let notes = ReadNotes {

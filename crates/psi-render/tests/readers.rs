@@ -2222,6 +2222,16 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
                 "x".repeat(40)
             ),
         ),
+        // A point array vtkio drops (it reads the rest of the file).
+        (
+            after("density", " 1x "),
+            "the point-data array \"density\" could not be read: it holds \"1x\", which \
+             does not read as Float64 (invalid float literal)",
+        ),
+        (
+            after("density", " &#49;x "),
+            "the point-data array \"density\" could not be read: its data are corrupt",
+        ),
         // Text that is not one plain run of the file (a reference in it):
         // vtkio's words alone.
         (

@@ -1524,8 +1524,14 @@ impl XmlArrays {
     /// where VTK refuses the file ("Cannot read point data array"). Found
     /// by comparing with VTK 9.7.2: 64 fuzzed files read a mesh VTK does
     /// not. `String` and `Bit` arrays, which vtkio cannot read at all, may
-    /// be missing; psi-render refuses them as its scalar.
-    pub(crate) fn check_dropped(&self, vtk: &vtkio::model::Vtk) -> Result<(), String> {
+    /// be missing; psi-render refuses them as its scalar. Where the array
+    /// is ASCII, the word it holds that vtkio could not read, in the file
+    /// it was `handed`, is named.
+    pub(crate) fn check_dropped(
+        &self,
+        vtk: &vtkio::model::Vtk,
+        handed: &[u8],
+    ) -> Result<(), String> {
         use vtkio::model::{Attribute, DataSet, Piece};
         let DataSet::UnstructuredGrid { pieces, .. } = &vtk.data else {
             return Ok(()); // refused by name when the mesh is taken
@@ -1599,11 +1605,17 @@ impl XmlArrays {
                 } else {
                     ("cell", "NumberOfCells")
                 };
-                return Err(format!(
-                    "the {kind}-data array \"{}\" could not be read: its data are corrupt \
-                     or do not match the piece's {count}",
-                    a.name
-                ));
+                return Err(match cut::dropped_ascii_word(handed, i, a.point, &a.name) {
+                    Some(word) => format!(
+                        "the {kind}-data array \"{}\" could not be read: it holds {word}",
+                        a.name
+                    ),
+                    None => format!(
+                        "the {kind}-data array \"{}\" could not be read: its data are corrupt \
+                         or do not match the piece's {count}",
+                        a.name
+                    ),
+                });
             }
         }
         Ok(())

@@ -61,42 +61,74 @@ pub(super) enum ReadData {
 /// then says only "not all integers"). Session 18: vtkio's own message
 /// names no array ("invalid digit found in string").
 pub(crate) fn unparsed_ascii_word(xml: &[u8]) -> Option<String> {
+    let doc = XmlArrays::scan(xml)?;
+    doc.read_arrays.iter().find_map(|a| {
+        let word = unparsed_word(a, xml)?;
+        Some(format!("the array \"{}\" holds {word}", a.name))
+    })
+}
+
+/// Why vtkio dropped the point (`point`) or cell data array `name` of
+/// piece `piece` of the file `xml` it was handed: the first word of its
+/// ASCII text that does not parse as a value of its type, as
+/// [`unparsed_ascii_word`] says it; `None` where none is found that way.
+/// vtkio drops such an array and reads the rest of the file (session 19:
+/// "-3" in a `UInt32` array was said only as "its data are corrupt").
+pub(super) fn dropped_ascii_word(
+    xml: &[u8],
+    piece: usize,
+    point: bool,
+    name: &str,
+) -> Option<String> {
+    let holder = if point {
+        Holder::PointData
+    } else {
+        Holder::CellData
+    };
+    XmlArrays::scan(xml)?
+        .read_arrays
+        .iter()
+        .filter(|a| a.piece == piece && a.holder == holder && a.name == name)
+        .find_map(|a| unparsed_word(a, xml))
+}
+
+/// The first word of array `a`'s ASCII text in `xml` (where it is one
+/// plain run of the file) that does not parse as a value of its type, as
+/// "\"word\", which does not read as Type (why)".
+fn unparsed_word(a: &ReadArray, xml: &[u8]) -> Option<String> {
     fn error<T: std::str::FromStr>(word: &str) -> Option<String>
     where
         T::Err: std::fmt::Display,
     {
         word.parse::<T>().err().map(|e| e.to_string())
     }
-    let doc = XmlArrays::scan(xml)?;
-    doc.read_arrays.iter().find_map(|a| {
-        let ReadData::Ascii(Some(range)) = &a.data else {
-            return None;
-        };
-        let text = std::str::from_utf8(xml.get(range.clone())?).ok()?;
-        text.split_ascii_whitespace().find_map(|word| {
-            let why = match a.ty.as_str() {
-                "Int8" => error::<i8>(word),
-                "UInt8" => error::<u8>(word),
-                "Int16" => error::<i16>(word),
-                "UInt16" => error::<u16>(word),
-                "Int32" => error::<i32>(word),
-                "UInt32" => error::<u32>(word),
-                "Int64" => error::<i64>(word),
-                "UInt64" => error::<u64>(word),
-                "Float32" => error::<f32>(word),
-                "Float64" => error::<f64>(word),
-                _ => None,
-            }?;
-            const SHOWN: usize = 40;
-            let mut shown: String = word.chars().take(SHOWN).collect();
-            if word.chars().nth(SHOWN).is_some() {
-                shown.push('…');
-            }
-            Some(format!(
-                "the array \"{}\" holds \"{shown}\", which does not read as {} ({why})",
-                a.name, a.ty
-            ))
-        })
+    let ReadData::Ascii(Some(range)) = &a.data else {
+        return None;
+    };
+    let text = std::str::from_utf8(xml.get(range.clone())?).ok()?;
+    text.split_ascii_whitespace().find_map(|word| {
+        let why = match a.ty.as_str() {
+            "Int8" => error::<i8>(word),
+            "UInt8" => error::<u8>(word),
+            "Int16" => error::<i16>(word),
+            "UInt16" => error::<u16>(word),
+            "Int32" => error::<i32>(word),
+            "UInt32" => error::<u32>(word),
+            "Int64" => error::<i64>(word),
+            "UInt64" => error::<u64>(word),
+            "Float32" => error::<f32>(word),
+            "Float64" => error::<f64>(word),
+            _ => None,
+        }?;
+        const SHOWN: usize = 40;
+        let mut shown: String = word.chars().take(SHOWN).collect();
+        if word.chars().nth(SHOWN).is_some() {
+            shown.push('…');
+        }
+        Some(format!(
+            "\"{shown}\", which does not read as {} ({why})",
+            a.ty
+        ))
     })
 }
 
