@@ -2263,3 +2263,21 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
     assert!(e.contains(" characters) … "), "{e}");
     assert!(e.chars().count() < 500 && !e.contains('\n'), "{e}");
 }
+
+/// A field-data array that holds no values is read as it is, at once,
+/// however many components it declares: on this 9 kB file (a `Float32`
+/// field array of 2³¹ − 1 components and 0 tuples beside the test mesh),
+/// VTK 9.7.2 spent 428 s and 17 GB and aborted on an uncaught
+/// `std::length_error` (session 19; `docs/upstream.md`, vtk-4).
+#[test]
+fn a_field_array_of_no_values_is_read_at_once_whatever_components_it_declares() {
+    let bytes = regression(
+        "vtu",
+        "vtkabort-field-data-2147483647-components-528dfaa1.vtu",
+    );
+    let start = std::time::Instant::now();
+    let m = mesh::from_bytes(&bytes, false, "density").unwrap();
+    let took = start.elapsed();
+    assert_eq!((m.points.len(), m.tets.len()), (40, 170));
+    assert!(took.as_secs_f64() < 5.0, "{took:?}");
+}
