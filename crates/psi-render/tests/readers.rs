@@ -1087,6 +1087,114 @@ fn arrays_vtkio_skips_may_hold_more_than_vtk_reads_of_them() {
 }
 
 #[test]
+fn integer_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
+    // Finding 75 (session 19): VTK 9.7.2 reads an integer array's ASCII
+    // text as C++'s `>>` reads one stream, each number in a range of its
+    // own (`Int8` as a `short`, `Bit` as an `int`), and of a `Bit` array
+    // only 8·⌊(n − 1)/8⌋ + 1 numbers for its n values. psi-render had read
+    // out-of-range values VTK refuses (4 fuzzed files, a `Bit` point array
+    // holding 1099511627776) and refused `1-1` and a last `1e3`, which VTK
+    // reads. Every case below was read with VTK 9.7.2.
+    let field = |ty: &str, tuples: u32, text: &str| {
+        one_tet(
+            "",
+            &format!(
+                r#"<FieldData><DataArray type="{ty}" Name="f" NumberOfTuples="{tuples}" format="ascii">{text}</DataArray></FieldData>"#
+            ),
+        )
+    };
+    let bit = |text: &str| {
+        one_tet(
+            &format!(r#"<DataArray type="Bit" Name="a" format="ascii">{text}</DataArray>"#),
+            "",
+        )
+    };
+    let ones = |n: usize| vec!["1"; n].join(" ");
+    let reads = [
+        field("Int8", 2, "32767 -32768"),
+        field("UInt8", 2, "-1 300"),
+        field("UInt16", 2, "65535 -65535"),
+        field("UInt32", 1, "4294967295"),
+        field("Int32", 2, "1-1"),
+        field("Int32", 2, "1+1"),
+        field("Int32", 2, "1 1e3"),
+        field("Int64", 1, &format!("{}7", "0".repeat(45))),
+        field("Bit", 2, "2147483647 x"),
+        field("Bit", 10, &ones(9)),
+        bit("1 x"),
+        bit("-2147483648"),
+    ];
+    for file in &reads {
+        let m = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(m.scalars, [0.1f32, 0.2, 0.3, 0.4].map(f64::from));
+    }
+    let out_of = |word: &str, ty: &str, range: &str| {
+        format!("holds \"{word}\", which VTK cannot read as a {ty} value ({range})")
+    };
+    for (file, want) in [
+        (
+            field("Int8", 1, "32768"),
+            out_of("32768", "Int8", "-32768 to 32767"),
+        ),
+        (
+            field("UInt16", 1, "65536"),
+            out_of("65536", "UInt16", "-65535 to 65535"),
+        ),
+        (
+            field("Int16", 1, "-32769"),
+            out_of("-32769", "Int16", "-32768 to 32767"),
+        ),
+        (
+            field("Bit", 1, "2147483648"),
+            out_of("2147483648", "Bit", "-2147483648 to 2147483647"),
+        ),
+        (
+            field("UInt64", 1, "18446744073709551616"),
+            out_of(
+                "18446744073709551616",
+                "UInt64",
+                "-18446744073709551615 to 18446744073709551615",
+            ),
+        ),
+        (
+            field("Int64", 1, "-9223372036854775809"),
+            out_of(
+                "-9223372036854775809",
+                "Int64",
+                "-9223372036854775808 to 9223372036854775807",
+            ),
+        ),
+        (
+            field("Int32", 2, "1.5 1"),
+            "the field-data array \"f\" holds \".5\", not a number".to_string(),
+        ),
+        (
+            field("Int32", 2, "0x1 1"),
+            "the field-data array \"f\" holds \"x1\", not a number".to_string(),
+        ),
+        (
+            field("Bit", 10, &ones(8)),
+            "the field-data array \"f\" holds 8 numbers".to_string(),
+        ),
+        (
+            bit("x"),
+            "the point-data array \"a\" holds \"x\", not a number".to_string(),
+        ),
+    ] {
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(&want), "{file}: {err}");
+    }
+    let fuzzed = regression("vtu", "vtkfail-bit-value-out-of-int-range-0c60ea08.vtu");
+    let err = mesh::from_bytes(&fuzzed, false, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains(&out_of("1099511627776", "Bit", "-2147483648 to 2147483647")),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_metadata_block_that_swallows_the_points_is_refused_as_vtk_reads_no_mesh() {
     // The data set's CYCLE has two components and one name: VTK takes the
     // empty line for the second and reads on to the next empty line as the

@@ -230,6 +230,9 @@ impl XmlArrays {
 /// string array's numbers to the first word that is not one, and crashes
 /// when they hold more strings than wanted, as when they hold fewer.
 fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
+    if let Some(range) = integer_range(&a.ty) {
+        return ascii_integers(a, wanted, range);
+    }
     let size = type_size(&a.ty).unwrap_or(1);
     let float = a.ty.starts_with("Float");
     let string = a.ty == "String";
@@ -267,6 +270,102 @@ fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
     Ok(Some(held))
 }
 
+/// The values VTK 9.7.2 reads of an integer (or `Bit`) ASCII array's
+/// text, and the range it reads each in, from probes of field-data and
+/// point-data arrays (session 19): `Int8`, `UInt8` and `Int16` as a
+/// `short`, `Bit` as an `int`, the others as their own type; an unsigned
+/// type takes a negative number whose magnitude fits it, as C++'s `>>`
+/// does (`-65535` in a `UInt16`). `None` for the other types.
+fn integer_range(ty: &str) -> Option<(i128, i128)> {
+    let signed = |bits: u32| (-(1i128 << (bits - 1)), (1i128 << (bits - 1)) - 1);
+    let unsigned = |bits: u32| (-((1i128 << bits) - 1), (1i128 << bits) - 1);
+    Some(match ty {
+        "Int8" | "UInt8" | "Int16" => signed(16),
+        "UInt16" => unsigned(16),
+        "Int32" | "Bit" => signed(32),
+        "UInt32" => unsigned(32),
+        "Int64" => signed(64),
+        "UInt64" => unsigned(64),
+        _ => return None,
+    })
+}
+
+/// How many numbers VTK 9.7.2 reads of a `Bit` array's ASCII text for its
+/// `n` values: up to the first of the last byte's 8, `8·⌊(n − 1)/8⌋ + 1`
+/// (probed for n = 1 to 25 and 40, 80, 120; the numbers after those are
+/// not looked at). Every other type's: `n`.
+fn ascii_numbers_read(ty: &str, n: u64) -> u64 {
+    match (ty, n) {
+        ("Bit", 1..) => (n - 1) / 8 * 8 + 1,
+        _ => n,
+    }
+}
+
+/// Count the numbers of an integer (or `Bit`) ASCII array as C++'s `>>`
+/// reads them from one stream, up to those VTK reads
+/// ([`ascii_numbers_read`]): white space skipped, an optional sign, the
+/// longest run of decimal digits (leading zeros of any length), and the
+/// next number read from the byte after it, so `1-1` is two numbers and
+/// `1.5` a 1 and then a failure; each must lie in `range`
+/// ([`integer_range`]). Probed with VTK 9.7.2 (session 19): it refused
+/// `32768` in an `Int8` array and `2147483648` in a `Bit` one, and read
+/// `1-1` as two values, `1e3` as a last value and a word after a `Bit`
+/// array's last byte, which psi-render had read and refused the other way
+/// round (finding 75).
+fn ascii_integers(
+    a: &UnreadArray,
+    wanted: u64,
+    range: (i128, i128),
+) -> Result<Option<Held>, String> {
+    let text = &a.text;
+    let reads = ascii_numbers_read(&a.ty, wanted);
+    let mut held = Held::default();
+    let mut at = 0;
+    while held.items < reads {
+        while text.get(at).is_some_and(u8::is_ascii_whitespace) {
+            at += 1;
+        }
+        if at == text.len() {
+            break; // too few: said with the count
+        }
+        let start = at;
+        if matches!(text[at], b'+' | b'-') {
+            at += 1;
+        }
+        let digits = at;
+        let mut value: Option<i128> = Some(0);
+        while let Some(d) = text.get(at).filter(|d| d.is_ascii_digit()) {
+            value = value
+                .and_then(|v| v.checked_mul(10))
+                .and_then(|v| v.checked_add(i128::from(d - b'0')));
+            at += 1;
+        }
+        let shown = |end: usize| {
+            let end = end.min(start + 20);
+            String::from_utf8_lossy(text.get(start..end).unwrap_or_default()).into_owned()
+        };
+        if at == digits {
+            let end = text[start..]
+                .iter()
+                .position(u8::is_ascii_whitespace)
+                .map_or(text.len(), |n| start + n);
+            return Err(format!("holds \"{}\", not a number", shown(end)));
+        }
+        let value = value.map(|v| if text[start] == b'-' { -v } else { v });
+        if !value.is_some_and(|v| (range.0..=range.1).contains(&v)) {
+            return Err(format!(
+                "holds \"{}\", which VTK cannot read as a {} value ({} to {})",
+                shown(at),
+                a.ty,
+                range.0,
+                range.1
+            ));
+        }
+        held.items += 1;
+    }
+    Ok(Some(held))
+}
+
 /// Whether an array holds the `wanted` values of its type; if not, what
 /// it holds. VTK reads the values it wants and ignores any after them
 /// (VTK 9.7.2, session 11: more numbers, more bytes, a header giving more
@@ -276,7 +375,9 @@ fn held_right(a: &UnreadArray, held: &Held, wanted: u64) -> Result<(), String> {
     let ascii = a.format == "ascii";
     match (a.ty.as_str(), type_size(&a.ty)) {
         ("String", _) if held.zeros != wanted => Err(format!("holds {} strings", held.zeros)),
-        ("Bit", _) if ascii && held.items < wanted => Err(format!("holds {} numbers", held.items)),
+        ("Bit", _) if ascii && held.items < ascii_numbers_read("Bit", wanted) => {
+            Err(format!("holds {} numbers", held.items))
+        }
         ("Bit", _) if !ascii && held.items < wanted.div_ceil(8) => {
             Err(format!("holds {} bytes of bits", held.items))
         }
