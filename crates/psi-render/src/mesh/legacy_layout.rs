@@ -604,7 +604,10 @@ impl<'a> Walker<'a> {
             return Ok(());
         }
         let fine = |word: &[u8]| match kind {
-            Kind::Bit => integer(word).is_some(),
+            // VTK 9.7.2 crashes on a bit outside a 64-bit integer's range
+            // (session 19: 9223372036854775808 and -9223372036854775809 in
+            // a field array; 9223372036854775807 it reads).
+            Kind::Bit => integer(word).is_some_and(|v| i64::try_from(v).is_ok()),
             Kind::Int { min, max, .. } => integer(word).is_some_and(|v| (min..=max).contains(&v)),
             Kind::Float { bytes } => decimal(word, bytes),
             Kind::Text => true,
@@ -1042,6 +1045,31 @@ mod tests {
         for (body, needle) in cases {
             let e = ascii(&body).unwrap_err();
             assert!(e.contains(needle), "{body:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn bits_are_read_in_a_64_bit_integer_s_range_as_vtk_reads_them() {
+        // VTK 9.7.2 reads these legacy bit values and crashes (SIGSEGV) on
+        // those outside -2⁶³..2⁶³ − 1 (session 19, one file each).
+        let field = |values: &str| {
+            format!("POINTS 1 float\n0 0 0\nCELL_DATA 0\nFIELD f 1\nq 1 2 bit\n{values}\n")
+        };
+        for fine in [
+            "9223372036854775807 1",
+            "-9223372036854775808 1",
+            "4294967296 1",
+        ] {
+            ascii(&field(fine)).unwrap_or_else(|e| panic!("{fine}: {e}"));
+        }
+        for crash in [
+            "9223372036854775808 1",
+            "-9223372036854775809 1",
+            "1 18446744073709551616",
+        ] {
+            let e = ascii(&field(crash)).unwrap_err();
+            let word = crash.split(' ').find(|w| w.len() > 1).unwrap_or_default();
+            assert!(e.contains(&format!("\"{word}\"")), "{crash}: {e}");
         }
     }
 
