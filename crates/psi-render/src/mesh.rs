@@ -202,8 +202,23 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
     };
     let parsed = std::panic::catch_unwind(|| -> Result<(Vtk, ReadNotes), String> {
         if !legacy {
-            let converted = raw_appended_to_base64(&bytes)?;
-            let data = converted.as_deref().unwrap_or(&bytes);
+            // quick-xml skips a UTF-8 byte-order mark and counts its
+            // positions from after it, and every pass here that edits the
+            // file by position would then edit 3 bytes off: a BOM file whose
+            // array held more values than VTK reads was refused, not cut
+            // (finding 77, session 19). The mark says only UTF-8, which
+            // `check_utf8` takes as no mark; it is dropped first.
+            const BOM: &[u8] = b"\xEF\xBB\xBF";
+            let bytes = bytes.strip_prefix(BOM).unwrap_or(&bytes);
+            if bytes.starts_with(BOM) {
+                // Which quick-xml would now skip as the first.
+                return Err("the XML is not well-formed: text outside the root element \
+                            (byte 3, a second byte-order mark); VTK's parser (expat) \
+                            refuses the file"
+                    .to_string());
+            }
+            let converted = raw_appended_to_base64(bytes)?;
+            let data = converted.as_deref().unwrap_or(bytes);
             // Every array in the format VTK reads it in (one with an offset
             // from the appended data, whatever its format says), and the
             // arrays VTK skips blanked out.

@@ -2389,3 +2389,35 @@ fn a_field_array_of_no_values_is_read_at_once_whatever_components_it_declares() 
     assert_eq!((m.points.len(), m.tets.len()), (40, 170));
     assert!(took.as_secs_f64() < 5.0, "{took:?}");
 }
+
+/// A UTF-8 byte-order mark changes nothing of what is read: quick-xml
+/// counts its positions after the mark, and every edit made by position
+/// (the arrays holding more values than VTK reads cut to those) fell 3
+/// bytes off, so such a file was refused where VTK 9.7.2 reads it
+/// (finding 77, session 19: a fuzzed file whose `types` held 2 values for
+/// 1 cell). A second mark VTK's parser refuses, as psi-render does.
+#[test]
+fn a_byte_order_mark_changes_nothing_of_what_is_read() {
+    const BOM: &str = "\u{feff}";
+    let ascii = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vtk-ascii.vtu"),
+    )
+    .unwrap();
+    let read = |xml: &str| mesh::from_bytes(xml.as_bytes(), false, "density");
+    let at = ascii.find("Name=\"density\"").unwrap();
+    let end = at + ascii[at..].find("</DataArray>").unwrap();
+    let extra = format!("{} 0.5 {}", &ascii[..end], &ascii[end..]);
+    for xml in [&ascii, &extra] {
+        let want = read(xml).unwrap();
+        let got = read(&format!("{BOM}{xml}")).unwrap();
+        assert_eq!(
+            (&got.points, &got.tets, &got.scalars),
+            (&want.points, &want.tets, &want.scalars)
+        );
+    }
+    let e = read(&format!("{BOM}{BOM}{ascii}")).unwrap_err().to_string();
+    assert!(e.contains("a second byte-order mark"), "{e}");
+    let fuzzed = regression("vtu", "vtkreads-bom-and-excess-types-e11f12aa.vtu");
+    let m = mesh::from_bytes(&fuzzed, false, "density").unwrap();
+    assert_eq!((m.points.len(), m.tets.len()), (5, 1));
+}
