@@ -218,8 +218,10 @@ impl XmlArrays {
     }
 }
 
-/// Count the numbers of an ASCII array, each read whole as C++'s `>>`
-/// reads it (as for legacy files), up to the `wanted` values VTK reads: it
+/// Count the numbers of an ASCII array (integer and `Bit` arrays by
+/// [`ascii_integers`]; floating-point and `String` ones here, word by word),
+/// each read whole as C++'s `>>` reads it (as for legacy files), up to the
+/// `wanted` values VTK reads: it
 /// reads no further, so what follows them is not looked at (session 11,
 /// `vtk_differential.py --refused`: VTK 9.7.2 read arrays with numbers, or
 /// a word, after their last value, which psi-render had refused as files
