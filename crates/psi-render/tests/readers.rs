@@ -1195,6 +1195,66 @@ fn integer_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
 }
 
 #[test]
+fn float_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
+    // Finding 75 (session 19), for floating-point arrays: VTK 9.7.2 reads
+    // their ASCII text as one `>>` stream too, and where a run is no number
+    // or out of range it reads the next word and takes `inf` or `nan`
+    // (not at the very end of the text). psi-render had refused all of
+    // the first list. Every case was read with VTK 9.7.2.
+    let field = |ty: &str, tuples: u32, text: &str| {
+        one_tet(
+            "",
+            &format!(
+                r#"<FieldData><DataArray type="{ty}" Name="f" NumberOfTuples="{tuples}" format="ascii">{text}</DataArray></FieldData>"#
+            ),
+        )
+    };
+    for (ty, tuples, text) in [
+        ("Float64", 2, "1.5-2"),
+        ("Float64", 2, "1.5.5"),
+        ("Float64", 2, "inf 1"),
+        ("Float64", 2, "NaN 1"),
+        ("Float64", 2, "1 inf "),
+        ("Float64", 2, "1e inf 2"),
+        ("Float64", 2, "- inf 2"),
+        ("Float64", 2, "1e309 nan 1"),
+        ("Float64", 2, "1 1.5x"),
+        ("Float32", 2, "1e39 inf 1"),
+    ] {
+        let file = field(ty, tuples, text);
+        let m = mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{ty} {text:?}: {e}"));
+        assert_eq!(m.scalars, [0.1f32, 0.2, 0.3, 0.4].map(f64::from));
+    }
+    for (ty, tuples, text, want) in [
+        (
+            "Float64",
+            2,
+            "1 inf",
+            "holds \"inf\", not a number VTK reads",
+        ),
+        (
+            "Float64",
+            2,
+            "infinity 1",
+            "holds \"infinity\", not a number",
+        ),
+        ("Float64", 2, "1e 1 2", "holds \"1e\", not a number"),
+        ("Float64", 2, "x inf 2", "holds \"x\", not a number"),
+        (
+            "Float32",
+            2,
+            "1e39 1",
+            "holds \"1e39\", which VTK cannot read as a Float32 value (out of its range)",
+        ),
+    ] {
+        let file = field(ty, tuples, text);
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{ty} {text:?}: {err}");
+    }
+}
+
+#[test]
 fn a_metadata_block_that_swallows_the_points_is_refused_as_vtk_reads_no_mesh() {
     // The data set's CYCLE has two components and one name: VTK takes the
     // empty line for the second and reads on to the next empty line as the

@@ -1213,7 +1213,9 @@ impl XmlArrays {
             Some(TextOf::InlineArray(name)) => self.inline.push(run.finish(name.clone())),
             Some(&TextOf::Unread(i)) => {
                 if let Some(array) = self.unread.get_mut(i) {
-                    array.text = run.finish(String::new()).text;
+                    // Untrimmed: VTK reads `inf` as a float array's last
+                    // value only where white space follows it.
+                    array.text = run.text;
                 }
             }
             Some(TextOf::AppendedData) => {

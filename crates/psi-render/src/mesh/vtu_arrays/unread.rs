@@ -219,7 +219,8 @@ impl XmlArrays {
 }
 
 /// Count the numbers of an ASCII array (integer and `Bit` arrays by
-/// [`ascii_integers`]; floating-point and `String` ones here, word by word),
+/// [`ascii_integers`], floating-point ones by [`ascii_floats`]; `String`
+/// ones here, word by word),
 /// each read whole as C++'s `>>` reads it (as for legacy files), up to the
 /// `wanted` values VTK reads: it
 /// reads no further, so what follows them is not looked at (session 11,
@@ -236,7 +237,9 @@ fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
         return ascii_integers(a, wanted, range);
     }
     let size = type_size(&a.ty).unwrap_or(1);
-    let float = a.ty.starts_with("Float");
+    if a.ty.starts_with("Float") {
+        return ascii_floats(a, wanted, size);
+    }
     let string = a.ty == "String";
     let mut held = Held::default();
     for word in a
@@ -247,13 +250,9 @@ fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
         if !string && held.items == wanted {
             break;
         }
-        let (number, zero) = if float {
-            (super::super::legacy_layout::decimal(word, size), false)
-        } else {
-            let v = super::super::legacy_layout::integer(word);
-            let v = v.filter(|v| !string || i16::try_from(*v).is_ok());
-            (v.is_some(), v.is_some_and(|v| v % 256 == 0))
-        };
+        let v = super::super::legacy_layout::integer(word);
+        let v = v.filter(|v| !string || i16::try_from(*v).is_ok());
+        let (number, zero) = (v.is_some(), v.is_some_and(|v| v % 256 == 0));
         if !number && string && held.zeros == wanted {
             break;
         }
@@ -362,6 +361,94 @@ fn ascii_integers(
                 range.0,
                 range.1
             ));
+        }
+        held.items += 1;
+    }
+    Ok(Some(held))
+}
+
+/// Count the numbers of a floating-point ASCII array of `size`-byte values
+/// as VTK 9.7.2 reads them (probed with field-data arrays, session 19): as
+/// C++'s `>>` reads one stream, the longest run of a sign, digits, a point,
+/// digits and an exponent (`e`, a sign, digits), the next number read from
+/// the byte after it (`1.5-2` and `1.5.5` are two numbers, and a last one
+/// may be followed by anything: `1.5x`). Where that run is no number (no
+/// digit, or an exponent without one: `1e`) or one the type cannot hold
+/// (`1e39` in a `Float32`), VTK reads the next word instead, white space
+/// first skipped, and takes it if it is `inf` or `nan` in any case and
+/// not the end of the text (`1e inf 2` is ∞ and 2, `- inf 2` too, as VTK
+/// reads `-inf`; `1 inf` with nothing after it, `infinity`, `nan(1)` and
+/// `infx` it refuses). psi-render had read such arrays word by word and
+/// refused `1.5-2`, `inf` and `nan`.
+fn ascii_floats(a: &UnreadArray, wanted: u64, size: usize) -> Result<Option<Held>, String> {
+    let text = &a.text;
+    let digits = |at: &mut usize| {
+        let start = *at;
+        while text.get(*at).is_some_and(u8::is_ascii_digit) {
+            *at += 1;
+        }
+        *at - start
+    };
+    let skip_space = |at: &mut usize| {
+        while text.get(*at).is_some_and(u8::is_ascii_whitespace) {
+            *at += 1;
+        }
+    };
+    let mut held = Held::default();
+    let mut at = 0;
+    while held.items < wanted {
+        skip_space(&mut at);
+        if at == text.len() {
+            break; // too few: said with the count
+        }
+        let start = at;
+        if matches!(text[at], b'+' | b'-') {
+            at += 1;
+        }
+        let mut mantissa = digits(&mut at);
+        if text.get(at) == Some(&b'.') {
+            at += 1;
+            mantissa += digits(&mut at);
+        }
+        let mut number = mantissa > 0;
+        if number && matches!(text.get(at), Some(b'e' | b'E')) {
+            at += 1;
+            if matches!(text.get(at), Some(b'+' | b'-')) {
+                at += 1;
+            }
+            number = digits(&mut at) > 0;
+        }
+        let run_end = at;
+        let in_range = number && super::super::legacy_layout::decimal(&text[start..at], size);
+        if !in_range {
+            // The word VTK reads instead.
+            skip_space(&mut at);
+            let end = text[at..]
+                .iter()
+                .position(u8::is_ascii_whitespace)
+                .map_or(text.len(), |n| at + n);
+            let word = &text[at..end];
+            let infinite = word.eq_ignore_ascii_case(b"inf") || word.eq_ignore_ascii_case(b"nan");
+            if !infinite || end == text.len() {
+                let shown_end = if number {
+                    run_end
+                } else {
+                    text[start..]
+                        .iter()
+                        .position(u8::is_ascii_whitespace)
+                        .map_or(text.len(), |n| start + n)
+                };
+                let shown = String::from_utf8_lossy(&text[start..shown_end.min(start + 20)]);
+                return Err(if number {
+                    format!(
+                        "holds \"{shown}\", which VTK cannot read as a {} value (out of its range)",
+                        a.ty
+                    )
+                } else {
+                    format!("holds \"{shown}\", not a number VTK reads")
+                });
+            }
+            at = end;
         }
         held.items += 1;
     }
