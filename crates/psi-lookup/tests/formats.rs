@@ -1668,6 +1668,19 @@ mod exr_format {
             "{:?}",
             err(&tiles)
         );
+        // Finding 78 (session 19, `exr_mutants`): an 8 kB file whose header,
+        // as the crate parses it, runs into the offset table; with the table
+        // rebuilt its 16 × 8 layer became 823,659,009 × 3,145,216, and the
+        // crate's request for 5.2 PB aborted the process.
+        let into_table =
+            std::fs::read(dir.join("exr/oom-header-into-offset-table-72d643e7")).unwrap();
+        match err(&into_table) {
+            TableError::BadHeader { field, detail } => {
+                assert_eq!(field, "attributes");
+                assert!(detail.contains("runs into the offset table"), "{detail}");
+            }
+            e => panic!("{e}"),
+        }
         for name in [
             "table_bytes/dwa-ac-size-alloc-4e053137.exr",
             "exr/dwa-ac-size-capacity-overflow-838b9634",

@@ -1009,6 +1009,46 @@ pub fn decode(bytes: &[u8]) -> Result<PsiTable, TableError> {
 
     let rebuilt =
         contained(|| check_chunks(bytes, header, table_at, precision.bytes(), multi_part))??;
+    if let Some(rebuilt) = &rebuilt {
+        // The header the `exr` crate reads again from the file with the
+        // rebuilt table must be the one checked above. Where a header's
+        // attributes, as the crate parses them, run on past the end the
+        // attributes' sizes give (into the offset table), a new table is
+        // a new header: a fuzzed 8 kB file's 16 × 8 layer became
+        // 823,659,009 × 3,145,216 and the crate asked for 5.2 PB (finding
+        // 78, session 19; regression exr/oom-header-into-offset-table-72d643e7).
+        let again = contained(|| {
+            exr::meta::MetaData::read_from_buffered(Cursor::new(rebuilt.as_slice()), true)
+        })?;
+        // What says how much the crate allocates and what it reads: the
+        // psi attributes were taken from the first reading. (Not the whole
+        // header: a NaN attribute is unequal to itself.)
+        let layout = |h: &exr::meta::header::Header| {
+            (
+                h.layer_size,
+                h.own_attributes.layer_position,
+                h.blocks,
+                h.compression,
+                h.channels.clone(),
+                h.chunk_count,
+                h.deep,
+                h.line_order,
+            )
+        };
+        let same = again.is_ok_and(|m| {
+            m.headers
+                .iter()
+                .map(layout)
+                .eq(meta.headers.iter().map(layout))
+        });
+        if !same {
+            return Err(TableError::header(
+                "attributes",
+                "the header does not end where its attributes' sizes say: it runs into \
+                 the offset table",
+            ));
+        }
+    }
     let bytes = rebuilt.as_deref().unwrap_or(bytes);
     use exr::prelude::{ReadChannels, ReadLayers};
     let image = contained(|| {
