@@ -1086,6 +1086,17 @@ fn arrays_vtkio_skips_may_hold_more_than_vtk_reads_of_them() {
     }
 }
 
+/// [`one_tet`] with one ASCII field-data array "f" of this type, tuples
+/// and text.
+fn ascii_field_array(ty: &str, tuples: u32, text: &str) -> String {
+    one_tet(
+        "",
+        &format!(
+            r#"<FieldData><DataArray type="{ty}" Name="f" NumberOfTuples="{tuples}" format="ascii">{text}</DataArray></FieldData>"#
+        ),
+    )
+}
+
 #[test]
 fn integer_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
     // Finding 75 (session 19): VTK 9.7.2 reads an integer array's ASCII
@@ -1095,14 +1106,7 @@ fn integer_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
     // out-of-range values VTK refuses (4 fuzzed files, a `Bit` point array
     // holding 1099511627776) and refused `1-1` and a last `1e3`, which VTK
     // reads. Every case below was read with VTK 9.7.2.
-    let field = |ty: &str, tuples: u32, text: &str| {
-        one_tet(
-            "",
-            &format!(
-                r#"<FieldData><DataArray type="{ty}" Name="f" NumberOfTuples="{tuples}" format="ascii">{text}</DataArray></FieldData>"#
-            ),
-        )
-    };
+    let field = ascii_field_array;
     let bit = |text: &str| {
         one_tet(
             &format!(r#"<DataArray type="Bit" Name="a" format="ascii">{text}</DataArray>"#),
@@ -1201,14 +1205,7 @@ fn float_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
     // or out of range it reads the next word and takes `inf` or `nan`
     // (not at the very end of the text). psi-render had refused all of
     // the first list. Every case was read with VTK 9.7.2.
-    let field = |ty: &str, tuples: u32, text: &str| {
-        one_tet(
-            "",
-            &format!(
-                r#"<FieldData><DataArray type="{ty}" Name="f" NumberOfTuples="{tuples}" format="ascii">{text}</DataArray></FieldData>"#
-            ),
-        )
-    };
+    let field = ascii_field_array;
     for (ty, tuples, text) in [
         ("Float64", 2, "1.5-2"),
         ("Float64", 2, "1.5.5"),
