@@ -219,11 +219,10 @@ impl XmlArrays {
 }
 
 /// Count the numbers of an ASCII array (integer and `Bit` arrays by
-/// [`ascii_integers`], floating-point ones by [`ascii_floats`]; `String`
-/// ones here, word by word),
-/// each read whole as C++'s `>>` reads it (as for legacy files), up to the
-/// `wanted` values VTK reads: it
-/// reads no further, so what follows them is not looked at (session 11,
+/// [`ascii_integers`], floating-point ones by [`ascii_floats`], `String`
+/// ones here, word by word), each read whole as C++'s `>>` reads it (as
+/// for legacy files), up to the `wanted` values VTK reads: it reads no
+/// further, so what follows them is not looked at (session 11,
 /// `vtk_differential.py --refused`: VTK 9.7.2 read arrays with numbers, or
 /// a word, after their last value, which psi-render had refused as files
 /// VTK cannot read). The bytes of a `String` array VTK reads as `short`s
@@ -302,6 +301,34 @@ fn ascii_numbers_read(ty: &str, n: u64) -> u64 {
     }
 }
 
+/// The first byte at or after `at` of `text` that is not white space.
+fn skip_space(text: &[u8], mut at: usize) -> usize {
+    while text.get(at).is_some_and(u8::is_ascii_whitespace) {
+        at += 1;
+    }
+    at
+}
+
+/// The end of the run of decimal digits at `at` of `text`.
+fn skip_digits(text: &[u8], mut at: usize) -> usize {
+    while text.get(at).is_some_and(u8::is_ascii_digit) {
+        at += 1;
+    }
+    at
+}
+
+/// The end of the word (up to white space) at `at` of `text`.
+fn word_end(text: &[u8], at: usize) -> usize {
+    text.get(at..)
+        .and_then(|rest| rest.iter().position(u8::is_ascii_whitespace))
+        .map_or(text.len(), |n| at + n)
+}
+
+/// `text[start..end]`, at most 20 bytes of it, for a message.
+fn shown(text: &[u8], start: usize, end: usize) -> String {
+    String::from_utf8_lossy(text.get(start..end.min(start + 20)).unwrap_or_default()).into_owned()
+}
+
 /// Count the numbers of an integer (or `Bit`) ASCII array as C++'s `>>`
 /// reads them from one stream, up to those VTK reads
 /// ([`ascii_numbers_read`]): white space skipped, an optional sign, the
@@ -323,9 +350,7 @@ fn ascii_integers(
     let mut held = Held::default();
     let mut at = 0;
     while held.items < reads {
-        while text.get(at).is_some_and(u8::is_ascii_whitespace) {
-            at += 1;
-        }
+        at = skip_space(text, at);
         if at == text.len() {
             break; // too few: said with the count
         }
@@ -334,29 +359,23 @@ fn ascii_integers(
             at += 1;
         }
         let digits = at;
-        let mut value: Option<i128> = Some(0);
-        while let Some(d) = text.get(at).filter(|d| d.is_ascii_digit()) {
-            value = value
-                .and_then(|v| v.checked_mul(10))
-                .and_then(|v| v.checked_add(i128::from(d - b'0')));
-            at += 1;
-        }
-        let shown = |end: usize| {
-            let end = end.min(start + 20);
-            String::from_utf8_lossy(text.get(start..end).unwrap_or_default()).into_owned()
-        };
+        at = skip_digits(text, at);
         if at == digits {
-            let end = text[start..]
-                .iter()
-                .position(u8::is_ascii_whitespace)
-                .map_or(text.len(), |n| start + n);
-            return Err(format!("holds \"{}\", not a number", shown(end)));
+            let end = word_end(text, start);
+            return Err(format!(
+                "holds \"{}\", not a number",
+                shown(text, start, end)
+            ));
         }
+        // (Leading zeros of any number; `None` past every type's range.)
+        let value = text[digits..at].iter().try_fold(0i128, |v, d| {
+            v.checked_mul(10)?.checked_add(i128::from(d - b'0'))
+        });
         let value = value.map(|v| if text[start] == b'-' { -v } else { v });
         if !value.is_some_and(|v| (range.0..=range.1).contains(&v)) {
             return Err(format!(
                 "holds \"{}\", which VTK cannot read as a {} value ({} to {})",
-                shown(at),
+                shown(text, start, at),
                 a.ty,
                 range.0,
                 range.1
@@ -382,22 +401,10 @@ fn ascii_integers(
 /// refused `1.5-2`, `inf` and `nan`.
 fn ascii_floats(a: &UnreadArray, wanted: u64, size: usize) -> Result<Option<Held>, String> {
     let text = &a.text;
-    let digits = |at: &mut usize| {
-        let start = *at;
-        while text.get(*at).is_some_and(u8::is_ascii_digit) {
-            *at += 1;
-        }
-        *at - start
-    };
-    let skip_space = |at: &mut usize| {
-        while text.get(*at).is_some_and(u8::is_ascii_whitespace) {
-            *at += 1;
-        }
-    };
     let mut held = Held::default();
     let mut at = 0;
     while held.items < wanted {
-        skip_space(&mut at);
+        at = skip_space(text, at);
         if at == text.len() {
             break; // too few: said with the count
         }
@@ -405,10 +412,13 @@ fn ascii_floats(a: &UnreadArray, wanted: u64, size: usize) -> Result<Option<Held
         if matches!(text[at], b'+' | b'-') {
             at += 1;
         }
-        let mut mantissa = digits(&mut at);
+        let whole = at;
+        at = skip_digits(text, at);
+        let mut mantissa = at - whole;
         if text.get(at) == Some(&b'.') {
-            at += 1;
-            mantissa += digits(&mut at);
+            let fraction = at + 1;
+            at = skip_digits(text, fraction);
+            mantissa += at - fraction;
         }
         let mut number = mantissa > 0;
         if number && matches!(text.get(at), Some(b'e' | b'E')) {
@@ -416,36 +426,30 @@ fn ascii_floats(a: &UnreadArray, wanted: u64, size: usize) -> Result<Option<Held
             if matches!(text.get(at), Some(b'+' | b'-')) {
                 at += 1;
             }
-            number = digits(&mut at) > 0;
+            let exponent = at;
+            at = skip_digits(text, exponent);
+            number = at > exponent;
         }
         let run_end = at;
         let in_range = number && super::super::legacy_layout::decimal(&text[start..at], size);
         if !in_range {
             // The word VTK reads instead.
-            skip_space(&mut at);
-            let end = text[at..]
-                .iter()
-                .position(u8::is_ascii_whitespace)
-                .map_or(text.len(), |n| at + n);
+            at = skip_space(text, at);
+            let end = word_end(text, at);
             let word = &text[at..end];
             let infinite = word.eq_ignore_ascii_case(b"inf") || word.eq_ignore_ascii_case(b"nan");
             if !infinite || end == text.len() {
-                let shown_end = if number {
-                    run_end
-                } else {
-                    text[start..]
-                        .iter()
-                        .position(u8::is_ascii_whitespace)
-                        .map_or(text.len(), |n| start + n)
-                };
-                let shown = String::from_utf8_lossy(&text[start..shown_end.min(start + 20)]);
                 return Err(if number {
                     format!(
-                        "holds \"{shown}\", which VTK cannot read as a {} value (out of its range)",
+                        "holds \"{}\", which VTK cannot read as a {} value (out of its range)",
+                        shown(text, start, run_end),
                         a.ty
                     )
                 } else {
-                    format!("holds \"{shown}\", not a number VTK reads")
+                    format!(
+                        "holds \"{}\", not a number VTK reads",
+                        shown(text, start, word_end(text, start))
+                    )
                 });
             }
             at = end;
