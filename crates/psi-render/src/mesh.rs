@@ -242,8 +242,12 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             };
             let data = repaired.as_deref().unwrap_or(data);
             // What vtkio reads: arrays holding more values than VTK reads
-            // of them cut to those; the checks after it look at `data`.
-            let cut = doc.as_ref().and_then(|doc| doc.cut_excess(data));
+            // of them cut to those, ASCII ones as the numbers VTK reads;
+            // the checks after it look at `data`.
+            let cut = match &doc {
+                Some(doc) => doc.cut_excess(data)?,
+                None => None,
+            };
             let handed = cut.as_deref().unwrap_or(data);
             let unlisted = doc
                 .as_ref()

@@ -540,8 +540,10 @@ fn a_data_array_vtkio_could_not_decode_refuses_the_file_as_vtk_does() {
     for scalar in ["density", "pressure", "temperature"] {
         let err = mesh::from_bytes(corrupt.as_bytes(), false, scalar).unwrap_err();
         assert!(
-            err.to_string()
-                .contains("the point-data array \"density\" could not be read"),
+            err.to_string().contains(
+                "the point-data array \"density\" holds \"zero.2\", not a number VTK reads \
+                 (VTK cannot read the file)"
+            ),
             "{scalar}: {err}"
         );
     }
@@ -1088,6 +1090,133 @@ fn arrays_vtkio_skips_may_hold_more_than_vtk_reads_of_them() {
 
 /// [`one_tet`] with one ASCII field-data array "f" of this type, tuples
 /// and text.
+/// The test tetrahedron with its `density`, `Points`, `connectivity`,
+/// `offsets` or `types` array (the one `what` names) of type `ty` and
+/// text `text`.
+fn one_tet_with(what: &str, ty: &str, text: &str) -> String {
+    let file = one_tet("", "");
+    let (old, array) = match what {
+        "density" => (
+            r#"type="Float32" Name="density" format="ascii">0.1 0.2 0.3 0.4<"#,
+            format!(r#"type="{ty}" Name="density" format="ascii">{text}<"#),
+        ),
+        "Points" => (
+            r#"type="Float32" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0 0 0 1<"#,
+            format!(r#"type="{ty}" NumberOfComponents="3" format="ascii">{text}<"#),
+        ),
+        "connectivity" => (
+            r#"type="Int32" Name="connectivity" format="ascii">0 1 2 3<"#,
+            format!(r#"type="{ty}" Name="connectivity" format="ascii">{text}<"#),
+        ),
+        "offsets" => (
+            r#"type="Int32" Name="offsets" format="ascii">4<"#,
+            format!(r#"type="{ty}" Name="offsets" format="ascii">{text}<"#),
+        ),
+        _ => (
+            r#"type="UInt8" Name="types" format="ascii">10<"#,
+            format!(r#"type="{ty}" Name="types" format="ascii">{text}<"#),
+        ),
+    };
+    assert!(file.contains(old), "{what}");
+    file.replacen(old, &array, 1)
+}
+
+#[test]
+fn ascii_arrays_vtkio_reads_are_read_number_by_number_as_vtk_reads_them() {
+    // Session 20: vtkio reads an ASCII array word by word, each word as a
+    // value of the array's type; VTK 9.7.2 reads numbers from one stream
+    // (as it reads the arrays vtkio skips, finding 75) and keeps them in
+    // the type (an 8-bit value's low byte, an unsigned one modulo its
+    // range, a cell type as an unsigned char). psi-render had refused every
+    // file here that VTK reads, and read the last two VTK refuses. Every
+    // case below was read with VTK 9.7.2, and random arrays of 1,500 files
+    // in each of three probes read the same as VTK.
+    let read = |what: &str, ty: &str, text: &str| {
+        let file = one_tet_with(what, ty, text);
+        mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_or_else(|e| panic!("{what} {ty} {text:?}: {e}"))
+    };
+    for (ty, text, vtk) in [
+        ("Int8", "200 1 2 3", [-56.0, 1.0, 2.0, 3.0]),
+        ("Int8", "-200 1 2 32767", [56.0, 1.0, 2.0, -1.0]),
+        ("UInt8", "-1 300 2 3", [255.0, 44.0, 2.0, 3.0]),
+        ("UInt16", "-65535 -1 2 3", [1.0, 65535.0, 2.0, 3.0]),
+        ("UInt32", "-1 1 2 3", [4294967295.0, 1.0, 2.0, 3.0]),
+        ("Int32", "1-1 2 3", [1.0, -1.0, 2.0, 3.0]),
+        ("Int32", "1 2 3 4NumberOfPoints=\"", [1.0, 2.0, 3.0, 4.0]),
+        ("Int16", "+5 0007 -0 3", [5.0, 7.0, 0.0, 3.0]),
+        ("Float32", "1.5-2 3 4", [1.5, -2.0, 3.0, 4.0]),
+        ("Float32", "1 2 3 4.5x", [1.0, 2.0, 3.0, 4.5]),
+        ("Float64", ".5 5. +.5 1E+2", [0.5, 5.0, 0.5, 100.0]),
+    ] {
+        assert_eq!(read("density", ty, text).scalars, vtk, "{ty} {text:?}");
+    }
+    let points = read("Points", "Float32", "0 0 0 1-0 0 0 1 0 0 0 1x").points;
+    assert_eq!(
+        points,
+        read("Points", "Float32", "0 0 0 1 0 0 0 1 0 0 0 1").points
+    );
+    for (ty, text) in [("UInt32", "0 1 2 -4294967293"), ("Int64", "0 1 2 3-1")] {
+        assert_eq!(
+            read("connectivity", ty, text).tets,
+            [[0, 1, 2, 3]],
+            "{ty} {text}"
+        );
+    }
+    for (ty, text) in [("Int64", "04x"), ("UInt32", "-4294967292")] {
+        assert_eq!(
+            read("offsets", ty, text).tets,
+            [[0, 1, 2, 3]],
+            "{ty} {text}"
+        );
+    }
+    for (ty, text) in [("UInt16", "266"), ("Int64", "-246"), ("UInt8", "+10x")] {
+        assert_eq!(read("types", ty, text).tets, [[0, 1, 2, 3]], "{ty} {text}");
+    }
+    // What VTK refuses.
+    let refused = |file: String| {
+        mesh::from_bytes(file.as_bytes(), false, "density")
+            .unwrap_err()
+            .to_string()
+    };
+    let b = |text: &str| {
+        one_tet(
+            &format!(r#"<DataArray type="Float32" Name="b" format="ascii">{text}</DataArray>"#),
+            "",
+        )
+    };
+    for (file, says) in [
+        (
+            one_tet_with("density", "UInt8", "65535 1 2 3"),
+            "the point-data array \"density\" holds \"65535\", which VTK cannot read as a UInt8 \
+             value (-32768 to 32767) (VTK cannot read the file)",
+        ),
+        // vtkio reads 4 values here, ∞ ∞ 2 3; VTK 3.
+        (
+            b("1e39 inf 2 3"),
+            "the point-data array \"b\" holds 3 numbers as VTK reads them, where NumberOfPoints \
+             × NumberOfComponents = 4 (VTK cannot read the file)",
+        ),
+        (
+            b("1e39 1 2 3"),
+            "the point-data array \"b\" holds \"1e39\", which VTK cannot read as a Float32 value \
+             (out of its range)",
+        ),
+        (
+            one_tet_with("Points", "Float32", "0 0 0 1 0 0 0 1 0 0 0 inf"),
+            "the Points array holds \"inf\", not a number VTK reads",
+        ),
+        (
+            one_tet_with("connectivity", "UInt64", "0 1 2 3"),
+            "the cells' connectivity is UInt64 and their offsets Int32, a pair of types VTK \
+             refuses",
+        ),
+    ] {
+        let e = refused(file);
+        assert!(e.contains(says), "{e}");
+    }
+}
+
 fn ascii_field_array(ty: &str, tuples: u32, text: &str) -> String {
     one_tet(
         "",
@@ -1171,11 +1300,15 @@ fn integer_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
         ),
         (
             field("Int32", 2, "1.5 1"),
-            "the field-data array \"f\" holds \".5\", not a number".to_string(),
+            "the field-data array \"f\" holds \"1.5\", of which VTK reads \"1\" and then \".5\", \
+             not a number it reads"
+                .to_string(),
         ),
         (
             field("Int32", 2, "0x1 1"),
-            "the field-data array \"f\" holds \"x1\", not a number".to_string(),
+            "the field-data array \"f\" holds \"0x1\", of which VTK reads \"0\" and then \"x1\", \
+             not a number it reads"
+                .to_string(),
         ),
         (
             field("Bit", 10, &ones(8)),
@@ -1648,7 +1781,7 @@ fn arrays_vtk_skips_are_skipped_and_a_second_points_array_is_refused() {
                 density,
                 &array(r#"type="Float32" Name="pressure" format="ascii""#, "x"),
             ),
-            "the point-data array \"pressure\" could not be read",
+            "the point-data array \"pressure\" holds \"x\", not a number VTK reads",
         ),
         (
             with(
@@ -1772,7 +1905,8 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
         (
             "vtkfail-unused-array-corrupt-31c1c2f0.vtu",
             "density",
-            "array \"Keys\" could not be read",
+            "the point-data array \"Keys\" holds \"1Source=\"09951162777…\", of which VTK reads \
+             \"1\" and then \"Source=\"099511627777\", not a number it reads",
         ),
         // `eing="raw"`: not raw appended data to VTK.
         (
@@ -2031,7 +2165,8 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
         (
             "vtu",
             "mutant-twin-arrays-one-dropped-1-u32-m17-m1.vtu",
-            "the point-data array \"velocity\" could not be read",
+            "the point-data array \"velocity\" holds \"MAAAALDoZj/I4AU9bGDf…\", not a number \
+             VTK reads",
         ),
         (
             "vtu",
@@ -2367,31 +2502,30 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
         ),
         (
             after("connectivity", " 1x "),
-            "the array \"connectivity\" holds \"1x\", which does not read as Int64 (invalid \
-             digit found in string)",
+            "the array \"connectivity\" holds \"1x\", of which VTK reads \"1\" and then \"x\", \
+             not a number it reads (VTK cannot read the file)",
         ),
         (
             ascii.replacen("0 0 0 1 0 0", "0 0 0 1 0 x", 1),
-            "the array \"Points\" holds \"x\", which does not read as Float64 (invalid float \
-             literal)",
+            "the Points array holds \"x\", not a number VTK reads (VTK cannot read the file)",
         ),
         (
             after("types", &format!(" 256 {} ", "9".repeat(50))),
-            "the array \"types\" holds \"256\", which does not read as UInt8 (number too large \
-             to fit in target type)",
+            "the array \"types\" holds \"99999999999999999999…\", which VTK cannot read as a \
+             UInt8 value (-32768 to 32767) (VTK cannot read the file)",
         ),
         (
             after("offsets", &format!(" {} ", "x".repeat(50))),
             &format!(
-                "the array \"offsets\" holds \"{}…\", which does not read as Int64",
-                "x".repeat(40)
+                "the array \"offsets\" holds \"{}…\", not a number VTK reads",
+                "x".repeat(20)
             ),
         ),
         // A point array vtkio drops (it reads the rest of the file).
         (
             after("density", " 1x "),
-            "the point-data array \"density\" could not be read: it holds \"1x\", which \
-             does not read as Float64 (invalid float literal)",
+            "the point-data array \"density\" holds \"1x\", of which VTK reads \"1\" and then \
+             \"x\", not a number it reads (VTK cannot read the file)",
         ),
         (
             after("density", " &#49;x "),

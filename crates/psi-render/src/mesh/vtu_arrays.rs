@@ -26,6 +26,7 @@ use std::collections::{HashMap, HashSet};
 
 mod as_read;
 mod cut;
+mod stream;
 mod unread;
 
 pub(crate) use as_read::{as_vtk_reads, without_array_elements};
@@ -1656,6 +1657,35 @@ impl XmlArrays {
                     a.ty
                 ));
             }
+        }
+        // VTK 9.7.2 refuses this pair of types, in every encoding, and no
+        // other ("Cannot read cell data from Cells. Offset array type is
+        // invalid"; session 20, all 64 pairs of integer types tried).
+        // (Each piece's first of each, in one pass: a search for every
+        // piece is quadratic in a file of 65,536 pieces.)
+        let mut pairs: HashMap<usize, [Option<&str>; 2]> = HashMap::new();
+        for a in self
+            .read_arrays
+            .iter()
+            .filter(|a| a.holder == Holder::Cells)
+        {
+            let k = match a.name.as_str() {
+                "connectivity" => 0,
+                "offsets" => 1,
+                _ => continue,
+            };
+            let pair = pairs.entry(a.piece).or_default();
+            pair[k] = pair[k].or(Some(a.ty.as_str()));
+        }
+        if pairs
+            .values()
+            .any(|p| *p == [Some("UInt64"), Some("Int32")])
+        {
+            return Err(
+                "the cells' connectivity is UInt64 and their offsets Int32, a pair of \
+                        types VTK refuses (\"Offset array type is invalid\")"
+                    .to_string(),
+            );
         }
         let scalar = self
             .attribute_arrays

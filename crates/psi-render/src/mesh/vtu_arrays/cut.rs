@@ -13,7 +13,9 @@
 //! hold, which VTK reads in all 32 encodings, was refused in all 32).
 //!
 //! The cut is made on the text vtkio is handed, never on the file: an
-//! ASCII array loses the text after its last wanted number; a binary one
+//! ASCII array is handed as the words of the numbers VTK reads of it
+//! (`stream`: VTK reads numbers from one stream, not words, and refuses
+//! the file where it cannot read as many as wanted); a binary one
 //! is re-encoded with exactly its wanted bytes (compressed, as one block:
 //! zlib by flate2, LZ4 as a block of literals, which the LZ4 block format
 //! allows); an appended one gets its new data after the appended data's
@@ -22,6 +24,7 @@
 //! Only arrays whose text or offset is one plain run of the file's own
 //! bytes, and whose attributes have one reading, are cut.
 
+use super::stream;
 use super::{
     appended_stream_end, b64_len, header_number, inflate, lz4_block_size, type_size, values,
     BlockHeader, Compressor, HeaderLayout, Holder, XmlArrays, BASE64, CELL_ARRAYS,
@@ -44,7 +47,9 @@ pub(super) struct ReadArray {
 pub(super) enum ReadData {
     /// `format="ascii"` or `"binary"`: its text, where that is one text
     /// event of the file's own bytes (no references), directly in the
-    /// element and the only text there; `None` otherwise.
+    /// element and the only text there (from its first byte that is not
+    /// white space, to its end, or binary to its last such byte); `None`
+    /// otherwise.
     Ascii(Option<Range<usize>>),
     Binary(Option<Range<usize>>),
     /// `format="appended"`: its offset, and where the `offset` attribute's
@@ -130,31 +135,6 @@ fn unparsed_word(a: &ReadArray, xml: &[u8]) -> Option<String> {
             a.ty
         ))
     })
-}
-
-/// What an array holds, in bytes (binary) or numbers (ASCII), as VTK
-/// counts them; `None` where that is not read here.
-fn ascii_numbers(text: &[u8]) -> u64 {
-    text.split(u8::is_ascii_whitespace)
-        .filter(|w| !w.is_empty())
-        .count() as u64
-}
-
-/// The end (in `text`) of its `n`-th number and that number's text.
-fn ascii_nth(text: &[u8], n: u64) -> Option<(usize, &[u8])> {
-    let mut seen = 0;
-    let mut at = 0;
-    for word in text.split(u8::is_ascii_whitespace) {
-        let end = at + word.len();
-        if !word.is_empty() {
-            seen += 1;
-            if seen == n {
-                return Some((end, word));
-            }
-        }
-        at = end + 1;
-    }
-    None
 }
 
 /// An uncompressed binary stream (a header's byte count, then the bytes),
@@ -297,6 +277,7 @@ impl XmlArrays {
         let Some(a) = self.read_arrays.get_mut(i) else {
             return;
         };
+        let ascii = matches!(a.data, ReadData::Ascii(_));
         let (ReadData::Ascii(range) | ReadData::Binary(range)) = &mut a.data else {
             return;
         };
@@ -314,6 +295,10 @@ impl XmlArrays {
                     || end - start != raw.len()
                 {
                     spoil(a);
+                } else if ascii {
+                    // To its end: VTK refuses `inf` as the last of the
+                    // text, not before white space (`stream`).
+                    *range = Some(start + lead..end);
                 } else {
                     *range = Some(start + lead..start + lead + trimmed.len());
                 }
@@ -344,28 +329,28 @@ impl XmlArrays {
     /// attribute values it cannot read that VTK does not use replaced
     /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`]); `None`
     /// where there is nothing of either.
-    pub(crate) fn cut_excess(&self, xml: &[u8]) -> Option<Vec<u8>> {
-        let mut edits: Vec<(Range<usize>, Vec<u8>)> = (self.unread_values.iter())
+    pub(crate) fn cut_excess(&self, xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
+        let mut edits: Vec<Edit> = (self.unread_values.iter())
             .map(|(r, v)| (r.clone(), v.to_vec()))
             .collect();
         let cutter = self.cutter(xml).unwrap_or_else(|| self.ascii_cutter(xml));
-        edits.extend(cutter.cuts());
+        edits.extend(cutter.cuts()?);
         if edits.is_empty() {
-            return None;
+            return Ok(None);
         }
         edits.sort_by_key(|(r, _)| r.start);
         let mut out = Vec::with_capacity(xml.len());
         let mut at = 0;
         for (range, text) in edits {
             if range.start < at || range.end > xml.len() {
-                return None; // overlapping edits: none made
+                return Ok(None); // overlapping edits: none made
             }
             out.extend_from_slice(&xml[at..range.start]);
             out.extend_from_slice(&text);
             at = range.end;
         }
         out.extend_from_slice(&xml[at..]);
-        Some(out)
+        Ok(Some(out))
     }
 
     /// The cutter of `xml`'s ASCII arrays alone, which need no reading of
@@ -459,6 +444,9 @@ impl XmlArrays {
     }
 }
 
+/// New text for a range of the file.
+type Edit = (Range<usize>, Vec<u8>);
+
 /// A cut: new text for a range of the file, or an appended array's new
 /// stream with where its offset is written.
 enum Cut {
@@ -492,14 +480,29 @@ pub(super) enum DataAt {
 impl Cutter<'_> {
     /// The edits that cut every array holding more values than VTK reads
     /// of it: new text for a range of the file, or an appended array's
-    /// offset and, after the appended data, its new stream.
-    fn cuts(&self) -> Vec<(Range<usize>, Vec<u8>)> {
+    /// offset and, after the appended data, its new stream; and an ASCII
+    /// array's text as the numbers VTK reads of it. A refusal where VTK
+    /// cannot read an ASCII array's values.
+    fn cuts(&self) -> Result<Vec<Edit>, String> {
         let mut edits = Vec::new();
         let mut appended: Vec<u8> = Vec::new();
         for a in &self.doc.read_arrays {
             let Some(wanted) = self.wanted(a) else {
                 continue;
             };
+            if let ReadData::Ascii(Some(range)) = &a.data {
+                if wanted > 0 {
+                    let text = &self.xml[range.clone()];
+                    let values = match (a.holder, a.name.as_str()) {
+                        (Holder::Cells, "types") => stream::Values::CellTypes,
+                        _ => stream::Values::AsRead,
+                    };
+                    let handed = stream::as_vtk_reads(text, &a.ty, wanted, values)
+                        .map_err(|why| self.refusal(a, wanted, why))?;
+                    edits.extend(handed.map(|text| (range.clone(), text)));
+                }
+                continue;
+            }
             let Some(size) = type_size(&a.ty) else {
                 continue;
             };
@@ -521,7 +524,33 @@ impl Cutter<'_> {
         if let (Some(blob), false) = (&self.blob, appended.is_empty()) {
             edits.push((blob.end..blob.end, appended));
         }
-        edits
+        Ok(edits)
+    }
+
+    /// A file refused for an ASCII array `a` of which VTK reads `wanted`
+    /// values and cannot.
+    fn refusal(&self, a: &ReadArray, wanted: u64, why: stream::Refusal) -> String {
+        let array = match a.holder {
+            Holder::PointData => format!("point-data array \"{}\"", a.name),
+            Holder::CellData => format!("cell-data array \"{}\"", a.name),
+            Holder::Points => "Points array".to_string(),
+            _ => format!("array \"{}\"", a.name),
+        };
+        let what = match why {
+            stream::Refusal::Fault(what) => what,
+            stream::Refusal::TooFew(read) => {
+                let count = match (a.holder, a.name.as_str()) {
+                    (Holder::PointData | Holder::Points, _) => {
+                        "NumberOfPoints × NumberOfComponents"
+                    }
+                    (Holder::CellData, _) => "NumberOfCells × NumberOfComponents",
+                    (_, "connectivity") => "the last cell's offset",
+                    _ => "NumberOfCells",
+                };
+                format!("holds {read} numbers as VTK reads them, where {count} = {wanted}")
+            }
+        };
+        format!("the {array} {what} (VTK cannot read the file)")
     }
 
     /// The number of values VTK reads of an array: its piece's points or
@@ -555,8 +584,10 @@ impl Cutter<'_> {
         let a = self.doc.read_arrays.get(*self.offsets.get(&piece)?)?;
         let size = type_size(&a.ty)?;
         if let ReadData::Ascii(Some(range)) = &a.data {
-            let (_, word) = ascii_nth(&self.xml[range.clone()], cells)?;
-            return std::str::from_utf8(word).ok()?.parse().ok();
+            let text = &self.xml[range.clone()];
+            let (i, last) = stream::numbers(text, &a.ty, cells).enumerate().last()?;
+            // (A negative offset is no length.)
+            return (i as u64 + 1 == cells).then(|| last.integer(&a.ty)?.try_into().ok())?;
         }
         let bytes = self.bytes(a, cells.checked_mul(size as u64)?)?;
         let value = bytes.get(bytes.len().checked_sub(size)?..)?;
@@ -569,7 +600,8 @@ impl Cutter<'_> {
     /// What an array holds: numbers (ASCII) or values (binary, whole ones).
     fn held(&self, a: &ReadArray, size: u64) -> Option<u64> {
         if let ReadData::Ascii(Some(range)) = &a.data {
-            return Some(ascii_numbers(&self.xml[range.clone()]));
+            let text = &self.xml[range.clone()];
+            return Some(stream::numbers(text, &a.ty, u64::MAX).count() as u64);
         }
         let (text, inline) = self.binary_text(a)?;
         Some(self.held_bytes(text, inline)? / size)
@@ -706,14 +738,6 @@ impl Cutter<'_> {
     fn cut(&self, a: &ReadArray, wanted: u64, size: usize) -> Option<Cut> {
         if wanted == 0 {
             return None; // (an empty compressed array vtkio cannot read)
-        }
-        if let ReadData::Ascii(Some(range)) = &a.data {
-            let text = &self.xml[range.clone()];
-            let (end, _) = ascii_nth(text, wanted)?;
-            if text[end..].trim_ascii().is_empty() {
-                return None;
-            }
-            return Some(Cut::Text(range.start + end..range.end, Vec::new()));
         }
         let n = wanted.checked_mul(size as u64)?;
         let (text, inline) = self.binary_text(a)?;

@@ -20,6 +20,7 @@
 //! [`super::BlockHeader`]). A numeric array holds `size · n` bytes for its
 //! `n` values, a `String` array `n` strings, a `Bit` array `⌈n / 8⌉` bytes.
 
+use super::stream::Kind;
 use super::{
     appended_stream_end, b64_len, base64_chars, check_block_header, header_number, inflate,
     lz4_block_size, type_size, BlockHeader, Compressor, Holder, UnreadArray, XmlArrays, BASE64,
@@ -218,9 +219,8 @@ impl XmlArrays {
     }
 }
 
-/// Count the numbers of an ASCII array (integer and `Bit` arrays by
-/// [`ascii_integers`], floating-point ones by [`ascii_floats`], `String`
-/// ones here, word by word), each read whole as C++'s `>>` reads it (as
+/// Count the numbers of an ASCII array (numeric and `Bit` arrays by
+/// [`ascii_numbers`], `String` ones here, word by word), each read whole as C++'s `>>` reads it (as
 /// for legacy files), up to the `wanted` values VTK reads: it reads no
 /// further, so what follows them is not looked at (session 11,
 /// `vtk_differential.py --refused`: VTK 9.7.2 read arrays with numbers, or
@@ -232,12 +232,8 @@ impl XmlArrays {
 /// string array's numbers to the first word that is not one, and crashes
 /// when they hold more strings than wanted, as when they hold fewer.
 fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
-    if let Some(range) = integer_range(&a.ty) {
-        return ascii_integers(a, wanted, range);
-    }
-    let size = type_size(&a.ty).unwrap_or(1);
-    if a.ty.starts_with("Float") {
-        return ascii_floats(a, wanted, size);
+    if let Some(kind) = Kind::of(&a.ty) {
+        return ascii_numbers(a, wanted, kind);
     }
     let string = a.ty == "String";
     let mut held = Held::default();
@@ -270,26 +266,6 @@ fn ascii(a: &UnreadArray, wanted: u64) -> Result<Option<Held>, String> {
     Ok(Some(held))
 }
 
-/// The values VTK 9.7.2 reads of an integer (or `Bit`) ASCII array's
-/// text, and the range it reads each in, from probes of field-data and
-/// point-data arrays (session 19): `Int8`, `UInt8` and `Int16` as a
-/// `short`, `Bit` as an `int`, the others as their own type; an unsigned
-/// type takes a negative number whose magnitude fits it, as C++'s `>>`
-/// does (`-65535` in a `UInt16`). `None` for the other types.
-fn integer_range(ty: &str) -> Option<(i128, i128)> {
-    let signed = |bits: u32| (-(1i128 << (bits - 1)), (1i128 << (bits - 1)) - 1);
-    let unsigned = |bits: u32| (-((1i128 << bits) - 1), (1i128 << bits) - 1);
-    Some(match ty {
-        "Int8" | "UInt8" | "Int16" => signed(16),
-        "UInt16" => unsigned(16),
-        "Int32" | "Bit" => signed(32),
-        "UInt32" => unsigned(32),
-        "Int64" => signed(64),
-        "UInt64" => unsigned(64),
-        _ => return None,
-    })
-}
-
 /// How many numbers VTK 9.7.2 reads of a `Bit` array's ASCII text for its
 /// `n` values: up to the first of the last byte's 8, `8·⌊(n − 1)/8⌋ + 1`
 /// (probed for n = 1 to 25 and 40, 80, 120; the numbers after those are
@@ -301,158 +277,22 @@ fn ascii_numbers_read(ty: &str, n: u64) -> u64 {
     }
 }
 
-/// The first byte at or after `at` of `text` that is not white space.
-fn skip_space(text: &[u8], mut at: usize) -> usize {
-    while text.get(at).is_some_and(u8::is_ascii_whitespace) {
-        at += 1;
-    }
-    at
-}
-
-/// The end of the run of decimal digits at `at` of `text`.
-fn skip_digits(text: &[u8], mut at: usize) -> usize {
-    while text.get(at).is_some_and(u8::is_ascii_digit) {
-        at += 1;
-    }
-    at
-}
-
-/// The end of the word (up to white space) at `at` of `text`.
-fn word_end(text: &[u8], at: usize) -> usize {
-    text.get(at..)
-        .and_then(|rest| rest.iter().position(u8::is_ascii_whitespace))
-        .map_or(text.len(), |n| at + n)
-}
-
-/// `text[start..end]`, at most 20 bytes of it, for a message.
-fn shown(text: &[u8], start: usize, end: usize) -> String {
-    String::from_utf8_lossy(text.get(start..end.min(start + 20)).unwrap_or_default()).into_owned()
-}
-
-/// Count the numbers of an integer (or `Bit`) ASCII array as C++'s `>>`
-/// reads them from one stream, up to those VTK reads
-/// ([`ascii_numbers_read`]): white space skipped, an optional sign, the
-/// longest run of decimal digits (leading zeros of any length), and the
-/// next number read from the byte after it, so `1-1` is two numbers and
-/// `1.5` a 1 and then a failure; each must lie in `range`
-/// ([`integer_range`]). Probed with VTK 9.7.2 (session 19): it refused
-/// `32768` in an `Int8` array and `2147483648` in a `Bit` one, and read
-/// `1-1` as two values, `1e3` as a last value and a word after a `Bit`
-/// array's last byte, which psi-render had read and refused the other way
-/// round (finding 75).
-fn ascii_integers(
-    a: &UnreadArray,
-    wanted: u64,
-    range: (i128, i128),
-) -> Result<Option<Held>, String> {
-    let text = &a.text;
+/// Count the numbers of an integer, `Bit` or floating-point ASCII array
+/// as C++'s `>>` reads them from one stream ([`Kind::next`]), up to those
+/// VTK reads ([`ascii_numbers_read`]). Probed with VTK 9.7.2 (session
+/// 19): it refused `32768` in an `Int8` array and `2147483648` in a `Bit`
+/// one, and read `1-1` as two values, `1e3` as a last value, a word after
+/// a `Bit` array's last byte, `1.5-2`, `inf` and `nan`, which psi-render
+/// had read word by word and refused the other way round (finding 75).
+fn ascii_numbers(a: &UnreadArray, wanted: u64, kind: Kind) -> Result<Option<Held>, String> {
     let reads = ascii_numbers_read(&a.ty, wanted);
     let mut held = Held::default();
     let mut at = 0;
     while held.items < reads {
-        at = skip_space(text, at);
-        if at == text.len() {
-            break; // too few: said with the count
-        }
-        let start = at;
-        if matches!(text[at], b'+' | b'-') {
-            at += 1;
-        }
-        let digits = at;
-        at = skip_digits(text, at);
-        if at == digits {
-            let end = word_end(text, start);
-            return Err(format!(
-                "holds \"{}\", not a number",
-                shown(text, start, end)
-            ));
-        }
-        // (Leading zeros of any number; `None` past every type's range.)
-        let value = text[digits..at].iter().try_fold(0i128, |v, d| {
-            v.checked_mul(10)?.checked_add(i128::from(d - b'0'))
-        });
-        let value = value.map(|v| if text[start] == b'-' { -v } else { v });
-        if !value.is_some_and(|v| (range.0..=range.1).contains(&v)) {
-            return Err(format!(
-                "holds \"{}\", which VTK cannot read as a {} value ({} to {})",
-                shown(text, start, at),
-                a.ty,
-                range.0,
-                range.1
-            ));
-        }
-        held.items += 1;
-    }
-    Ok(Some(held))
-}
-
-/// Count the numbers of a floating-point ASCII array of `size`-byte values
-/// as VTK 9.7.2 reads them (probed with field-data arrays, session 19): as
-/// C++'s `>>` reads one stream, the longest run of a sign, digits, a point,
-/// digits and an exponent (`e`, a sign, digits), the next number read from
-/// the byte after it (`1.5-2` and `1.5.5` are two numbers, and a last one
-/// may be followed by anything: `1.5x`). Where that run is no number (no
-/// digit, or an exponent without one: `1e`) or one the type cannot hold
-/// (`1e39` in a `Float32`), VTK reads the next word instead, white space
-/// first skipped, and takes it if it is `inf` or `nan` in any case and
-/// not the end of the text (`1e inf 2` is ∞ and 2, `- inf 2` too, as VTK
-/// reads `-inf`; `1 inf` with nothing after it, `infinity`, `nan(1)` and
-/// `infx` it refuses). psi-render had read such arrays word by word and
-/// refused `1.5-2`, `inf` and `nan`.
-fn ascii_floats(a: &UnreadArray, wanted: u64, size: usize) -> Result<Option<Held>, String> {
-    let text = &a.text;
-    let mut held = Held::default();
-    let mut at = 0;
-    while held.items < wanted {
-        at = skip_space(text, at);
-        if at == text.len() {
-            break; // too few: said with the count
-        }
-        let start = at;
-        if matches!(text[at], b'+' | b'-') {
-            at += 1;
-        }
-        let whole = at;
-        at = skip_digits(text, at);
-        let mut mantissa = at - whole;
-        if text.get(at) == Some(&b'.') {
-            let fraction = at + 1;
-            at = skip_digits(text, fraction);
-            mantissa += at - fraction;
-        }
-        let mut number = mantissa > 0;
-        if number && matches!(text.get(at), Some(b'e' | b'E')) {
-            at += 1;
-            if matches!(text.get(at), Some(b'+' | b'-')) {
-                at += 1;
-            }
-            let exponent = at;
-            at = skip_digits(text, exponent);
-            number = at > exponent;
-        }
-        let run_end = at;
-        let in_range = number && super::super::legacy_layout::decimal(&text[start..at], size);
-        if !in_range {
-            // The word VTK reads instead.
-            at = skip_space(text, at);
-            let end = word_end(text, at);
-            let word = &text[at..end];
-            let infinite = word.eq_ignore_ascii_case(b"inf") || word.eq_ignore_ascii_case(b"nan");
-            if !infinite || end == text.len() {
-                return Err(if number {
-                    format!(
-                        "holds \"{}\", which VTK cannot read as a {} value (out of its range)",
-                        shown(text, start, run_end),
-                        a.ty
-                    )
-                } else {
-                    format!(
-                        "holds \"{}\", not a number VTK reads",
-                        shown(text, start, word_end(text, start))
-                    )
-                });
-            }
-            at = end;
+        match kind.next(&a.text, at) {
+            Ok(Some(number)) => at = number.span.end,
+            Ok(None) => break, // too few: said with the count
+            Err(fault) => return Err(kind.describe(&a.ty, &a.text, &fault)),
         }
         held.items += 1;
     }
