@@ -88,12 +88,14 @@ def answer(req):
             if pts is not None
             else []
         )
-        types, tets = [], []
+        types, tets, sizes = [], [], set()
         for c in range(grid.GetNumberOfCells()):
             types.append(grid.GetCellType(c))
             ids = grid.GetCell(c).GetPointIds()
             tets.extend(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
+            sizes.add(ids.GetNumberOfIds())
         res["types"] = sorted(set(types))
+        res["sizes"] = sorted(sizes)
         res["tets"] = tets
         arr = grid.GetPointData().GetArray(req["scalar"])
         res["scalars"] = (
@@ -204,6 +206,9 @@ def reads_a_mesh(theirs):
         theirs is not None
         and not theirs["errors"]
         and theirs.get("types") == [10]
+        # (VTK reads a type-10 cell of any number of points: session 20,
+        # fuzzed offsets gave 5 cells of none, another a cell of 5.)
+        and theirs.get("sizes") == [4]
         and theirs.get("components") == 1
         and theirs.get("scalars") is not None
         and 3 * len(theirs["scalars"]) == len(theirs.get("points", []))

@@ -487,12 +487,26 @@ impl Cutter<'_> {
         let mut edits = Vec::new();
         let mut appended: Vec<u8> = Vec::new();
         for a in &self.doc.read_arrays {
-            let Some(wanted) = self.wanted(a) else {
-                continue;
-            };
             if let ReadData::Ascii(Some(range)) = &a.data {
+                let text = &self.xml[range.clone()];
+                // Connectivity of 4 a cell and nothing more, as every mesh
+                // psi-render takes has, is read once, not first counted
+                // ([`Cutter::wanted`]; the count was a tenth of the time a
+                // 38 MB ASCII mesh took to load).
+                let cells = self.doc.piece_sizes.get(a.piece).and_then(|s| s[1]);
+                let tets = cells.and_then(|c| c.checked_mul(4));
+                if let (Holder::Cells, "connectivity", Some(tets)) =
+                    (a.holder, a.name.as_str(), tets)
+                {
+                    let values = stream::Values::AsRead;
+                    if matches!(stream::as_vtk_reads(text, &a.ty, tets, values), Ok(None)) {
+                        continue;
+                    }
+                }
+                let Some(wanted) = self.wanted(a) else {
+                    continue;
+                };
                 if wanted > 0 {
-                    let text = &self.xml[range.clone()];
                     let values = match (a.holder, a.name.as_str()) {
                         (Holder::Cells, "types") => stream::Values::CellTypes,
                         _ => stream::Values::AsRead,
@@ -503,6 +517,9 @@ impl Cutter<'_> {
                 }
                 continue;
             }
+            let Some(wanted) = self.wanted(a) else {
+                continue;
+            };
             let Some(size) = type_size(&a.ty) else {
                 continue;
             };

@@ -215,21 +215,33 @@ impl Number {
     }
 
     /// This number as a word vtkio reads (the `FromStr` of array type
-    /// `ty`) as the value VTK reads; `text` the array's text. VTK keeps a
-    /// cell type (`types`) as an `unsigned char` ([`Values::CellTypes`]).
-    fn word<'t>(&self, ty: &str, text: &'t [u8], values: Values) -> Cow<'t, [u8]> {
+    /// `ty`) as the value VTK reads, where that is not its text in `text`,
+    /// the array's (`None` where it is). VTK keeps a cell type (`types`) as
+    /// an `unsigned char` ([`Values::CellTypes`]).
+    fn word(&self, ty: &str, text: &[u8], values: Values) -> Option<Cow<'static, [u8]>> {
+        let t = &text[self.span.clone()];
+        // Where the number's text is not a whole word, its word is new.
+        let whole = text.get(self.span.end).is_none_or(u8::is_ascii_whitespace);
         match self.value {
-            Value::Integer(_) => {
+            Value::Integer(read) => {
                 let v = self.integer(ty).unwrap_or_default();
                 let v = match values {
                     Values::CellTypes => v.rem_euclid(256),
                     Values::AsRead => v,
                 };
-                Cow::Owned(v.to_string().into_bytes())
+                // The text itself where it is how Rust writes `v` (no `+`,
+                // no leading zero, no `-0`): the value of nearly every
+                // number, which is then not written anew (a 38 MB mesh
+                // took 0.15 s longer to load when each one was).
+                let digits = t.strip_prefix(b"-").unwrap_or(t);
+                let plain = t.first() != Some(&b'+')
+                    && (digits.len() == 1 || digits.first() != Some(&b'0'))
+                    && t != b"-0";
+                (!(whole && plain && v == read)).then(|| Cow::Owned(v.to_string().into_bytes()))
             }
-            Value::Decimal => Cow::Borrowed(&text[self.span.clone()]),
-            Value::Infinite => Cow::Borrowed(b"inf"),
-            Value::NotANumber => Cow::Borrowed(b"NaN"),
+            Value::Decimal => (!whole).then(|| Cow::Owned(t.to_vec())),
+            Value::Infinite => (!(whole && t == b"inf")).then_some(Cow::Borrowed(b"inf")),
+            Value::NotANumber => (!(whole && t == b"NaN")).then_some(Cow::Borrowed(b"NaN")),
         }
     }
 }
@@ -294,15 +306,14 @@ pub(super) fn as_vtk_reads(
             Ok(None) => return Err(Refusal::TooFew(read)),
             Err(fault) => return Err(Refusal::Fault(kind.describe(ty, text, &fault))),
         };
-        let word = number.word(ty, text, values);
         let span = number.span.clone();
-        match &mut out {
-            Some(out) => {
+        match (&mut out, number.word(ty, text, values)) {
+            (Some(out), word) => {
                 out.push(b' ');
-                out.extend_from_slice(&word);
+                out.extend_from_slice(word.as_deref().unwrap_or(&text[span.clone()]));
             }
-            None if span.end == word_end(text, span.start) && *word == text[span.clone()] => {}
-            None => {
+            (None, None) => {}
+            (None, Some(word)) => {
                 let mut new = text[..span.start].to_vec();
                 new.extend_from_slice(&word);
                 out = Some(new);
@@ -331,10 +342,18 @@ fn integer(
             out_of_range: false,
         });
     }
-    // (`None` past every type's range.)
-    let value = text[at..end].iter().try_fold(0i128, |v, d| {
-        v.checked_mul(10)?.checked_add(i128::from(d - b'0'))
-    });
+    // (`None` past every type's range; 18 digits or fewer fit a `u64`.)
+    let digits = &text[at..end];
+    let value = if digits.len() <= 18 {
+        let v = digits
+            .iter()
+            .fold(0u64, |v, d| v * 10 + u64::from(d - b'0'));
+        Some(i128::from(v))
+    } else {
+        digits.iter().try_fold(0i128, |v, d| {
+            v.checked_mul(10)?.checked_add(i128::from(d - b'0'))
+        })
+    };
     let value = value.map(|v| if text[start] == b'-' { -v } else { v });
     match value.filter(|v| range.contains(v)) {
         Some(v) => Ok(Some(Number {
