@@ -64,7 +64,11 @@ pub(super) enum ReadData {
 /// parses it (the type's `FromStr`, word by word), said with the array's
 /// name; `None` where no array's text is one plain run of the file (vtkio
 /// then says only "not all integers"). Session 18: vtkio's own message
-/// names no array ("invalid digit found in string").
+/// names no array ("invalid digit found in string"). Since session 20
+/// such an array is handed to vtkio as the numbers VTK reads
+/// ([`stream::as_vtk_reads`]) wherever its piece says how many values VTK
+/// reads of it, so this says what is wrong only where it does not, or
+/// says none (`NumberOfPoints="0"`).
 pub(crate) fn unparsed_ascii_word(xml: &[u8]) -> Option<String> {
     let doc = XmlArrays::scan(xml)?;
     doc.read_arrays.iter().find_map(|a| {
