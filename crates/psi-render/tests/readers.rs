@@ -1173,6 +1173,12 @@ fn ascii_arrays_vtkio_reads_are_read_number_by_number_as_vtk_reads_them() {
     for (ty, text) in [("UInt16", "266"), ("Int64", "-246"), ("UInt8", "+10x")] {
         assert_eq!(read("types", ty, text).tets, [[0, 1, 2, 3]], "{ty} {text}");
     }
+    // A fuzzed file whose point array "Keys" ends in `10NumberOfPoints="`
+    // (9 such among 50,263 files of session 19's runs, all read now as
+    // VTK reads them).
+    let glued = regression("vtu", "vtkreads-ascii-value-glued-to-text-67397123.vtu");
+    let m = mesh::from_bytes(&glued, false, "density").unwrap();
+    assert_eq!(m.scalars[..2], [65535.0, 60535.0]);
     // What VTK refuses.
     let refused = |file: String| {
         mesh::from_bytes(file.as_bytes(), false, "density")
