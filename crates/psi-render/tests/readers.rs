@@ -1223,6 +1223,65 @@ fn ascii_arrays_vtkio_reads_are_read_number_by_number_as_vtk_reads_them() {
     }
 }
 
+#[test]
+fn binary_cell_types_are_kept_as_vtk_keeps_them_their_low_byte() {
+    // Session 20: VTK 9.7.2 converts a `types` array of any integer type to
+    // `unsigned char`, so `266` in a `UInt16` array and `-246` in an
+    // `Int16` one are tetrahedra (10) to it, inline or compressed (each
+    // file below read with VTK); vtkio refused them ("out of range").
+    use base64::Engine as _;
+    use std::io::Write as _;
+    let b64 = |bytes: &[u8]| base64::engine::general_purpose::STANDARD.encode(bytes);
+    for (file, header64, zlib) in [
+        ("vtk-binary.vtu", true, false),
+        ("vtk-binary-zlib.vtu", false, true),
+    ] {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data")
+                .join(file),
+        )
+        .unwrap();
+        let want = mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+        let cells = want.tets.len();
+        for (ty, value) in [("UInt16", 266u16), ("Int16", (-246i16) as u16)] {
+            let raw: Vec<u8> = (0..cells).flat_map(|_| value.to_le_bytes()).collect();
+            let number = |v: usize| match header64 {
+                true => (v as u64).to_le_bytes().to_vec(),
+                false => (v as u32).to_le_bytes().to_vec(),
+            };
+            let data = if zlib {
+                let mut z =
+                    flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+                z.write_all(&raw).unwrap();
+                let block = z.finish().unwrap();
+                let header = [
+                    number(1),
+                    number(raw.len()),
+                    number(raw.len()),
+                    number(block.len()),
+                ]
+                .concat();
+                format!("{}{}", b64(&header), b64(&block))
+            } else {
+                b64(&[number(raw.len()), raw.clone()].concat())
+            };
+            let start = text
+                .find(r#"<DataArray type="UInt8" Name="types""#)
+                .unwrap();
+            let end = start + text[start..].find("</DataArray>").unwrap();
+            let edited = format!(
+                "{}<DataArray type=\"{ty}\" Name=\"types\" format=\"binary\">{data}{}",
+                &text[..start],
+                &text[end..]
+            );
+            let m = mesh::from_bytes(edited.as_bytes(), false, "density")
+                .unwrap_or_else(|e| panic!("{file} {ty}: {e}"));
+            assert_eq!(m.tets, want.tets, "{file} {ty}");
+        }
+    }
+}
+
 fn ascii_field_array(ty: &str, tuples: u32, text: &str) -> String {
     one_tet(
         "",

@@ -527,7 +527,12 @@ impl Cutter<'_> {
             let Some(size) = type_size(&a.ty) else {
                 continue;
             };
-            let Some(cut) = self.cut(a, wanted, size) else {
+            let types = (a.holder, a.name.as_str()) == (Holder::Cells, "types");
+            let cut = match types {
+                true => self.cut_types(a, wanted, size),
+                false => None,
+            };
+            let Some(cut) = cut.or_else(|| self.cut(a, wanted, size)) else {
                 continue;
             };
             match cut {
@@ -775,12 +780,41 @@ impl Cutter<'_> {
             return None;
         }
         let bytes = self.bytes(a, n)?;
-        let stream = self.encode(&bytes)?;
+        self.with_bytes(a, &bytes)
+    }
+
+    /// Binary array `a` given exactly `bytes`: new text, or a new stream.
+    fn with_bytes(&self, a: &ReadArray, bytes: &[u8]) -> Option<Cut> {
+        let stream = self.encode(bytes)?;
         match &a.data {
             ReadData::Binary(Some(range)) => Some(Cut::Text(range.clone(), stream)),
             ReadData::Appended(_, digits) => Some(Cut::Stream(digits.clone(), stream)),
             _ => None,
         }
+    }
+
+    /// The cut that gives a binary `types` array of `size`-byte values its
+    /// `wanted` values as VTK keeps them, each one's low byte (VTK 9.7.2
+    /// converts cell types to `unsigned char`: `266` in a `UInt16` array
+    /// and `-246` in an `Int16` one are tetrahedra, session 20), where one
+    /// is outside 0..=255; vtkio refuses such a value. (An `Int8` value
+    /// below 0 is left: its low byte is above 127, no tetrahedron.)
+    fn cut_types(&self, a: &ReadArray, wanted: u64, size: usize) -> Option<Cut> {
+        if wanted == 0 || size == 1 {
+            return None;
+        }
+        let mut bytes = self.bytes(a, wanted.checked_mul(size as u64)?)?;
+        let big = self.doc.big_endian_root;
+        let mut kept = false;
+        for value in bytes.chunks_exact_mut(size) {
+            let v = header_number(value, big);
+            if v > 255 {
+                kept = true;
+                value.fill(0);
+                value[if big { size - 1 } else { 0 }] = v as u8;
+            }
+        }
+        kept.then(|| self.with_bytes(a, &bytes))?
     }
 
     /// `bytes` as a binary array's base64 text, in the file's encoding:
