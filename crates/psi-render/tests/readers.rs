@@ -477,6 +477,17 @@ fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
     );
     // The other arrays read as they are.
     mesh::from_bytes(file.as_bytes(), false, "pressure").unwrap();
+    // Points written so, which VTK 9.7.2 reads (a fuzzed file, session 20;
+    // vtkio: "missing field `DataArray`").
+    let points = regression("vtu", "vtkreads-points-as-array-element-8f32e344.vtu");
+    let err = mesh::from_bytes(&points, false, "density").unwrap_err();
+    assert!(
+        err.to_string().contains(
+            "the points are an <Array> element, which VTK reads but psi-render's VTK XML \
+             reader (vtkio 0.7) does not; write them as a <DataArray>"
+        ),
+        "{err}"
+    );
 }
 
 #[test]

@@ -1677,6 +1677,25 @@ impl XmlArrays {
             let pair = pairs.entry(a.piece).or_default();
             pair[k] = pair[k].or(Some(a.ty.as_str()));
         }
+        // VTK reads a `Points` element's one array whichever element holds
+        // it; vtkio only a `DataArray` ("missing field `DataArray`";
+        // session 20, a fuzzed `Array` of points VTK read).
+        let mut points: HashMap<usize, bool> = HashMap::new();
+        for a in self
+            .piece_arrays
+            .iter()
+            .filter(|a| a.holder == Holder::Points)
+        {
+            *points.entry(a.piece).or_insert(true) &= a.abstract_array;
+        }
+        if points.values().any(|&abstract_only| abstract_only) {
+            return Err(
+                "the points are an <Array> element, which VTK reads but psi-render's \
+                        VTK XML reader (vtkio 0.7) does not; write them as a <DataArray>, as \
+                        VTK writes points"
+                    .to_string(),
+            );
+        }
         if pairs
             .values()
             .any(|p| *p == [Some("UInt64"), Some("Int32")])
