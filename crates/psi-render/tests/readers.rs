@@ -1293,6 +1293,44 @@ fn binary_cell_types_are_kept_as_vtk_keeps_them_their_low_byte() {
     }
 }
 
+#[test]
+fn a_binary_string_array_whose_header_gives_more_bytes_than_it_holds_is_refused() {
+    // Finding 81 (session 20): VTK 9.7.2 reads a binary `String` array's
+    // bytes to its header's count, which for strings it cannot check
+    // against the values it wants, and crashed (SIGSEGV) on 6 fuzzed
+    // files psi-render read: a cell-data array of 23 bytes whose header
+    // gave 36, 33,554,455 or 1,188,851,219 (probed on one of them: it read
+    // 8 bytes more, and crashed on 100 more). The test tetrahedron below
+    // with a header of 36 and 200 crashed it too; with 8 it read.
+    use base64::Engine as _;
+    let strings = b"a\0b\0c\0d\0";
+    let with_header = |claimed: u64| {
+        let mut raw = claimed.to_le_bytes().to_vec();
+        raw.extend_from_slice(strings);
+        let text = base64::engine::general_purpose::STANDARD.encode(raw);
+        one_tet(
+            &format!(r#"<DataArray type="String" Name="s" format="binary">{text}</DataArray>"#),
+            "",
+        )
+    };
+    mesh::from_bytes(with_header(8).as_bytes(), false, "density").unwrap();
+    let err = mesh::from_bytes(with_header(36).as_bytes(), false, "density").unwrap_err();
+    assert!(
+        err.to_string().contains(
+            "the point-data array \"s\" has a header giving 36 bytes, where 8 follow it: VTK \
+             reads a string array to its header's count, past its data"
+        ),
+        "{err}"
+    );
+    let fuzzed = regression("vtu", "vtkcrash-string-header-past-its-data-44012ade.vtu");
+    let err = mesh::from_bytes(&fuzzed, false, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("the cell-data array \"names\" has a header giving 1188851219 bytes"),
+        "{err}"
+    );
+}
+
 fn ascii_field_array(ty: &str, tuples: u32, text: &str) -> String {
     one_tet(
         "",

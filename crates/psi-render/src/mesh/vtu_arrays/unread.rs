@@ -58,9 +58,9 @@ impl XmlArrays {
             };
             let held = match (a.format.as_str(), a.offset) {
                 ("ascii", _) => ascii(a, wanted),
-                ("binary", _) => self.binary(&base64_chars(&a.text), xml.len(), limit),
+                ("binary", _) => self.binary(a, &base64_chars(&a.text), xml.len(), limit),
                 ("appended", Some(offset)) => match blob.map(|b| b.get(offset..)) {
-                    Some(Some(text)) => self.binary(text, xml.len(), limit),
+                    Some(Some(text)) => self.binary(a, text, xml.len(), limit),
                     Some(None) => Err(format!(
                         "starts at offset {offset}, past the appended data's {} bytes",
                         blob.map_or(0, <[u8]>::len)
@@ -131,7 +131,13 @@ impl XmlArrays {
     /// their header (and may run on past them: appended data). `Ok(None)`
     /// where this is not read: an LZMA compressor (vtkio is built without
     /// it), or root attributes that allow more than one header layout.
-    fn binary(&self, text: &[u8], file_len: usize, limit: u64) -> Result<Option<Held>, String> {
+    fn binary(
+        &self,
+        a: &UnreadArray,
+        text: &[u8],
+        file_len: usize,
+        limit: u64,
+    ) -> Result<Option<Held>, String> {
         let mut held = Held::default();
         if self.compressors.is_empty() {
             // One base64 stream: the byte count, then the bytes.
@@ -151,6 +157,17 @@ impl XmlArrays {
                 .decode(&text[..end])
                 .map_err(|_| "is not base64".to_string())?;
             let present = decoded.len().saturating_sub(hb) as u64;
+            // But of a string array, whose bytes VTK cannot know from its
+            // values, it reads all the header gives: past its data (VTK
+            // 9.7.2 crashed on a cell-data `String` array whose header
+            // gave 100 bytes more than its 23, and read it with 8 more;
+            // session 20, 6 fuzzed files psi-render had read).
+            if a.ty == "String" && bytes > present {
+                return Err(format!(
+                    "has a header giving {bytes} bytes, where {present} follow it: VTK reads a \
+                     string array to its header's count, past its data"
+                ));
+            }
             held.add(
                 decoded
                     .get(hb..hb + bytes.min(present) as usize)
