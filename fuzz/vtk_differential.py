@@ -178,8 +178,11 @@ def main():
         elif theirs["errors"]:
             # What VTK read despite the error, compared all the same.
             differs = compare(ours, theirs) if "points" in theirs else "no output"
-            metadata = all("InformationKey" in e or "vtkInformation" in e for e in theirs["errors"])
-            compressor = all("Error creating vtk" in e for e in theirs["errors"])
+            key = lambda e: "InformationKey" in e or "vtkInformation" in e
+            creating = lambda e: "Error creating vtk" in e
+            metadata = all(key(e) for e in theirs["errors"])
+            # (Both kinds in one file, session 20, count as COMPRESSOR.)
+            compressor = all(creating(e) or key(e) for e in theirs["errors"])
             kind = "VTKFAIL"
             if metadata and not differs:
                 kind = "KEYERROR"
