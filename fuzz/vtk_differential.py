@@ -21,7 +21,8 @@ an array's `InformationKey` metadata (a malformed `L2_NORM_RANGE`, which
 psi-render does not read) and reading the same mesh all the same: VTK's
 reader ignores the failure (`vtkXMLReader::CreateArray`), and so does
 psi-render. COMPRESSOR is VTK reporting only that it cannot create the
-file's `compressor` ("Error creating vtkZLibDataCmpressor", a fuzzed name)
+file's `compressor` ("Error creating vtkZLibDataCmpressor", a fuzzed name;
+with InformationKey errors or without)
 and reading the same mesh: in a file whose arrays are ASCII, where the
 compressor is not used (psi-render refuses an unknown compressor where an
 array is binary or appended; session 16). A DIFF is psi-render reading a mesh other than the one VTK
