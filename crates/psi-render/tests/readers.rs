@@ -1331,6 +1331,44 @@ fn a_binary_string_array_whose_header_gives_more_bytes_than_it_holds_is_refused(
     );
 }
 
+#[test]
+fn white_space_inside_inline_base64_is_refused_as_vtk_cannot_read_it() {
+    // Finding 82 (session 20): VTK 9.7.2's base64 decoder does not skip
+    // white space inside an inline binary array's text (a space, tab or
+    // line break after 4, 8, 12, 84, 85 or 100 of an `offsets` array's
+    // characters: a header it could not read, or offsets it found not
+    // increasing), and refused 2 fuzzed files psi-render read, whose vtkio
+    // reads the text without it. With a space after 30 characters of this
+    // file's density, VTK read values such as 2261664.5 where 0.0373 is
+    // written, with no error.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vtk-binary.vtu"),
+    )
+    .unwrap();
+    let at = text.find(r#"Name="density""#).unwrap();
+    let at = at + text[at..].find('>').unwrap() + 1;
+    let at = at + (text[at..].len() - text[at..].trim_start().len()) + 30;
+    for space in [" ", "\n", "\t"] {
+        let spaced = format!("{}{space}{}", &text[..at], &text[at..]);
+        let err = mesh::from_bytes(spaced.as_bytes(), false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains(
+                "the binary point-data array \"density\" has white space in its base64 text \
+                 (after 30 characters), which VTK's decoder does not skip"
+            ),
+            "{space:?}: {err}"
+        );
+    }
+    mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
+    let fuzzed = regression("vtu", "vtkfail-space-in-inline-base64-879af7a9.vtu");
+    let err = mesh::from_bytes(&fuzzed, false, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("the binary array \"offsets\" has white space in its base64 text"),
+        "{err}"
+    );
+}
+
 fn ascii_field_array(ty: &str, tuples: u32, text: &str) -> String {
     one_tet(
         "",

@@ -527,6 +527,7 @@ impl Cutter<'_> {
             let Some(size) = type_size(&a.ty) else {
                 continue;
             };
+            self.check_inline_space(a, wanted, size)?;
             let types = (a.holder, a.name.as_str()) == (Holder::Cells, "types");
             let cut = match types {
                 true => self.cut_types(a, wanted, size),
@@ -551,6 +552,43 @@ impl Cutter<'_> {
             edits.push((blob.end..blob.end, appended));
         }
         Ok(edits)
+    }
+
+    /// Refuse an uncompressed inline binary array `a` whose base64 text
+    /// holds white space before the end of its header and `wanted` values
+    /// of `size` bytes: VTK 9.7.2's decoder does not skip it (finding 82,
+    /// session 20: a space, tab or line break there gave a header it could
+    /// not read, or wrong values with no error, and a fuzzed `offsets`
+    /// array so was refused as "not monotonically increasing"; after them
+    /// it reads the file), where vtkio reads the text without its white
+    /// space. (Compressed and appended base64 with white space vtkio
+    /// refuses too.)
+    fn check_inline_space(&self, a: &ReadArray, wanted: u64, size: usize) -> Result<(), String> {
+        let (ReadData::Binary(Some(range)), None, false) = (&a.data, self.codec, self.ascii_only)
+        else {
+            return Ok(());
+        };
+        let text = &self.xml[range.clone()];
+        let Some(space) = text.iter().position(u8::is_ascii_whitespace) else {
+            return Ok(());
+        };
+        let read = wanted
+            .checked_mul(size as u64)
+            .and_then(|n| usize::try_from(n).ok())
+            .map_or(usize::MAX, |n| b64_len(self.hb.saturating_add(n)));
+        if space >= read {
+            return Ok(());
+        }
+        let array = match a.holder {
+            Holder::PointData => format!("point-data array \"{}\"", a.name),
+            Holder::CellData => format!("cell-data array \"{}\"", a.name),
+            Holder::Points => "Points array".to_string(),
+            _ => format!("array \"{}\"", a.name),
+        };
+        Err(format!(
+            "the binary {array} has white space in its base64 text (after {space} characters), \
+             which VTK's decoder does not skip: VTK reads the values from there wrong or not at all"
+        ))
     }
 
     /// A file refused for an ASCII array `a` of which VTK reads `wanted`
