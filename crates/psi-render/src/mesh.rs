@@ -720,6 +720,17 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     if !encoding_is_raw(&tag) {
         return Ok(None);
     }
+    // The tag is written anew below, so the check of the XML after this
+    // would not see it as written (finding 83, session 20: expat refused
+    // `<AppendedData encoding="raw"5>`, which psi-render read).
+    let raw_tag = &bytes[tag_start + 1..tag_start + tag_len];
+    let raw_tag = raw_tag.strip_suffix(b"/").unwrap_or(raw_tag);
+    xml_syntax::start_tag(raw_tag).map_err(|e| {
+        format!(
+            "the XML is not well-formed: {e} (byte {tag_start}); VTK's parser (expat) refuses \
+             the file"
+        )
+    })?;
     let head = std::str::from_utf8(&bytes[..tag_start])
         .map_err(|_| "the XML before <AppendedData> is not UTF-8 text")?;
     let mut pos = tag_start + tag_len + 1;

@@ -2094,6 +2094,13 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
             "density",
             "an attribute without a name",
         ),
+        // The raw `AppendedData` tag, which psi-render writes anew for vtkio
+        // and had not checked as written (finding 83, session 20).
+        (
+            "vtkfail-xml-raw-appended-tag-65a296f3.vtu",
+            "density",
+            "<AppendedData encoding=\"raw\"5…>: no white space before an attribute",
+        ),
     ] {
         let err = mesh::from_bytes(&regression("vtu", name), false, scalar).unwrap_err();
         assert!(err.to_string().contains(needle), "{name}: {err}");
