@@ -495,8 +495,7 @@ impl Cutter<'_> {
                 let text = &self.xml[range.clone()];
                 // Connectivity of 4 a cell and nothing more, as every mesh
                 // psi-render takes has, is read once, not first counted
-                // ([`Cutter::wanted`]; the count was a tenth of the time a
-                // 38 MB ASCII mesh took to load).
+                // ([`Cutter::wanted`]), which read the text twice.
                 let cells = self.doc.piece_sizes.get(a.piece).and_then(|s| s[1]);
                 let tets = cells.and_then(|c| c.checked_mul(4));
                 if let (Holder::Cells, "connectivity", Some(tets)) =
@@ -579,27 +578,17 @@ impl Cutter<'_> {
         if space >= read {
             return Ok(());
         }
-        let array = match a.holder {
-            Holder::PointData => format!("point-data array \"{}\"", a.name),
-            Holder::CellData => format!("cell-data array \"{}\"", a.name),
-            Holder::Points => "Points array".to_string(),
-            _ => format!("array \"{}\"", a.name),
-        };
         Err(format!(
-            "the binary {array} has white space in its base64 text (after {space} characters), \
-             which VTK's decoder does not skip: VTK reads the values from there wrong or not at all"
+            "the binary {} has white space in its base64 text (after {space} characters), \
+             which VTK's decoder does not skip: VTK reads the values from there wrong or not at all",
+            array_said(a)
         ))
     }
 
     /// A file refused for an ASCII array `a` of which VTK reads `wanted`
     /// values and cannot.
     fn refusal(&self, a: &ReadArray, wanted: u64, why: stream::Refusal) -> String {
-        let array = match a.holder {
-            Holder::PointData => format!("point-data array \"{}\"", a.name),
-            Holder::CellData => format!("cell-data array \"{}\"", a.name),
-            Holder::Points => "Points array".to_string(),
-            _ => format!("array \"{}\"", a.name),
-        };
+        let array = array_said(a);
         let what = match why {
             stream::Refusal::Fault(what) => what,
             stream::Refusal::TooFew(read) => {
@@ -895,6 +884,17 @@ impl Cutter<'_> {
         let mut text = BASE64.encode(header).into_bytes();
         text.extend_from_slice(BASE64.encode(block).as_bytes());
         Some(text)
+    }
+}
+
+/// Array `a` as a refusal names it: "point-data array "density"",
+/// "Points array", "array "offsets"".
+fn array_said(a: &ReadArray) -> String {
+    match a.holder {
+        Holder::PointData => format!("point-data array \"{}\"", a.name),
+        Holder::CellData => format!("cell-data array \"{}\"", a.name),
+        Holder::Points => "Points array".to_string(),
+        _ => format!("array \"{}\"", a.name),
     }
 }
 
