@@ -2094,6 +2094,12 @@ fn vtu_files_vtk_refuses_and_vtkio_read_its_own_way_are_refused() {
             "density",
             "an attribute without a name",
         ),
+        // A processing instruction whose target is no name (finding 84).
+        (
+            "vtkfail-xml-pi-target-not-a-name-180ec242.vtu",
+            "density",
+            "a processing instruction <?x+<xml version=\"1.0\"…> whose target is not a name",
+        ),
         // The raw `AppendedData` tag, which psi-render writes anew for vtkio
         // and had not checked as written (finding 83, session 20).
         (

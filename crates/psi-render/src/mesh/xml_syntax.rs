@@ -329,6 +329,21 @@ impl Document {
             Event::PI(p) if p.target().eq_ignore_ascii_case(b"xml") => {
                 Err("an XML declaration not at the start of the file".to_string())
             }
+            // `PITarget (S Char*)?` (§2.6): a name, then white space or the
+            // end (finding 84, session 20: expat refused `<?x+<xml …?>`,
+            // which psi-render read).
+            Event::PI(p) => {
+                let raw: &[u8] = p;
+                match name(raw) {
+                    Some(n) if raw.get(n).is_none_or(|&b| is_space(b)) => Ok(()),
+                    _ => {
+                        let shown = String::from_utf8_lossy(&raw[..raw.len().min(30)]);
+                        Err(format!(
+                            "a processing instruction <?{shown}…> whose target is not a name"
+                        ))
+                    }
+                }
+            }
             Event::Start(_) if outside && self.root_closed => {
                 Err("a second element after the root element".to_string())
             }
