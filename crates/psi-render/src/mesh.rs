@@ -212,10 +212,8 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             let bytes = bytes.strip_prefix(BOM).unwrap_or(&bytes);
             if bytes.starts_with(BOM) {
                 // Which quick-xml would now skip as the first.
-                return Err("the XML is not well-formed: text outside the root element \
-                            (byte 3, a second byte-order mark); VTK's parser (expat) \
-                            refuses the file"
-                    .to_string());
+                let what = "text outside the root element (a second byte-order mark)";
+                return Err(xml_syntax::not_well_formed(what, 3));
             }
             let converted = raw_appended_to_base64(bytes)?;
             let data = converted.as_deref().unwrap_or(bytes);
@@ -725,12 +723,7 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     // `<AppendedData encoding="raw"5>`, which psi-render read).
     let raw_tag = &bytes[tag_start + 1..tag_start + tag_len];
     let raw_tag = raw_tag.strip_suffix(b"/").unwrap_or(raw_tag);
-    xml_syntax::start_tag(raw_tag).map_err(|e| {
-        format!(
-            "the XML is not well-formed: {e} (byte {tag_start}); VTK's parser (expat) refuses \
-             the file"
-        )
-    })?;
+    xml_syntax::start_tag(raw_tag).map_err(|e| xml_syntax::not_well_formed(e, tag_start))?;
     let head = std::str::from_utf8(&bytes[..tag_start])
         .map_err(|_| "the XML before <AppendedData> is not UTF-8 text")?;
     let mut pos = tag_start + tag_len + 1;

@@ -31,6 +31,13 @@ fn assert_reads_as(bytes: &[u8], scalar: &str, reference: &TetMesh, what: &str) 
     assert_eq!(m.scalars, reference.scalars, "{what}");
 }
 
+/// The `.vtu` regression file `name` is refused (scalar `density`) with a
+/// message that says `says`.
+fn assert_refused_saying(name: &str, says: &str) {
+    let err = mesh::from_bytes(&regression("vtu", name), false, "density").unwrap_err();
+    assert!(err.to_string().contains(says), "{name}: {err}");
+}
+
 fn load(target: &str, name: &str) -> Result<TetMesh, psi_render::Error> {
     let bytes = std::fs::read(seed(target, name)).unwrap();
     mesh::from_bytes(&bytes, target == "vtk", "density")
@@ -479,14 +486,10 @@ fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
     mesh::from_bytes(file.as_bytes(), false, "pressure").unwrap();
     // Points written so, which VTK 9.7.2 reads (a fuzzed file, session 20;
     // vtkio: "missing field `DataArray`").
-    let points = regression("vtu", "vtkreads-points-as-array-element-8f32e344.vtu");
-    let err = mesh::from_bytes(&points, false, "density").unwrap_err();
-    assert!(
-        err.to_string().contains(
-            "the points are an <Array> element, which VTK reads but psi-render's VTK XML \
-             reader (vtkio 0.7) does not; write them as a <DataArray>"
-        ),
-        "{err}"
+    assert_refused_saying(
+        "vtkreads-points-as-array-element-8f32e344.vtu",
+        "the points are an <Array> element, which VTK reads but psi-render's VTK XML reader \
+         (vtkio 0.7) does not; write them as a <DataArray>",
     );
 }
 
@@ -1322,12 +1325,9 @@ fn a_binary_string_array_whose_header_gives_more_bytes_than_it_holds_is_refused(
         ),
         "{err}"
     );
-    let fuzzed = regression("vtu", "vtkcrash-string-header-past-its-data-44012ade.vtu");
-    let err = mesh::from_bytes(&fuzzed, false, "density").unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("the cell-data array \"names\" has a header giving 1188851219 bytes"),
-        "{err}"
+    assert_refused_saying(
+        "vtkcrash-string-header-past-its-data-44012ade.vtu",
+        "the cell-data array \"names\" has a header giving 1188851219 bytes",
     );
 }
 
@@ -1360,12 +1360,9 @@ fn white_space_inside_inline_base64_is_refused_as_vtk_cannot_read_it() {
         );
     }
     mesh::from_bytes(text.as_bytes(), false, "density").unwrap();
-    let fuzzed = regression("vtu", "vtkfail-space-in-inline-base64-879af7a9.vtu");
-    let err = mesh::from_bytes(&fuzzed, false, "density").unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("the binary array \"offsets\" has white space in its base64 text"),
-        "{err}"
+    assert_refused_saying(
+        "vtkfail-space-in-inline-base64-879af7a9.vtu",
+        "the binary array \"offsets\" has white space in its base64 text",
     );
 }
 
@@ -1474,12 +1471,9 @@ fn integer_arrays_vtkio_skips_are_read_number_by_number_as_vtk_reads_them() {
         let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
         assert!(err.to_string().contains(&want), "{file}: {err}");
     }
-    let fuzzed = regression("vtu", "vtkfail-bit-value-out-of-int-range-0c60ea08.vtu");
-    let err = mesh::from_bytes(&fuzzed, false, "density").unwrap_err();
-    assert!(
-        err.to_string()
-            .contains(&out_of("1099511627776", "Bit", "-2147483648 to 2147483647")),
-        "{err}"
+    assert_refused_saying(
+        "vtkfail-bit-value-out-of-int-range-0c60ea08.vtu",
+        &out_of("1099511627776", "Bit", "-2147483648 to 2147483647"),
     );
 }
 

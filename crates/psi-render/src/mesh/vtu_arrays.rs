@@ -1658,25 +1658,6 @@ impl XmlArrays {
                 ));
             }
         }
-        // VTK 9.7.2 refuses this pair of types, in every encoding, and no
-        // other ("Cannot read cell data from Cells. Offset array type is
-        // invalid"; session 20, all 64 pairs of integer types tried).
-        // (Each piece's first of each, in one pass: a search for every
-        // piece is quadratic in a file of 65,536 pieces.)
-        let mut pairs: HashMap<usize, [Option<&str>; 2]> = HashMap::new();
-        for a in self
-            .read_arrays
-            .iter()
-            .filter(|a| a.holder == Holder::Cells)
-        {
-            let k = match a.name.as_str() {
-                "connectivity" => 0,
-                "offsets" => 1,
-                _ => continue,
-            };
-            let pair = pairs.entry(a.piece).or_default();
-            pair[k] = pair[k].or(Some(a.ty.as_str()));
-        }
         // VTK reads a `Points` element's one array whichever element holds
         // it; vtkio only a `DataArray` ("missing field `DataArray`";
         // session 20, a fuzzed `Array` of points VTK read).
@@ -1695,6 +1676,25 @@ impl XmlArrays {
                         VTK writes points"
                     .to_string(),
             );
+        }
+        // VTK 9.7.2 refuses this pair of types, in every encoding, and no
+        // other ("Cannot read cell data from Cells. Offset array type is
+        // invalid"; session 20, all 64 pairs of integer types tried).
+        // (Each piece's first of each, in one pass: a search for every
+        // piece is quadratic in a file of 65,536 pieces.)
+        let mut pairs: HashMap<usize, [Option<&str>; 2]> = HashMap::new();
+        for a in self
+            .read_arrays
+            .iter()
+            .filter(|a| a.holder == Holder::Cells)
+        {
+            let k = match a.name.as_str() {
+                "connectivity" => 0,
+                "offsets" => 1,
+                _ => continue,
+            };
+            let pair = pairs.entry(a.piece).or_default();
+            pair[k] = pair[k].or(Some(a.ty.as_str()));
         }
         if pairs
             .values()

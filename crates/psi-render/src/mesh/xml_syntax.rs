@@ -75,6 +75,14 @@ fn name(s: &[u8]) -> Option<usize> {
 /// `ComponentName` per named component.
 const MAX_ATTRIBUTES: usize = 256;
 
+/// The refusal of a file expat does not read: `what` is wrong at byte
+/// `byte`.
+pub(crate) fn not_well_formed(what: impl std::fmt::Display, byte: usize) -> String {
+    format!(
+        "the XML is not well-formed: {what} (byte {byte}); VTK's parser (expat) refuses the file"
+    )
+}
+
 pub(crate) fn start_tag(raw: &[u8]) -> Result<(), String> {
     let bad = |what: &str| {
         let shown: String = String::from_utf8_lossy(&raw[..raw.len().min(60)])
@@ -301,12 +309,7 @@ impl Document {
             match reader.read_event() {
                 Ok(Event::Eof) => return None,
                 Ok(event) => doc.event(&event, start, bom),
-                Err(e) => {
-                    return Some(format!(
-                        "the XML is not well-formed: {e} (byte {start}); VTK's parser \
-                         (expat) refuses the file"
-                    ))
-                }
+                Err(e) => return Some(not_well_formed(e, start)),
             }
             if doc.error.is_some() {
                 return doc.error;
@@ -384,10 +387,7 @@ impl Document {
                 ));
                 return;
             }
-            self.error = Some(format!(
-                "the XML is not well-formed: {e} (byte {start}); VTK's parser (expat) \
-                 refuses the file"
-            ));
+            self.error = Some(not_well_formed(e, start));
         }
     }
 }

@@ -515,7 +515,7 @@ impl Cutter<'_> {
                         _ => stream::Values::AsRead,
                     };
                     let handed = stream::as_vtk_reads(text, &a.ty, wanted, values)
-                        .map_err(|why| self.refusal(a, wanted, why))?;
+                        .map_err(|why| refusal(a, wanted, why))?;
                     edits.extend(handed.map(|text| (range.clone(), text)));
                 }
                 continue;
@@ -583,27 +583,6 @@ impl Cutter<'_> {
              which VTK's decoder does not skip: VTK reads the values from there wrong or not at all",
             array_said(a)
         ))
-    }
-
-    /// A file refused for an ASCII array `a` of which VTK reads `wanted`
-    /// values and cannot.
-    fn refusal(&self, a: &ReadArray, wanted: u64, why: stream::Refusal) -> String {
-        let array = array_said(a);
-        let what = match why {
-            stream::Refusal::Fault(what) => what,
-            stream::Refusal::TooFew(read) => {
-                let count = match (a.holder, a.name.as_str()) {
-                    (Holder::PointData | Holder::Points, _) => {
-                        "NumberOfPoints × NumberOfComponents"
-                    }
-                    (Holder::CellData, _) => "NumberOfCells × NumberOfComponents",
-                    (_, "connectivity") => "the last cell's offset",
-                    _ => "NumberOfCells",
-                };
-                format!("holds {read} numbers as VTK reads them, where {count} = {wanted}")
-            }
-        };
-        format!("the {array} {what} (VTK cannot read the file)")
     }
 
     /// The number of values VTK reads of an array: its piece's points or
@@ -885,6 +864,25 @@ impl Cutter<'_> {
         text.extend_from_slice(BASE64.encode(block).as_bytes());
         Some(text)
     }
+}
+
+/// A file refused for an ASCII array `a` of which VTK reads `wanted`
+/// values and cannot.
+fn refusal(a: &ReadArray, wanted: u64, why: stream::Refusal) -> String {
+    let array = array_said(a);
+    let what = match why {
+        stream::Refusal::Fault(what) => what,
+        stream::Refusal::TooFew(read) => {
+            let count = match (a.holder, a.name.as_str()) {
+                (Holder::PointData | Holder::Points, _) => "NumberOfPoints × NumberOfComponents",
+                (Holder::CellData, _) => "NumberOfCells × NumberOfComponents",
+                (_, "connectivity") => "the last cell's offset",
+                _ => "NumberOfCells",
+            };
+            format!("holds {read} numbers as VTK reads them, where {count} = {wanted}")
+        }
+    };
+    format!("the {array} {what} (VTK cannot read the file)")
 }
 
 /// Array `a` as a refusal names it: "point-data array "density"",

@@ -218,7 +218,7 @@ impl Number {
     /// `ty`) as the value VTK reads, where that is not its text in `text`,
     /// the array's (`None` where it is). VTK keeps a cell type (`types`) as
     /// an `unsigned char` ([`Values::CellTypes`]).
-    fn word(&self, ty: &str, text: &[u8], values: Values) -> Option<Cow<'static, [u8]>> {
+    fn word<'t>(&self, ty: &str, text: &'t [u8], values: Values) -> Option<Cow<'t, [u8]>> {
         let t = &text[self.span.clone()];
         // Where the number's text is not a whole word, its word is new.
         let whole = text.get(self.span.end).is_none_or(u8::is_ascii_whitespace);
@@ -231,15 +231,14 @@ impl Number {
                 };
                 // The text itself where it is how Rust writes `v` (no `+`,
                 // no leading zero, no `-0`): the value of nearly every
-                // number, which is then not written anew (a 38 MB mesh
-                // took 0.15 s longer to load when each one was).
+                // number, which is then not written anew.
                 let digits = t.strip_prefix(b"-").unwrap_or(t);
                 let plain = t.first() != Some(&b'+')
                     && (digits.len() == 1 || digits.first() != Some(&b'0'))
                     && t != b"-0";
                 (!(whole && plain && v == read)).then(|| Cow::Owned(v.to_string().into_bytes()))
             }
-            Value::Decimal => (!whole).then(|| Cow::Owned(t.to_vec())),
+            Value::Decimal => (!whole).then_some(Cow::Borrowed(t)),
             Value::Infinite => (!(whole && t == b"inf")).then_some(Cow::Borrowed(b"inf")),
             Value::NotANumber => (!(whole && t == b"NaN")).then_some(Cow::Borrowed(b"NaN")),
         }
