@@ -2771,3 +2771,46 @@ fn a_byte_order_mark_changes_nothing_of_what_is_read() {
     let m = mesh::from_bytes(&fuzzed, false, "density").unwrap();
     assert_eq!((m.points.len(), m.tets.len()), (5, 1));
 }
+
+#[test]
+fn a_root_without_byte_order_is_read_in_little_endian_order_as_vtk_reads_it() {
+    // Session 22: vtkio wants a `byte_order` and psi-render refused a file
+    // without one ("missing field `@byte_order`"), or with an empty one;
+    // VTK 9.7.2 reads both in its machine's order, little-endian on
+    // x86-64, and refuses any value other than `LittleEndian` and
+    // `BigEndian`. Binary, compressed and raw appended arrays alike.
+    for name in [
+        "tiny-binary.vtu",
+        "tiny-zlib.vtu",
+        "two-arrays-appended-raw.vtu",
+        "two-arrays-appended-raw-uint64-zlib.vtu",
+    ] {
+        let bytes = std::fs::read(seed("vtu", name)).unwrap();
+        let read = |order: &[u8]| {
+            let edited = replace_once(&bytes, br#" byte_order="LittleEndian""#, order);
+            mesh::from_bytes(&edited, false, "density")
+        };
+        let whole = read(br#" byte_order="LittleEndian""#).unwrap();
+        for order in [&b""[..], br#" byte_order="""#] {
+            let mesh = read(order).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(mesh.points, whole.points, "{name}");
+            assert_eq!(mesh.tets, whole.tets, "{name}");
+            assert_eq!(mesh.scalars, whole.scalars, "{name}");
+        }
+        for order in [&br#" byte_order=" ""#[..], br#" byte_order="littleendian""#] {
+            let err = read(order).unwrap_err().to_string();
+            assert!(
+                err.contains("expected `BigEndian` or `LittleEndian`"),
+                "{name}: {err}"
+            );
+        }
+    }
+}
+
+/// `bytes` with the first `old` replaced by `new`, which must be there.
+fn replace_once(bytes: &[u8], old: &[u8], new: &[u8]) -> Vec<u8> {
+    let at = (bytes.windows(old.len()))
+        .position(|w| w == old)
+        .expect("the text to replace");
+    [&bytes[..at], new, &bytes[at + old.len()..]].concat()
+}

@@ -631,9 +631,10 @@ pub(crate) struct XmlArrays {
     /// ([`XmlArrays::cut_excess`]).
     read_arrays: Vec<cut::ReadArray>,
     /// Where attribute values vtkio cannot read and VTK does not use are
-    /// (`RangeMin`, `RangeMax`, the root's `version`), and what vtkio is
-    /// handed in their place ([`XmlArrays::read_ranges`],
-    /// [`XmlArrays::read_version`]).
+    /// (`RangeMin`, `RangeMax`, the root's `version`), or the root lacks
+    /// one vtkio wants (`version`, `byte_order`), and what vtkio is handed
+    /// in their place ([`XmlArrays::read_ranges`],
+    /// [`XmlArrays::read_version`], [`XmlArrays::read_byte_order`]).
     unread_values: Vec<(std::ops::Range<usize>, &'static [u8])>,
 }
 
@@ -878,6 +879,7 @@ impl XmlArrays {
                         root_seen = true;
                         doc.encoding(&attrs);
                         doc.read_version(xml, &e, &attrs);
+                        doc.read_byte_order(xml, &e, &attrs);
                         open.push(TextOf::Nothing);
                         frames.push((Holder::Other, HashSet::new()));
                     } else {

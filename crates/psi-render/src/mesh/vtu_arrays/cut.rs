@@ -268,6 +268,36 @@ impl XmlArrays {
         }
     }
 
+    /// Note the root's `byte_order` if it is missing or empty: vtkio wants
+    /// one ("missing field `@byte_order`", "unknown variant ``") and VTK
+    /// 9.7.2 reads such a file in the byte order of its machine (tried,
+    /// session 22: a binary file without it and one with `byte_order=""`
+    /// read as little-endian on x86-64; `" "`, `"LittleEndian "` and `"Foo"`
+    /// it refuses, as vtkio does). vtkio is handed `LittleEndian`, the
+    /// order of every machine psi-render is built for and the one the
+    /// headers are read in here ([`XmlArrays::encoding`]): such a file
+    /// reads as VTK reads it on x86-64 and AArch64.
+    pub(super) fn read_byte_order(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        match values(attrs, "byte_order").as_slice() {
+            [] => {
+                let name = e.name();
+                if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
+                    self.unread_values
+                        .push((end..end, &b" byte_order=\"LittleEndian\""[..]));
+                }
+            }
+            [""] => self
+                .unread_values
+                .extend(value_range(xml, e, b"byte_order").map(|r| (r, &b"LittleEndian"[..]))),
+            _ => {}
+        }
+    }
+
     /// Note an event directly inside array `i`, which ran from `start` to
     /// `end` in the file: its text, if that is one plain run.
     pub(super) fn read_text(
@@ -331,7 +361,8 @@ impl XmlArrays {
     /// `xml` as vtkio should read it: every array that holds more values
     /// than VTK reads of it cut to those (see the module's comment), and
     /// attribute values it cannot read that VTK does not use replaced
-    /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`]); `None`
+    /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`],
+    /// [`XmlArrays::read_byte_order`]); `None`
     /// where there is nothing of either.
     pub(crate) fn cut_excess(&self, xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
         let mut edits: Vec<Edit> = (self.unread_values.iter())
