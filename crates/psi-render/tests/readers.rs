@@ -2814,3 +2814,34 @@ fn replace_once(bytes: &[u8], old: &[u8], new: &[u8]) -> Vec<u8> {
         .expect("the text to replace");
     [&bytes[..at], new, &bytes[at + old.len()..]].concat()
 }
+
+#[test]
+fn white_space_inside_the_base64_of_an_array_vtkio_skips_is_refused_as_vtk_misreads_it() {
+    // Finding 85 (session 22): the arrays vtkio skips were counted with
+    // their base64 white space skipped, which VTK 9.7.2's decoder does
+    // not skip: a space or line break inside a field, `String` or cell
+    // `String` array's text made VTK crash, refuse the file or read no
+    // cells of it (in 940 probed files; a compressed one VTK never read).
+    for name in [
+        "vtkcrash-space-in-string-array-base64-0a1a17e2.vtu",
+        "vtkcrash-line-break-in-lz4-string-array-08ebafbb.vtu",
+        "vtkfail-line-break-in-field-array-header-14b13460.vtu",
+        "vtkfail-space-in-field-string-array-base64-fbbf55f6.vtu",
+    ] {
+        assert_refused_saying(name, "has white space in its base64 text");
+    }
+    // At every place of a cell `String` array's text, and not after it.
+    let bytes = std::fs::read(seed("vtu", "vtk-pieces-5-f32-pf-x4-binary-p2.vtu")).unwrap();
+    let text = b"FwAAAG4wAG4xbjEAbjJuMm4yAG4zAG40bjQA";
+    let at = bytes.windows(text.len()).position(|w| w == text).unwrap();
+    let with = |i: usize, space: &[u8]| [&bytes[..at + i], space, &bytes[at + i..]].concat();
+    for i in 1..text.len() {
+        for space in [&b" "[..], b"\n", b"\t", b"\r\n"] {
+            let err = mesh::from_bytes(&with(i, space), false, "density").unwrap_err();
+            assert!(err.to_string().contains("white space"), "{i}: {err}");
+        }
+    }
+    for i in [0, text.len()] {
+        mesh::from_bytes(&with(i, b" \n "), false, "density").unwrap();
+    }
+}

@@ -56,9 +56,29 @@ impl XmlArrays {
             let Some(wanted) = self.wanted(a) else {
                 continue;
             };
+            let (kind, count, consequence) = match a.holder {
+                Holder::FieldData => (
+                    "field-data",
+                    "NumberOfTuples",
+                    "VTK reads nothing of such a file",
+                ),
+                Holder::PointData => ("point-data", "NumberOfPoints", "VTK cannot read the file"),
+                _ => ("cell-data", "NumberOfCells", "VTK cannot read the file"),
+            };
+            let name = &a.name;
             let held = match (a.format.as_str(), a.offset) {
                 ("ascii", _) => ascii(a, wanted),
-                ("binary", _) => self.binary(a, &base64_chars(&a.text), xml.len(), limit),
+                ("binary", _) => {
+                    let chars = base64_chars(&a.text);
+                    if let Some(at) = self.space_in_base64(&a.text, &chars) {
+                        return Some(format!(
+                            "the {kind} array \"{name}\" has white space in its base64 text \
+                             (after {at} characters), which VTK's decoder does not skip: VTK \
+                             refuses such a file, reads no cells of it or crashes"
+                        ));
+                    }
+                    self.binary(a, &chars, xml.len(), limit)
+                }
                 ("appended", Some(offset)) => match blob.map(|b| b.get(offset..)) {
                     Some(Some(text)) => self.binary(a, text, xml.len(), limit),
                     Some(None) => Err(format!(
@@ -82,16 +102,6 @@ impl XmlArrays {
                 Ok(None) => continue,
                 Err(why) => (why, true),
             };
-            let (kind, count, consequence) = match a.holder {
-                Holder::FieldData => (
-                    "field-data",
-                    "NumberOfTuples",
-                    "VTK reads nothing of such a file",
-                ),
-                Holder::PointData => ("point-data", "NumberOfPoints", "VTK cannot read the file"),
-                _ => ("cell-data", "NumberOfCells", "VTK cannot read the file"),
-            };
-            let name = &a.name;
             return Some(if unreadable {
                 format!("the {kind} array \"{name}\" {what} ({consequence})")
             } else {
@@ -102,6 +112,34 @@ impl XmlArrays {
             });
         }
         None
+    }
+
+    /// Where an inline array's base64 `text` (`chars` without its white
+    /// space) has white space before the end of what VTK decodes of it, in
+    /// characters from its start: VTK 9.7.2's decoder does not skip white
+    /// space, where the counting here does. Finding 85, session 22: a space
+    /// or line break put at each place in the base64 text of a seed's four
+    /// field, `String` and cell `String` arrays (412 files) made VTK crash
+    /// on 194 and refuse 56 or read no cells of 8, all of which psi-render
+    /// read; after the header's bytes VTK reads the file. (As
+    /// finding 82's `check_inline_space` for the arrays vtkio reads.) An
+    /// uncompressed array's stream ends after its header and the bytes
+    /// the header gives; a compressed one is read to its end.
+    fn space_in_base64(&self, text: &[u8], chars: &[u8]) -> Option<usize> {
+        let space = text.trim_ascii().iter().position(u8::is_ascii_whitespace)?;
+        let end = if self.compressors.is_empty() {
+            let hb: usize = if self.header64 { 8 } else { 4 };
+            match chars.get(..b64_len(hb)).map(|c| BASE64.decode(c)) {
+                Some(Ok(header)) if header.len() >= hb && space >= b64_len(hb) => {
+                    let bytes = header_number(&header[..hb], self.big_endian_root);
+                    appended_stream_end(chars, hb, bytes)
+                }
+                _ => chars.len(),
+            }
+        } else {
+            chars.len()
+        };
+        (space < end).then_some(space)
     }
 
     /// The number of values VTK reads of an array: its tuples (field data)
