@@ -118,13 +118,13 @@ impl XmlArrays {
     /// space) has white space before the end of what VTK decodes of it, in
     /// characters from its start: VTK 9.7.2's decoder does not skip white
     /// space, where the counting here does. Finding 85, session 22: a space
-    /// or line break put at each place in the base64 text of a seed's four
-    /// field, `String` and cell `String` arrays (412 files) made VTK crash
-    /// on 194 and refuse 56 or read no cells of 8, all of which psi-render
-    /// read; after the header's bytes VTK reads the file. (As
-    /// finding 82's `check_inline_space` for the arrays vtkio reads.) An
-    /// uncompressed array's stream ends after its header and the bytes
-    /// the header gives; a compressed one is read to its end.
+    /// or line break put inside the base64 text of such arrays of 4 seeds
+    /// (988 distinct files, 886 of which psi-render read) made VTK crash on
+    /// 345 and refuse or read no cells of 376; the 165 it read were
+    /// uncompressed ones with the break past the header, their values
+    /// misread. (As finding 82's `check_inline_space` for the arrays vtkio
+    /// reads.) An uncompressed array's stream ends after its header and
+    /// the bytes the header gives; a compressed one is read to its end.
     fn space_in_base64(&self, text: &[u8], chars: &[u8]) -> Option<usize> {
         let space = text.trim_ascii().iter().position(u8::is_ascii_whitespace)?;
         let end = if self.compressors.is_empty() {
