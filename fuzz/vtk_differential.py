@@ -180,7 +180,7 @@ def main():
             # What VTK read despite the error, compared all the same.
             differs = compare(ours, theirs) if "points" in theirs else "no output"
             key = lambda e: "InformationKey" in e or "vtkInformation" in e
-            creating = lambda e: "Error creating vtk" in e
+            creating = lambda e: "Error creating " in e
             metadata = all(key(e) for e in theirs["errors"])
             # (Both kinds in one file, session 20, count as COMPRESSOR.)
             compressor = all(creating(e) or key(e) for e in theirs["errors"])

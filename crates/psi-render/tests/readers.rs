@@ -2847,3 +2847,79 @@ fn white_space_inside_the_base64_of_an_array_vtkio_skips_is_refused_as_vtk_misre
         mesh::from_bytes(&with(i, b" \n "), false, "density").unwrap();
     }
 }
+
+#[test]
+fn an_empty_name_on_point_or_cell_data_is_refused_as_vtk_refuses_it() {
+    // Finding 86 (session 22): VTK 9.7.2 reads nothing of a file one of
+    // whose point- or cell-data arrays has `Name=""` (40 of 40 such files,
+    // every encoding), and psi-render read those whose empty-named array
+    // was not the scalar. An empty field-data name, and a name of white
+    // space, VTK reads.
+    assert_refused_saying(
+        "vtkfail-empty-point-data-name-e829313e.vtu",
+        "has an empty Name",
+    );
+    for name in [
+        "two-arrays-ascii.vtu",
+        "two-arrays-appended-raw.vtu",
+        "two-arrays-lz4.vtu",
+    ] {
+        let bytes = std::fs::read(seed("vtu", name)).unwrap();
+        for array in ["pressure", "quality"] {
+            let old = format!(r#"Name="{array}""#);
+            let empty = replace_once(&bytes, old.as_bytes(), br#"Name="""#);
+            let err = mesh::from_bytes(&empty, false, "density").unwrap_err();
+            assert!(
+                err.to_string().contains("has an empty Name"),
+                "{name}: {err}"
+            );
+            let space = replace_once(&bytes, old.as_bytes(), br#"Name=" ""#);
+            mesh::from_bytes(&space, false, "density").unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+}
+
+#[test]
+fn counts_with_white_space_around_them_are_read_as_vtk_reads_them() {
+    // Session 22: VTK reads `NumberOfPoints="       8"` (a fixed-width
+    // writer's, Fortran's `I8`) as 8, and vtkio refused it ("invalid digit
+    // found in string"): 88 files with white space before or after a
+    // count or offset, all of which VTK 9.7.2 read.
+    for name in [
+        "two-arrays-ascii.vtu",
+        "two-arrays-appended-base64-zlib.vtu",
+        "two-arrays-appended-raw.vtu",
+        "two-arrays-zlib.vtu",
+    ] {
+        let bytes = std::fs::read(seed("vtu", name)).unwrap();
+        let whole = mesh::from_bytes(&bytes, false, "density").unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        for key in [
+            "NumberOfPoints",
+            "NumberOfCells",
+            "NumberOfComponents",
+            "offset",
+        ] {
+            let Some(at) = text.find(&format!(r#" {key}=""#)) else {
+                continue;
+            };
+            let start = at + key.len() + 3;
+            let end = start + text[start..].find('"').unwrap();
+            for (lead, trail) in [("       ", ""), ("", " "), ("\t", "\n"), (" ", "  ")] {
+                let edited = [
+                    &bytes[..start],
+                    lead.as_bytes(),
+                    &bytes[start..end],
+                    trail.as_bytes(),
+                    &bytes[end..],
+                ]
+                .concat();
+                let mesh = mesh::from_bytes(&edited, false, "density")
+                    .unwrap_or_else(|e| panic!("{name} {key} {lead:?} {trail:?}: {e}"));
+                assert_eq!(mesh.points, whole.points, "{name} {key}");
+                assert_eq!(mesh.tets, whole.tets, "{name} {key}");
+                assert_eq!(mesh.scalars, whole.scalars, "{name} {key}");
+            }
+        }
+    }
+}

@@ -632,10 +632,11 @@ pub(crate) struct XmlArrays {
     read_arrays: Vec<cut::ReadArray>,
     /// Where attribute values vtkio cannot read and VTK does not use are
     /// (`RangeMin`, `RangeMax`, the root's `version`), or the root lacks
-    /// one vtkio wants (`version`, `byte_order`), and what vtkio is handed
-    /// in their place ([`XmlArrays::read_ranges`],
-    /// [`XmlArrays::read_version`], [`XmlArrays::read_byte_order`]).
-    unread_values: Vec<(std::ops::Range<usize>, &'static [u8])>,
+    /// one vtkio wants (`version`, `byte_order`), or its counts have white
+    /// space around them, and what vtkio is handed in their place
+    /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`],
+    /// [`XmlArrays::read_byte_order`], [`XmlArrays::read_counts`]).
+    unread_values: Vec<cut::Edit>,
 }
 
 /// The arrays of a `Cells` element that vtkio 0.7 reads; it refuses a
@@ -883,6 +884,7 @@ impl XmlArrays {
                         open.push(TextOf::Nothing);
                         frames.push((Holder::Other, HashSet::new()));
                     } else {
+                        doc.read_counts(xml, &e, &attrs);
                         let local = e.local_name();
                         // The array vtkio reads this start tag opens.
                         let mut read = None;
@@ -1082,6 +1084,17 @@ impl XmlArrays {
             {
                 self.refusal = self.refusal.take().or(Some(
                     "a point-, cell- or field-data array has no Name (VTK refuses the file)"
+                        .to_string(),
+                ));
+            }
+            // Finding 86 (session 22): VTK 9.7.2 reads nothing of a file
+            // one of whose point- or cell-data arrays (a `DataArray` or an
+            // `Array`, in any encoding) has `Name=""`, and says nothing of
+            // why; it reads an empty field-data name, and a name of white
+            // space anywhere (of 44 files: 0 of 16 field-data ones failed).
+            if matches!(holder, Holder::PointData | Holder::CellData) && names == [""] {
+                self.refusal = self.refusal.take().or(Some(
+                    "a point- or cell-data array has an empty Name (VTK refuses the file)"
                         .to_string(),
                 ));
             }

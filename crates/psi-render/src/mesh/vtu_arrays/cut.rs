@@ -226,7 +226,7 @@ impl XmlArrays {
             if let [v] = values(attrs, key).as_slice() {
                 if !v.is_empty() && v.parse::<f64>().is_err() {
                     self.unread_values
-                        .extend(value_range(xml, e, key.as_bytes()).map(|r| (r, &b"0"[..])));
+                        .extend(value_range(xml, e, key.as_bytes()).map(|r| (r, b"0".to_vec())));
                 }
             }
         }
@@ -254,7 +254,7 @@ impl XmlArrays {
             let name = e.name();
             if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
                 self.unread_values
-                    .push((end..end, &b" version=\"1.0\""[..]));
+                    .push((end..end, b" version=\"1.0\"".to_vec()));
             }
             return;
         }
@@ -264,7 +264,7 @@ impl XmlArrays {
         let mut parts = v.split('.').map(str::parse::<u32>);
         if !matches!((parts.next(), parts.next()), (Some(Ok(_)), Some(Ok(_)))) {
             self.unread_values
-                .extend(value_range(xml, e, b"version").map(|r| (r, &b"1.0"[..])));
+                .extend(value_range(xml, e, b"version").map(|r| (r, b"1.0".to_vec())));
         }
     }
 
@@ -288,13 +288,49 @@ impl XmlArrays {
                 let name = e.name();
                 if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
                     self.unread_values
-                        .push((end..end, &b" byte_order=\"LittleEndian\""[..]));
+                        .push((end..end, b" byte_order=\"LittleEndian\"".to_vec()));
                 }
             }
             [""] => self
                 .unread_values
-                .extend(value_range(xml, e, b"byte_order").map(|r| (r, &b"LittleEndian"[..]))),
+                .extend(value_range(xml, e, b"byte_order").map(|r| (r, b"LittleEndian".to_vec()))),
             _ => {}
+        }
+    }
+
+    /// Note the counts of a start tag that vtkio cannot read for white
+    /// space around their number: VTK reads `NumberOfPoints="       8"`
+    /// (as a fixed-width writer, Fortran's `I8`, writes it) as 8, its
+    /// stream skipping the white space, and vtkio refuses the file ("invalid
+    /// digit found in string"; session 22, 88 files of 6 seeds with a
+    /// space, tab or line break before or after `NumberOfPoints`,
+    /// `NumberOfCells`, `NumberOfComponents` or `offset`, all of which VTK
+    /// 9.7.2 read). vtkio is handed the number alone. (A value written with
+    /// a character reference stays refused, as does one with other text
+    /// after the number, `8x`, which VTK reads as 8.)
+    pub(super) fn read_counts(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        for key in [
+            "NumberOfPoints",
+            "NumberOfCells",
+            "NumberOfComponents",
+            "NumberOfTuples",
+            "offset",
+        ] {
+            let given = values(attrs, key);
+            let [v] = given.as_slice() else {
+                continue;
+            };
+            let number = v.trim_ascii();
+            if number.len() != v.len() && number.parse::<u64>().is_ok() {
+                self.unread_values.extend(
+                    value_range(xml, e, key.as_bytes()).map(|r| (r, number.as_bytes().to_vec())),
+                );
+            }
         }
     }
 
@@ -362,14 +398,16 @@ impl XmlArrays {
     /// than VTK reads of it cut to those (see the module's comment), and
     /// attribute values it cannot read that VTK does not use replaced
     /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`],
-    /// [`XmlArrays::read_byte_order`]); `None`
+    /// [`XmlArrays::read_byte_order`], [`XmlArrays::read_counts`]); `None`
     /// where there is nothing of either.
     pub(crate) fn cut_excess(&self, xml: &[u8]) -> Result<Option<Vec<u8>>, String> {
-        let mut edits: Vec<Edit> = (self.unread_values.iter())
-            .map(|(r, v)| (r.clone(), v.to_vec()))
-            .collect();
         let cutter = self.cutter(xml).unwrap_or_else(|| self.ascii_cutter(xml));
-        edits.extend(cutter.cuts()?);
+        let mut edits = cutter.cuts()?;
+        // A cut array's new `offset` replaces the whole value, white space
+        // and all ([`XmlArrays::read_counts`]).
+        let unread =
+            (self.unread_values.iter()).filter(|(r, _)| !edits.iter().any(|(c, _)| c == r));
+        edits.extend(unread.cloned().collect::<Vec<_>>());
         if edits.is_empty() {
             return Ok(None);
         }
@@ -480,7 +518,8 @@ impl XmlArrays {
 }
 
 /// New text for a range of the file.
-type Edit = (Range<usize>, Vec<u8>);
+/// Bytes of the file replaced by others.
+pub(super) type Edit = (Range<usize>, Vec<u8>);
 
 /// A cut: new text for a range of the file, or an appended array's new
 /// stream with where its offset is written.
