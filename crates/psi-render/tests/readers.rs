@@ -2821,9 +2821,9 @@ fn white_space_inside_the_base64_of_an_array_vtkio_skips_is_refused_as_vtk_misre
     // their base64 white space skipped, which VTK 9.7.2's decoder does
     // not skip: a space or line break inside a field, `String` or cell
     // `String` array's text made VTK crash, refuse the file or read no
-    // cells of it (988 probed files: of the 886 psi-render read, VTK
-    // crashed on 345 and refused or read no cells of 376; a compressed
-    // one it never read).
+    // cells of it (`fuzz/vtu_edits.py base64-space`, 880 files: of the
+    // 778 psi-render read, VTK crashed on 283 and refused or read no
+    // cells of 376; a compressed one it never read).
     for name in [
         "vtkcrash-space-in-string-array-base64-0a1a17e2.vtu",
         "vtkcrash-line-break-in-lz4-string-array-08ebafbb.vtu",

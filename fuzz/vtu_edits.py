@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Every edit of one kind to `.vtu` files, for the differential check against
+VTK (session 22): where the fuzzers reach an edit by chance and
+`vtk_mutants.py` makes a few at random, a probe makes all of them.
+
+    python3 fuzz/vtu_edits.py attributes OUT_DIR FILE.vtu...
+    python3 fuzz/vtu_edits.py base64-space OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_differential.py --refused --timeout 5 \\
+        --dump target/release/examples/mesh_json OUT_DIR
+
+- `attributes`: every attribute value but `RangeMin` and `RangeMax` given,
+  one at a time, each of 20 other values (white space before or after it, a
+  character reference for a space, `+`, a leading 0, `.0`, text after it, a
+  second number, a sign, lower and upper case, empty, a space, doubled,
+  `&#101;` for `e`, `1e1`, `0x` before it) and for a number 9 more (±1,
+  twice, 2³², 2⁶⁴, −1, `e0`, plus 2³² and plus 2⁶⁴). Findings 86 and the
+  counts VTK reads with white space around them came from it.
+- `base64-space`: in the base64 text of every inline binary array vtkio
+  skips (field data, `String` and `Bit` data arrays, `Array` elements), a
+  space and a line break put at each place (every n-th of a text longer
+  than 48, so about 24 places an array). Finding 85 came from it.
+
+Files are named after their source, the edit and a hash of their bytes, so
+two edits that give the same file give one.
+"""
+
+import hashlib
+import os
+import re
+import sys
+
+
+def write(out, tag, edit, data):
+    h = hashlib.sha1(data).hexdigest()[:8]
+    with open(os.path.join(out, f"{tag}-{edit}-{h}.vtu"), "wb") as f:
+        f.write(data)
+
+
+def values_for(v):
+    vs = [" " + v, v + " ", "\t" + v, v + "\n", "+" + v, "0" + v, v + ".0", v + "x",
+          v + " 1", "-" + v, v.lower(), v.upper(), "", " ", v + v, "&#32;" + v,
+          v + "&#32;", v.replace("e", "&#101;"), "1e1", "0x" + v]
+    if v.isdigit():
+        i = int(v)
+        vs += [str(i + 1), str(max(i - 1, 0)), str(i * 2), "4294967296",
+               "18446744073709551616", "-1", v + "e0", str(i + 2**32), str(i + 2**64)]
+    return vs
+
+
+def attributes(out, path, data, tag):
+    for m in re.finditer(rb'\s([A-Za-z_]+)="([^"<>]*)"', data):
+        key, v = m.group(1).decode(), m.group(2).decode("latin1")
+        if key in ("RangeMin", "RangeMax"):
+            continue
+        for k, nv in enumerate(values_for(v)):
+            edited = data[: m.start(2)] + nv.encode("latin1") + data[m.end(2):]
+            write(out, tag, f"{key}-{k}", edited)
+
+
+def base64_space(out, path, data, tag):
+    for m in re.finditer(rb"<(Array|DataArray)\b([^>]*)>([^<]*)<", data):
+        attrs = m.group(2)
+        if b'format="binary"' not in attrs:
+            continue
+        in_field = data.rfind(b"<FieldData", 0, m.start()) > data.rfind(b"</FieldData", 0, m.start())
+        skipped = (m.group(1) == b"Array" or b'type="String"' in attrs
+                   or b'type="Bit"' in attrs or in_field)
+        if not skipped:
+            continue
+        text = m.group(3)
+        lead = len(text) - len(text.lstrip())
+        chars = text.strip()
+        step = max(1, len(chars) // 24)
+        for pos in range(1, len(chars), step):
+            at = m.start(3) + lead + pos
+            for space in (b" ", b"\n"):
+                write(out, tag, f"a{m.start()}-p{pos}-{space[0]}", data[:at] + space + data[at:])
+
+
+def main():
+    if len(sys.argv) < 4 or sys.argv[1] not in ("attributes", "base64-space"):
+        sys.exit(__doc__)
+    kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]
+    os.makedirs(out, exist_ok=True)
+    probe = attributes if kind == "attributes" else base64_space
+    for path in paths:
+        with open(path, "rb") as f:
+            data = f.read()
+        probe(out, path, data, os.path.basename(path).rsplit(".", 1)[0])
+    print(len(os.listdir(out)), "files in", out)
+
+
+if __name__ == "__main__":
+    main()
