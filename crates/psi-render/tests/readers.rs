@@ -2821,7 +2821,7 @@ fn white_space_inside_the_base64_of_an_array_vtkio_skips_is_refused_as_vtk_misre
     // their base64 white space skipped, which VTK 9.7.2's decoder does
     // not skip: a space or line break inside a field, `String` or cell
     // `String` array's text made VTK crash, refuse the file or read no
-    // cells of it (`fuzz/vtu_edits.py base64-space`, 880 files: of the
+    // cells of it (`fuzz/vtk_edits.py base64-space`, 880 files: of the
     // 778 psi-render read, VTK crashed on 283 and refused or read no
     // cells of 376; a compressed one it never read).
     for name in [

@@ -119,7 +119,7 @@ impl XmlArrays {
     /// characters from its start: VTK 9.7.2's decoder does not skip white
     /// space, where the counting here does. Finding 85, session 22: a space
     /// or line break put inside the base64 text of such arrays of 4 seeds
-    /// (`fuzz/vtu_edits.py base64-space`: 880 files, 778 of which
+    /// (`fuzz/vtk_edits.py base64-space`: 880 files, 778 of which
     /// psi-render read) made VTK crash on 283 and refuse or read no cells
     /// of 376; the 119 it read were uncompressed ones with the break past
     /// the header, their values misread. (As finding 82's `check_inline_space` for the arrays vtkio

@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
-"""Every edit of one kind to `.vtu` files, for the differential check against
-VTK (session 22): where the fuzzers reach an edit by chance and
-`vtk_mutants.py` makes a few at random, a probe makes all of them.
+"""Every edit of one kind to VTK files, for the differential check against VTK
+(session 22): where the fuzzers reach an edit by chance and `vtk_mutants.py`
+makes a few at random, a probe makes all of them.
 
-    python3 fuzz/vtu_edits.py attributes OUT_DIR FILE.vtu...
-    python3 fuzz/vtu_edits.py base64-space OUT_DIR FILE.vtu...
-    python3 fuzz/vtk_differential.py --refused --timeout 5 \\
+    python3 fuzz/vtk_edits.py attributes OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py base64-space OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py legacy-words OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
 - `attributes`: every attribute value but `RangeMin` and `RangeMax` given,
@@ -13,12 +14,18 @@ VTK (session 22): where the fuzzers reach an edit by chance and
   character reference for a space, `+`, a leading 0, `.0`, text after it, a
   second number, a sign, lower and upper case, empty, a space, doubled,
   `&#101;` for `e`, `1e1`, `0x` before it) and for a number 9 more (±1,
-  twice, 2³², 2⁶⁴, −1, `e0`, plus 2³² and plus 2⁶⁴). Findings 86 and the
+  twice, 2³², 2⁶⁴, −1, `e0`, plus 2³² and plus 2⁶⁴). Finding 86 and the
   counts VTK reads with white space around them came from it.
 - `base64-space`: in the base64 text of every inline binary array vtkio
   skips (field data, `String` and `Bit` data arrays, `Array` elements), a
   space and a line break put at each place (every n-th of a text longer
   than 48, so about 24 places an array). Finding 85 came from it.
+- `legacy-words`: in a legacy file's first four lines and its section
+  lines (`POINTS 8 float`, `SCALARS density float 1`, a `FIELD` array's
+  line, …), every word given, one at a time, each of 13 other values
+  (lower, upper and capitalized case, text after or before it, `+`, a
+  leading 0, `.0`, empty, doubled, a tab before or after it, a carriage
+  return after it) and for a number 6 more (±1, twice, −1, 2³², `e0`).
 
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
@@ -30,9 +37,9 @@ import re
 import sys
 
 
-def write(out, tag, edit, data):
+def write(out, tag, edit, data, ext=".vtu"):
     h = hashlib.sha1(data).hexdigest()[:8]
-    with open(os.path.join(out, f"{tag}-{edit}-{h}.vtu"), "wb") as f:
+    with open(os.path.join(out, f"{tag}-{edit}-{h}{ext}"), "wb") as f:
         f.write(data)
 
 
@@ -77,12 +84,46 @@ def base64_space(out, path, data, tag):
                 write(out, tag, f"a{m.start()}-p{pos}-{space[0]}", data[:at] + space + data[at:])
 
 
+LEGACY_KEYWORDS = (b"DATASET", b"POINTS", b"CELLS", b"OFFSETS", b"CONNECTIVITY", b"CELL_TYPES",
+                   b"POINT_DATA", b"CELL_DATA", b"SCALARS", b"LOOKUP_TABLE", b"FIELD", b"VECTORS",
+                   b"NORMALS", b"COLOR_SCALARS", b"ASCII", b"BINARY", b"METADATA",
+                   b"INFORMATION", b"NAME", b"DATA")
+
+
+def legacy_values_for(v):
+    vs = [v.lower(), v.upper(), v.capitalize(), v + "x", "x" + v, "+" + v, "0" + v, v + ".0",
+          "", v + " " + v, "\t" + v, v + "\t", v + "\r"]
+    if v.isdigit():
+        i = int(v)
+        vs += [str(i + 1), str(max(i - 1, 0)), str(i * 2), "-1", "4294967296", v + "e0"]
+    return vs
+
+
+def legacy_words(out, path, data, tag):
+    lines = data.split(b"\n")
+    starts, at = [], 0
+    for line in lines:
+        starts.append(at)
+        at += len(line) + 1
+    for li, line in enumerate(lines):
+        field_array = re.match(rb"^[A-Za-z_]\w* \d+ \d+ \w+$", line)
+        if not (li < 4 or line.split(b" ")[0] in LEGACY_KEYWORDS or field_array):
+            continue
+        for m in re.finditer(rb"\S+", line):
+            s, e = starts[li] + m.start(), starts[li] + m.end()
+            for k, nv in enumerate(legacy_values_for(m.group().decode("latin1"))):
+                edited = data[:s] + nv.encode("latin1") + data[e:]
+                write(out, tag, f"l{li}w{m.start()}-{k}", edited, ".vtk")
+
+
 def main():
-    if len(sys.argv) < 4 or sys.argv[1] not in ("attributes", "base64-space"):
+    probes = {"attributes": attributes, "base64-space": base64_space,
+              "legacy-words": legacy_words}
+    if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]
     os.makedirs(out, exist_ok=True)
-    probe = attributes if kind == "attributes" else base64_space
+    probe = probes[kind]
     for path in paths:
         with open(path, "rb") as f:
             data = f.read()
