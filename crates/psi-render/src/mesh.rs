@@ -1260,9 +1260,23 @@ mod tests {
         let plain = super::from_bytes(honest.as_bytes(), false, "density").unwrap();
         assert!(honest.contains(tag) && honest.contains(header));
         for (what, disguise) in disguises {
-            let mesh = super::from_bytes(disguise(honest, header).as_bytes(), false, "density")
-                .unwrap_or_else(|e| panic!("{what}: {e}"));
-            assert_eq!(mesh.scalars, plain.scalars, "{what}");
+            let read = super::from_bytes(disguise(honest, header).as_bytes(), false, "density");
+            // VTK reads a CDATA section or a comment inside the data as the
+            // bytes they are, and a prefixed name as written, and refuses
+            // the file (findings 87 and 88); so does psi-render now.
+            if matches!(
+                what,
+                "a CDATA section" | "a comment inside the text" | "a namespace prefix"
+            ) {
+                let err = read.expect_err(what).to_string();
+                assert!(
+                    err.contains("inside its data") || err.contains("namespace prefix"),
+                    "{what}: {err}"
+                );
+            } else {
+                let mesh = read.unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_eq!(mesh.scalars, plain.scalars, "{what}");
+            }
             let lying = disguise(&honest.replacen(header, &forged, 1), &forged);
             let err = super::vtu_arrays::check_compressed_arrays(lying.as_bytes()).expect_err(what);
             assert!(

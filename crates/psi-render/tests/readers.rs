@@ -2686,15 +2686,15 @@ fn what_vtkio_refuses_is_said_in_words_on_one_short_line() {
             "the point-data array \"density\" holds \"1x\", of which VTK reads \"1\" and then \
              \"x\", not a number it reads (VTK cannot read the file)",
         ),
+        // A reference in the data: VTK reads it as the bytes it is
+        // (finding 87).
         (
             after("density", " &#49;x "),
-            "the point-data array \"density\" could not be read: its data are corrupt",
+            "the array \"density\" has a character or entity reference inside its data",
         ),
-        // Text that is not one plain run of the file (a reference in it):
-        // vtkio's words alone.
         (
             after("connectivity", " &#49;x "),
-            "an array's ASCII values are not all integers (invalid digit found in string)",
+            "the array \"connectivity\" has a character or entity reference inside its data",
         ),
         (
             after("offsets", " -4 "),
@@ -2921,5 +2921,78 @@ fn counts_with_white_space_around_them_are_read_as_vtk_reads_them() {
                 assert_eq!(mesh.scalars, whole.scalars, "{name} {key}");
             }
         }
+    }
+}
+
+#[test]
+fn markup_or_a_reference_inside_inline_data_is_refused_as_vtk_reads_the_bytes() {
+    // Finding 87 (session 22): VTK 9.7.2 reads inline data from the file's
+    // bytes after the start tag, not as XML, so a comment, processing
+    // instruction, CDATA section or reference inside them was read as
+    // data: VTK refused the file or read other values (`0.&#56;` as 0),
+    // where psi-render read them as XML. After the data they are harmless.
+    for (name, says) in [
+        (
+            "vtkfail-comment-inside-ascii-data-00602afd.vtu",
+            "has a comment inside its data",
+        ),
+        (
+            "vtkdiff-reference-inside-base64-data-3524d2a8.vtu",
+            "has a character or entity reference inside its data",
+        ),
+        (
+            "vtkdiff-reference-inside-ascii-value-ffad85f0.vtu",
+            "has a character or entity reference inside its data",
+        ),
+    ] {
+        assert_refused_saying(name, says);
+    }
+    let bytes = std::fs::read(seed("vtu", "tiny-ascii.vtu")).unwrap();
+    let data = b"0.1 0.2 0.3 0.4 0.5 0.6\n          0.7 0.8";
+    let whole = mesh::from_bytes(&bytes, false, "density").unwrap();
+    let with = |new: &[u8]| mesh::from_bytes(&replace_once(&bytes, data, new), false, "density");
+    for markup in [&b"<!-- c -->"[..], b"<?p x?>", b"<![CDATA[]]>"] {
+        let before = with(&[markup, &data[..]].concat()).unwrap_err().to_string();
+        assert!(before.contains("inside its data"), "{before}");
+        let within = [&data[..8], markup, &data[8..]].concat();
+        let err = with(&within).unwrap_err().to_string();
+        assert!(err.contains("inside its data"), "{err}");
+        let after = with(&[&data[..], markup].concat()).unwrap();
+        assert_eq!(after.scalars, whole.scalars);
+    }
+}
+
+#[test]
+fn elements_vtk_takes_for_arrays_and_prefixed_names_are_refused_as_vtk_refuses_them() {
+    // Finding 88 (session 22): VTK 9.7.2 takes every element of point,
+    // cell and field data for an array and the one element of `Points`
+    // for the points, and refuses a file with any other there; vtkio
+    // skips them. And VTK reads names as written, where quick-xml and
+    // vtkio take `<x:DataArray>` for a `DataArray` (VTK skipped it).
+    assert_refused_saying(
+        "vtkfail-unknown-element-in-point-data-79c19b6b.vtu",
+        "<PointData> holds a <Foo> element",
+    );
+    assert_refused_saying(
+        "vtkfail-information-key-in-points-c4d3bd1f.vtu",
+        "<Points> holds a <InformationKey> element",
+    );
+    assert_refused_saying(
+        "vtkdiff-prefixed-data-array-8d76c5ec.vtu",
+        "has a namespace prefix",
+    );
+    // Elsewhere VTK skips such an element, and a prefixed attribute
+    // neither reads (a schema location).
+    let bytes = std::fs::read(seed("vtu", "tiny-ascii.vtu")).unwrap();
+    for (old, new) in [
+        (&b"<Cells>"[..], &b"<Cells><Foo/>"[..]),
+        (b"<Piece ", b"<Foo/><Piece "),
+        (
+            b"<VTKFile ",
+            b"<VTKFile xmlns:xsi=\"x\" xsi:schemaLocation=\"y\" ",
+        ),
+    ] {
+        let edited = replace_once(&bytes, old, new);
+        mesh::from_bytes(&edited, false, "density").unwrap();
     }
 }

@@ -842,6 +842,8 @@ impl XmlArrays {
         // The array vtkio reads being read: its index in `read_arrays`, and
         // how many elements are open inside it and around.
         let mut reading: Option<(usize, usize)> = None;
+        // The inline array whose content is being read.
+        let mut inline: Option<InlineContent> = None;
         loop {
             let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
             // Borrowing from `xml`; the same tokenizer as the buffered
@@ -850,6 +852,18 @@ impl XmlArrays {
             let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
             if let Ok(e) = &event {
                 syntax.event(e, start, bom);
+                if let Some(c) = inline.as_mut().filter(|c| c.depth == open.len()) {
+                    if let Some(what) = c.event(e) {
+                        doc.refusal = doc.refusal.take().or(Some(format!(
+                            "{} has {what} inside its data, which VTK reads as the file's \
+                             bytes, not as XML: VTK refuses the file or reads other values",
+                            c.what
+                        )));
+                        inline = None;
+                    } else if matches!(e, Event::End(_)) {
+                        inline = None;
+                    }
+                }
             }
             // The deserializer joins text and CDATA across comments and
             // processing instructions; anything else ends a run.
@@ -874,6 +888,13 @@ impl XmlArrays {
                 Err(_) | Ok(Event::Eof) => break,
                 Ok(Event::Start(e)) => {
                     let attrs = attribute_values(&e);
+                    if let Some(what) = prefixed_name(&e) {
+                        doc.refusal = doc.refusal.take().or(Some(format!(
+                            "{what} has a namespace prefix: VTK reads names as written and \
+                             does not take it for the name without it (it refuses the file or \
+                             skips what it names, where vtkio would read it)"
+                        )));
+                    }
                     if !root_seen {
                         // vtkio's deserializer takes the root's attributes
                         // as `VTKFile`'s, whatever the root is named.
@@ -886,6 +907,10 @@ impl XmlArrays {
                     } else {
                         doc.read_counts(xml, &e, &attrs);
                         let local = e.local_name();
+                        let parent = frames.last().map_or(Holder::Other, |(h, _)| *h);
+                        if let Some(why) = not_an_array(parent, local.as_ref()) {
+                            doc.refusal = doc.refusal.take().or(Some(why));
+                        }
                         // The array vtkio reads this start tag opens.
                         let mut read = None;
                         if local.as_ref() == b"DataArray" {
@@ -908,6 +933,25 @@ impl XmlArrays {
                         }
                         if local.as_ref() == b"AppendedData" {
                             doc.appended_at = Some(end);
+                        }
+                        let inline_data = match local.as_ref() {
+                            b"AppendedData" => Some("the AppendedData element".to_string()),
+                            b"DataArray" | b"Array"
+                                if values(&attrs, "format").first() != Some(&"appended") =>
+                            {
+                                let name = values(&attrs, "Name").first().map_or("", |n| *n);
+                                Some(format!("the array \"{name}\""))
+                            }
+                            _ => None,
+                        };
+                        if let Some(what) = inline_data {
+                            inline = Some(InlineContent {
+                                depth: open.len() + 1,
+                                what,
+                                markup: None,
+                                data: false,
+                                closed: false,
+                            });
                         }
                         open.push(doc.open(local.as_ref(), &attrs));
                         if let (Some(&TextOf::Counted(c)), Some(r)) = (open.last(), read) {
@@ -1740,6 +1784,150 @@ impl XmlArrays {
 /// A start tag's attributes by local name (as the deserializer matches
 /// them), each value both unescaped and as written when the two differ;
 /// attributes quick-xml cannot read are skipped.
+/// Why VTK refuses an element named `local` in `parent`: VTK 9.7.2 takes
+/// every element of point, cell and field data for an array, and the one
+/// element of `Points` for the points (finding 88, session 22: an
+/// `<InformationKey>`, `<Foo/>` or `<dataarray>` put there made it refuse
+/// the file, "Invalid Array", "Missing word type attribute", "A piece is
+/// missing its Points element", where vtkio skips them; in `Cells`,
+/// `Piece` and `UnstructuredGrid` VTK skips them too).
+fn not_an_array(parent: Holder, local: &[u8]) -> Option<String> {
+    let (Holder::PointData | Holder::CellData | Holder::FieldData | Holder::Points) = parent else {
+        return None;
+    };
+    if matches!(local, b"DataArray" | b"Array") {
+        return None;
+    }
+    let holder = match parent {
+        Holder::PointData => "PointData",
+        Holder::CellData => "CellData",
+        Holder::FieldData => "FieldData",
+        _ => "Points",
+    };
+    Some(format!(
+        "<{holder}> holds a <{}> element, which VTK reads as an array and refuses the file \
+         for (vtkio would skip it)",
+        String::from_utf8_lossy(local)
+    ))
+}
+
+/// The content of an inline array as VTK reads it: VTK 9.7.2 reads an
+/// array's data from the file's bytes after its start tag (`vtkXMLDataParser`
+/// seeks there), not from the XML parser's text, so markup or a reference
+/// inside the data is read as data. Finding 87 (session 22): a comment, a
+/// processing instruction or a CDATA section before an ASCII or base64
+/// array's data, or a character reference in them, made VTK refuse the
+/// file ("Cannot read point data array … may be too short", "Error reading
+/// uncompressed binary data header") or read other values (`0.&#56;` as 0,
+/// a comment inside base64 as 6 wrong densities), where psi-render read
+/// them as XML; markup after the data VTK reads is harmless. The same holds
+/// for the appended data, which VTK reads from the bytes after its `_`.
+struct InlineContent {
+    /// `open.len()` inside the array: its own content's depth.
+    depth: usize,
+    /// The array, or the appended data, in words.
+    what: String,
+    /// The first markup met in it: text after it is read by VTK as data
+    /// after the markup's bytes (vtkio joins the text across a comment, a
+    /// processing instruction or a CDATA section).
+    markup: Option<&'static str>,
+    /// Text met in it.
+    data: bool,
+    /// An element met after the text: what follows is not read.
+    closed: bool,
+}
+
+impl InlineContent {
+    /// Note an event of the array's own content; what VTK would read in
+    /// the data, if anything. Text after an element that follows the data
+    /// (VTK writes `InformationKey`s there) is read by neither: vtkio
+    /// reads the text before it, VTK the bytes it wants.
+    fn event(&mut self, e: &quick_xml::events::Event) -> Option<&'static str> {
+        use quick_xml::events::Event;
+        if self.closed {
+            return None;
+        }
+        let blank = |b: &[u8]| b.iter().all(u8::is_ascii_whitespace);
+        let markup = match e {
+            Event::Text(t) if blank(t) => return None,
+            Event::Text(t) => {
+                self.data = true;
+                return self.markup.or_else(|| {
+                    memchr::memchr(b'&', t).map(|_| "a character or entity reference")
+                });
+            }
+            Event::CData(c) if !blank(c) => return Some("a CDATA section"),
+            Event::CData(_) => "a CDATA section",
+            Event::Comment(_) => "a comment",
+            Event::PI(_) => "a processing instruction",
+            Event::Start(_) | Event::Empty(_) if self.data => {
+                self.closed = true;
+                return None;
+            }
+            Event::Start(_) | Event::Empty(_) => "an element",
+            _ => return None,
+        };
+        self.markup.get_or_insert(markup);
+        None
+    }
+}
+
+/// The element of start tag `e`, or an attribute of it that VTK or vtkio
+/// reads, whose name has a namespace prefix (`x:DataArray`, `x:Name`), in
+/// words. quick-xml and vtkio take such a name for the name after the
+/// prefix; VTK (expat without namespaces) keeps it as written, an element
+/// or attribute it does not know (finding 88, session 22: a prefix put on
+/// each element of 6 seeds made VTK refuse the file or read no cells, or
+/// skip a point-data array, where psi-render read them all). A prefixed
+/// attribute of another name (`xsi:schemaLocation`) both skip.
+fn prefixed_name(e: &quick_xml::events::BytesStart) -> Option<String> {
+    /// The attributes vtkio 0.7 reads (its `xml.rs`), and those of VTK's
+    /// it does not.
+    const READ: [&[u8]; 31] = [
+        b"Extent",
+        b"GhostLevel",
+        b"Name",
+        b"Normals",
+        b"NumberOfCells",
+        b"NumberOfComponents",
+        b"NumberOfLines",
+        b"NumberOfPoints",
+        b"NumberOfPolys",
+        b"NumberOfStrips",
+        b"NumberOfVerts",
+        b"Origin",
+        b"RangeMax",
+        b"RangeMin",
+        b"Scalars",
+        b"Source",
+        b"Spacing",
+        b"TCoords",
+        b"Tensors",
+        b"Vectors",
+        b"WholeExtent",
+        b"byte_order",
+        b"compressor",
+        b"encoding",
+        b"format",
+        b"header_type",
+        b"info",
+        b"offset",
+        b"type",
+        b"version",
+        b"NumberOfTuples",
+    ];
+    let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+    if name.contains(':') {
+        return Some(format!("the element <{name}>"));
+    }
+    e.attributes().with_checks(false).flatten().find_map(|a| {
+        let key = a.key.as_ref();
+        let local = a.key.local_name();
+        (key.contains(&b':') && READ.contains(&local.as_ref()))
+            .then(|| format!("the attribute {} of <{name}>", String::from_utf8_lossy(key)))
+    })
+}
+
 fn attribute_values(e: &quick_xml::events::BytesStart) -> Vec<(String, String)> {
     let mut out = Vec::new();
     for a in e.attributes().with_checks(false).flatten() {
