@@ -5,6 +5,7 @@ makes a few at random, a probe makes all of them.
 
     python3 fuzz/vtk_edits.py attributes OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py base64-space OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py elements OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py legacy-words OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
@@ -20,6 +21,10 @@ makes a few at random, a probe makes all of them.
   skips (field data, `String` and `Bit` data arrays, `Array` elements), a
   space and a line break put at each place (every n-th of a text longer
   than 48, so about 24 places an array). Finding 85 came from it.
+- `elements`: every element but the root deleted, duplicated, renamed in
+  lower case and given a namespace prefix (`x:`), and one with content
+  made empty (`<DataArray …/>`), emptied, and given a comment or an empty
+  CDATA section before its content. Findings 87 and 88 came from it.
 - `legacy-words`: in a legacy file's first four lines and its section
   lines (`POINTS 8 float`, `SCALARS density float 1`, a `FIELD` array's
   line, …), every word given, one at a time, each of 13 other values
@@ -84,6 +89,37 @@ def base64_space(out, path, data, tag):
                 write(out, tag, f"a{m.start()}-p{pos}-{space[0]}", data[:at] + space + data[at:])
 
 
+def elements(out, path, data, tag):
+    # (name, start, end of start tag, start of end tag, end), in the order
+    # the elements end.
+    found, stack = [], []
+    for m in re.finditer(rb"<(/?)([A-Za-z_][\w:.-]*)([^>]*?)(/?)>", data):
+        if m.group(1):
+            if stack and stack[-1][0] == m.group(2):
+                name, start, tag_end = stack.pop()
+                found.append((name, start, tag_end, m.start(), m.end()))
+        elif m.group(4):
+            found.append((m.group(2), m.start(), m.end(), m.start(), m.end()))
+        else:
+            stack.append((m.group(2), m.start(), m.end()))
+    for i, (name, start, tag_end, end_tag, end) in enumerate(found):
+        if name == b"VTKFile":
+            continue
+        element = data[start:end]
+        before, after = data[:start], data[end:]
+        renamed = lambda new: (element.replace(b"<" + name, b"<" + new, 1)
+                               .replace(b"</" + name + b">", b"</" + new + b">"))
+        write(out, tag, f"e{i}-del", before + after)
+        write(out, tag, f"e{i}-dup", before + element + element + after)
+        write(out, tag, f"e{i}-lower", before + renamed(name.lower()) + after)
+        write(out, tag, f"e{i}-ns", before + renamed(b"x:" + name) + after)
+        if tag_end != end:
+            write(out, tag, f"e{i}-empty", data[:tag_end - 1] + b"/>" + after)
+            write(out, tag, f"e{i}-nocontent", data[:tag_end] + data[end_tag:])
+            write(out, tag, f"e{i}-comment", data[:tag_end] + b"<!-- c -->" + data[tag_end:])
+            write(out, tag, f"e{i}-cdata", data[:tag_end] + b"<![CDATA[]]>" + data[tag_end:])
+
+
 LEGACY_KEYWORDS = (b"DATASET", b"POINTS", b"CELLS", b"OFFSETS", b"CONNECTIVITY", b"CELL_TYPES",
                    b"POINT_DATA", b"CELL_DATA", b"SCALARS", b"LOOKUP_TABLE", b"FIELD", b"VECTORS",
                    b"NORMALS", b"COLOR_SCALARS", b"ASCII", b"BINARY", b"METADATA",
@@ -118,7 +154,7 @@ def legacy_words(out, path, data, tag):
 
 def main():
     probes = {"attributes": attributes, "base64-space": base64_space,
-              "legacy-words": legacy_words}
+              "elements": elements, "legacy-words": legacy_words}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]
