@@ -1134,8 +1134,8 @@ impl XmlArrays {
             // Finding 86 (session 22): VTK 9.7.2 reads nothing of a file
             // one of whose point- or cell-data arrays (a `DataArray` or an
             // `Array`, in any encoding) has `Name=""`, and says nothing of
-            // why; it reads an empty field-data name, and a name of white
-            // space anywhere (of 44 files: 0 of 16 field-data ones failed).
+            // why (40 of 40 such files, every encoding); it reads an empty
+            // field-data name (8 files), and a name of white space (12).
             if matches!(holder, Holder::PointData | Holder::CellData) && names == [""] {
                 self.refusal = self.refusal.take().or(Some(
                     "a point- or cell-data array has an empty Name (VTK refuses the file)"

@@ -122,9 +122,10 @@ impl XmlArrays {
     /// (`fuzz/vtk_edits.py base64-space`: 880 files, 778 of which
     /// psi-render read) made VTK crash on 283 and refuse or read no cells
     /// of 376; the 119 it read were uncompressed ones with the break past
-    /// the header, their values misread. (As finding 82's `check_inline_space` for the arrays vtkio
-    /// reads.) An uncompressed array's stream ends after its header and
-    /// the bytes the header gives; a compressed one is read to its end.
+    /// the header, their values misread. (As finding 82's
+    /// `check_inline_space` for the arrays vtkio reads.) An uncompressed
+    /// array's stream ends after its header and the bytes the header gives;
+    /// a compressed one is read to its end.
     fn space_in_base64(&self, text: &[u8], chars: &[u8]) -> Option<usize> {
         let space = text.trim_ascii().iter().position(u8::is_ascii_whitespace)?;
         let end = if self.compressors.is_empty() {
