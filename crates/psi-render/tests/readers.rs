@@ -2996,3 +2996,31 @@ fn elements_vtk_takes_for_arrays_and_prefixed_names_are_refused_as_vtk_refuses_t
         mesh::from_bytes(&edited, false, "density").unwrap();
     }
 }
+
+#[test]
+fn a_root_without_type_and_appended_data_without_encoding_are_read_as_vtk_reads_them() {
+    // Session 22: vtkio wants the root's `type` and the appended data's
+    // `encoding`; VTK 9.7.2 reads the data set by its element and the
+    // appended data as base64 without them (an attribute-deletion probe:
+    // 8 such files, every one read by VTK, refused by psi-render).
+    for (name, attribute) in [
+        ("tiny-ascii.vtu", &br#" type="UnstructuredGrid""#[..]),
+        ("tiny-zlib.vtu", br#" type="UnstructuredGrid""#),
+        (
+            "two-arrays-appended-base64-zlib.vtu",
+            br#" type="UnstructuredGrid""#,
+        ),
+        (
+            "two-arrays-appended-base64-zlib.vtu",
+            br#" encoding="base64""#,
+        ),
+    ] {
+        let bytes = std::fs::read(seed("vtu", name)).unwrap();
+        let whole = mesh::from_bytes(&bytes, false, "density").unwrap();
+        let without = replace_once(&bytes, attribute, b"");
+        let mesh =
+            mesh::from_bytes(&without, false, "density").unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(mesh.points, whole.points, "{name}");
+        assert_eq!(mesh.scalars, whole.scalars, "{name}");
+    }
+}

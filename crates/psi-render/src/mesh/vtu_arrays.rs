@@ -632,11 +632,14 @@ pub(crate) struct XmlArrays {
     read_arrays: Vec<cut::ReadArray>,
     /// Where attribute values vtkio cannot read and VTK does not use are
     /// (`RangeMin`, `RangeMax`, the root's `version`), or the root lacks
-    /// one vtkio wants (`version`, `byte_order`), or its counts have white
+    /// one vtkio wants (`version`, `byte_order`, `type`, an appended
+    /// `encoding`), or its counts have white
     /// space around them, and what vtkio is handed in their place
     /// ([`XmlArrays::read_ranges`], [`XmlArrays::read_version`],
     /// [`XmlArrays::read_byte_order`], [`XmlArrays::read_counts`]).
     unread_values: Vec<cut::Edit>,
+    /// Where a root without `type` is given one ([`XmlArrays::read_type`]).
+    untyped_root: Option<usize>,
 }
 
 /// The arrays of a `Cells` element that vtkio 0.7 reads; it refuses a
@@ -902,11 +905,16 @@ impl XmlArrays {
                         doc.encoding(&attrs);
                         doc.read_version(xml, &e, &attrs);
                         doc.read_byte_order(xml, &e, &attrs);
+                        doc.read_type(xml, &e);
                         open.push(TextOf::Nothing);
                         frames.push((Holder::Other, HashSet::new()));
                     } else {
                         doc.read_counts(xml, &e, &attrs);
                         let local = e.local_name();
+                        doc.read_data_set(local.as_ref());
+                        if local.as_ref() == b"AppendedData" {
+                            doc.read_appended_encoding(xml, &e, &attrs);
+                        }
                         let parent = frames.last().map_or(Holder::Other, |(h, _)| *h);
                         if let Some(why) = not_an_array(parent, local.as_ref()) {
                             doc.refusal = doc.refusal.take().or(Some(why));

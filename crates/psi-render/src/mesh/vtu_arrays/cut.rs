@@ -298,6 +298,49 @@ impl XmlArrays {
         }
     }
 
+    /// Note where the root's `type` would go if it has none: vtkio wants
+    /// one ("missing field `@type`") and VTK 9.7.2 reads the file by its
+    /// data set's element (session 22: 7 files of an attribute-deletion
+    /// probe, every encoding, read by VTK). The data set's element name is
+    /// given it ([`XmlArrays::read_data_set`]).
+    pub(super) fn read_type(&mut self, xml: &[u8], e: &quick_xml::events::BytesStart) {
+        if e.attributes()
+            .with_checks(false)
+            .flatten()
+            .all(|a| a.key.local_name().as_ref() != b"type")
+        {
+            let name = e.name();
+            self.untyped_root = borrowed_range(xml, name.as_ref()).map(|r| r.end);
+        }
+    }
+
+    /// Give an untyped root ([`XmlArrays::read_type`]) the name of its
+    /// first element, the data set's, `local`.
+    pub(super) fn read_data_set(&mut self, local: &[u8]) {
+        if let Some(at) = self.untyped_root.take() {
+            let ty = [&b" type=\""[..], local, b"\""].concat();
+            self.unread_values.push((at..at, ty));
+        }
+    }
+
+    /// Note an `AppendedData` start tag without an `encoding`: vtkio wants
+    /// one ("missing field `@encoding`") and VTK 9.7.2 reads the data as
+    /// base64 (session 22, the same probe). vtkio is given `base64`.
+    pub(super) fn read_appended_encoding(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        if values(attrs, "encoding").is_empty() {
+            let name = e.name();
+            if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
+                self.unread_values
+                    .push((end..end, b" encoding=\"base64\"".to_vec()));
+            }
+        }
+    }
+
     /// Note the counts of a start tag that vtkio cannot read for white
     /// space around their number: VTK reads `NumberOfPoints="       8"`
     /// (as a fixed-width writer, Fortran's `I8`, writes it) as 8, its
