@@ -4,6 +4,7 @@
 makes a few at random, a probe makes all of them.
 
     python3 fuzz/vtk_edits.py attributes OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py attribute-presence OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py base64-space OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py elements OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py legacy-words OUT_DIR FILE.vtk...
@@ -17,6 +18,8 @@ makes a few at random, a probe makes all of them.
   `&#101;` for `e`, `1e1`, `0x` before it) and for a number 9 more (±1,
   twice, 2³², 2⁶⁴, −1, `e0`, plus 2³² and plus 2⁶⁴). Finding 86 and the
   counts VTK reads with white space around them came from it.
+- `attribute-presence`: every attribute deleted, and written twice, one
+  at a time.
 - `base64-space`: in the base64 text of every inline binary array vtkio
   skips (field data, `String` and `Bit` data arrays, `Array` elements), a
   space and a line break put at each place (every n-th of a text longer
@@ -67,6 +70,14 @@ def attributes(out, path, data, tag):
         for k, nv in enumerate(values_for(v)):
             edited = data[: m.start(2)] + nv.encode("latin1") + data[m.end(2):]
             write(out, tag, f"{key}-{k}", edited)
+
+
+def attribute_presence(out, path, data, tag):
+    for m in re.finditer(rb'\s([A-Za-z_]+)="([^"<>]*)"', data):
+        key = m.group(1).decode()
+        write(out, tag, f"{key}-0", data[: m.start()] + data[m.end():])
+        twice = data[: m.end()] + b" " + m.group(0).strip() + data[m.end():]
+        write(out, tag, f"{key}-1", twice)
 
 
 def base64_space(out, path, data, tag):
@@ -153,7 +164,8 @@ def legacy_words(out, path, data, tag):
 
 
 def main():
-    probes = {"attributes": attributes, "base64-space": base64_space,
+    probes = {"attributes": attributes, "attribute-presence": attribute_presence,
+              "base64-space": base64_space,
               "elements": elements, "legacy-words": legacy_words}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
