@@ -905,7 +905,7 @@ impl XmlArrays {
                         doc.encoding(&attrs);
                         doc.read_version(xml, &e, &attrs);
                         doc.read_byte_order(xml, &e, &attrs);
-                        doc.read_type(xml, &e);
+                        doc.read_type(xml, &e, &attrs);
                         open.push(TextOf::Nothing);
                         frames.push((Holder::Other, HashSet::new()));
                     } else {

@@ -251,11 +251,7 @@ impl XmlArrays {
     ) {
         let versions = values(attrs, "version");
         if versions.is_empty() {
-            let name = e.name();
-            if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
-                self.unread_values
-                    .push((end..end, b" version=\"1.0\"".to_vec()));
-            }
+            self.add_attribute(xml, e, b" version=\"1.0\"");
             return;
         }
         let [v] = versions.as_slice() else {
@@ -284,13 +280,7 @@ impl XmlArrays {
         attrs: &[(String, String)],
     ) {
         match values(attrs, "byte_order").as_slice() {
-            [] => {
-                let name = e.name();
-                if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
-                    self.unread_values
-                        .push((end..end, b" byte_order=\"LittleEndian\"".to_vec()));
-                }
-            }
+            [] => self.add_attribute(xml, e, b" byte_order=\"LittleEndian\""),
             [""] => self
                 .unread_values
                 .extend(value_range(xml, e, b"byte_order").map(|r| (r, b"LittleEndian".to_vec()))),
@@ -303,14 +293,14 @@ impl XmlArrays {
     /// data set's element (session 22: 7 files of an attribute-deletion
     /// probe, every encoding, read by VTK). The data set's element name is
     /// given it ([`XmlArrays::read_data_set`]).
-    pub(super) fn read_type(&mut self, xml: &[u8], e: &quick_xml::events::BytesStart) {
-        if e.attributes()
-            .with_checks(false)
-            .flatten()
-            .all(|a| a.key.local_name().as_ref() != b"type")
-        {
-            let name = e.name();
-            self.untyped_root = borrowed_range(xml, name.as_ref()).map(|r| r.end);
+    pub(super) fn read_type(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        if values(attrs, "type").is_empty() {
+            self.untyped_root = after_name(xml, e);
         }
     }
 
@@ -333,11 +323,15 @@ impl XmlArrays {
         attrs: &[(String, String)],
     ) {
         if values(attrs, "encoding").is_empty() {
-            let name = e.name();
-            if let Some(end) = borrowed_range(xml, name.as_ref()).map(|r| r.end) {
-                self.unread_values
-                    .push((end..end, b" encoding=\"base64\"".to_vec()));
-            }
+            self.add_attribute(xml, e, b" encoding=\"base64\"");
+        }
+    }
+
+    /// Hand vtkio start tag `e` with `attribute` (` key="value"`) after
+    /// its name.
+    fn add_attribute(&mut self, xml: &[u8], e: &quick_xml::events::BytesStart, attribute: &[u8]) {
+        if let Some(at) = after_name(xml, e) {
+            self.unread_values.push((at..at, attribute.to_vec()));
         }
     }
 
@@ -1047,6 +1041,11 @@ fn value_range(xml: &[u8], e: &quick_xml::events::BytesStart, key: &[u8]) -> Opt
         found = Some(borrowed_range(xml, v)?);
     }
     found
+}
+
+/// Where start tag `e`'s name ends in `xml`.
+fn after_name(xml: &[u8], e: &quick_xml::events::BytesStart) -> Option<usize> {
+    borrowed_range(xml, e.name().as_ref()).map(|r| r.end)
 }
 
 /// Where `part`, which borrows from `xml` (the reader reads a slice), is in
