@@ -1978,6 +1978,29 @@ fn arrays_vtk_skips_are_skipped_and_a_second_points_array_is_refused() {
             .contains("piece 2 declares other arrays than the first piece"),
         "{err}"
     );
+    // A type VTK does not know: in the first piece VTK refuses the file,
+    // in a later one it reads the piece's values as the first piece's
+    // type (VTK 9.7.2, session 23); the message says which.
+    let foo = text.replacen(
+        r#"type="Float32" Name="density""#,
+        r#"type="Foo" Name="density""#,
+        1,
+    );
+    assert_ne!(foo, text);
+    for (file, want) in [
+        (
+            two(&piece(&foo), &piece(&text)),
+            "array \"density\" has type \"Foo\", which is not a VTK data type (VTK refuses the file",
+        ),
+        (
+            two(&piece(&text), &piece(&foo)),
+            "array \"density\" of piece 2 has type \"Foo\", which is not a VTK data type (VTK reads \
+             the piece's values as the first piece's type",
+        ),
+    ] {
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(want), "{err}");
+    }
 }
 
 #[test]
@@ -2175,6 +2198,14 @@ fn xml_that_is_not_well_formed_is_refused_as_expat_refuses_it() {
                 &text[decl_end..]
             ),
             "an XML declaration not at the start",
+        ),
+        // An error that stops quick-xml, after something else refused:
+        // the file is not well-formed, whatever came before (session 23;
+        // the type's refusal had been reported).
+        (
+            text.replacen(r#"type="Float32""#, r#"type="Foo""#, 1)
+                .replacen("</Piece>", "</Pice>", 1),
+            "the XML is not well-formed: ill-formed document: expected `</Piece>`",
         ),
     ] {
         let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();

@@ -887,8 +887,16 @@ impl XmlArrays {
                 }
             }
             match event {
-                // The deserializer stops at the same error.
-                Err(_) | Ok(Event::Eof) => break,
+                // The deserializer stops at the same error, which is the
+                // file's refusal, as in [`super::xml_syntax::Document::first_error`]
+                // (it had been reported after any refusal before it).
+                Err(e) => {
+                    if syntax.error.is_none() {
+                        syntax.error = Some(super::xml_syntax::not_well_formed(e, start));
+                    }
+                    break;
+                }
+                Ok(Event::Eof) => break,
                 Ok(Event::Start(e)) => {
                     let attrs = attribute_values(&e);
                     if let Some(what) = prefixed_name(&e) {
@@ -1161,10 +1169,32 @@ impl XmlArrays {
         }
         let ty = types.first().map_or("", String::as_str);
         let refusal = if !types.iter().any(|t| VTK_TYPES.contains(&t.as_str())) {
-            Some(format!(
-                "array \"{name}\" has type \"{ty}\", which is not a VTK data type \
-                 (VTK refuses the file; vtkio 0.7 would read it as Float64)"
-            ))
+            // VTK 9.7.2 makes the points and the point- and cell-data
+            // arrays from the first piece's declarations and reads later
+            // pieces into them, so it reads a file with such a type in a
+            // later piece (6 of 6 files, session 23), but refuses one in
+            // the first piece or in any piece's `Cells`, which it makes
+            // per piece (3 of 3).
+            Some(
+                if self.pieces > 1
+                    && matches!(
+                        holder,
+                        Holder::PointData | Holder::CellData | Holder::Points
+                    )
+                {
+                    format!(
+                        "array \"{name}\" of piece {} has type \"{ty}\", which is not a VTK \
+                         data type (VTK reads the piece's values as the first piece's type, \
+                         vtkio 0.7 as Float64)",
+                        self.pieces
+                    )
+                } else {
+                    format!(
+                        "array \"{name}\" has type \"{ty}\", which is not a VTK data type \
+                         (VTK refuses the file; vtkio 0.7 would read it as Float64)"
+                    )
+                },
+            )
         } else if !formats
             .iter()
             .any(|f| matches!(*f, "ascii" | "binary" | "appended"))
