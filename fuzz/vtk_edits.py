@@ -7,6 +7,8 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py attribute-presence OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py base64-space OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py elements OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py element-order OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py appended OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py legacy-words OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
@@ -131,6 +133,90 @@ def elements(out, path, data, tag):
             write(out, tag, f"e{i}-cdata", data[:tag_end] + b"<![CDATA[]]>" + data[tag_end:])
 
 
+def tree(data):
+    """Every element as [name, start, end, parent index], in document
+    order (a parent before its children)."""
+    nodes, stack = [], []
+    for m in re.finditer(rb"<(/?)([A-Za-z_][\w:.-]*)([^>]*?)(/?)>", data):
+        if m.group(1):
+            if stack and nodes[stack[-1]][0] == m.group(2):
+                nodes[stack.pop()][2] = m.end()
+        else:
+            nodes.append([m.group(2), m.start(), m.end(), stack[-1] if stack else None])
+            if not m.group(4):
+                stack.append(len(nodes) - 1)
+    return nodes
+
+
+CONTAINERS = (b"PointData", b"CellData", b"FieldData", b"Points", b"Cells", b"Piece",
+              b"UnstructuredGrid")
+
+
+def element_order(out, path, data, tag):
+    nodes = tree(data)
+    children = {}
+    for i, (_, _, _, parent) in enumerate(nodes):
+        children.setdefault(parent, []).append(i)
+    for parent, kids in children.items():
+        for k in range(len(kids) - 1):
+            a, b = nodes[kids[k]], nodes[kids[k + 1]]
+            # Two siblings swapped, the text between them kept.
+            write(out, tag, f"e{kids[k]}-swap", data[: a[1]] + data[b[1] : b[2]]
+                  + data[a[2] : b[1]] + data[a[1] : a[2]] + data[b[2] :])
+        for k in kids[1:]:
+            first, n = nodes[kids[0]], nodes[k]
+            write(out, tag, f"e{k}-first", data[: first[1]] + data[n[1] : n[2]]
+                  + data[first[1] : n[1]] + data[n[2] :])
+    # Every array moved into every other container, as its last child.
+    for i, n in enumerate(nodes):
+        if n[0] not in (b"DataArray", b"Array"):
+            continue
+        element = data[n[1] : n[2]]
+        rest = data[: n[1]] + data[n[2] :]
+        for j, c in enumerate(nodes):
+            if c[0] not in CONTAINERS or j == n[3] or data[c[2] - 2 : c[2]] == b"/>":
+                continue
+            close = c[2] - len(b"</" + c[0] + b">")
+            at = close - (len(element) if close > n[1] else 0)
+            write(out, tag, f"e{i}-into{j}", rest[:at] + element + rest[at:])
+
+
+def appended(out, path, data, tag):
+    at = data.find(b"<AppendedData")
+    nodes = tree(data)
+    if at >= 0:
+        n = next(n for n in nodes if n[1] == at)
+        element, rest = data[n[1] : n[2]], data[: n[1]] + data[n[2] :]
+        # Moved before, into and after each other element.
+        for j, c in enumerate(nodes):
+            if c[1] >= at or c[0] == b"VTKFile":
+                continue
+            write(out, tag, f"before{j}", rest[: c[1]] + element + rest[c[1] :])
+            if data[c[2] - 2 : c[2]] != b"/>":
+                close = c[2] - len(b"</" + c[0] + b">")
+                write(out, tag, f"into{j}", rest[:close] + element + rest[close:])
+        tag_end = data.index(b">", at)
+        write(out, tag, "gt-in-value",
+              data[:tag_end] + b' x=">"' + data[tag_end:])
+        write(out, tag, "gt-in-value-first",
+              data[: at + 13] + b' x=">"' + data[at + 13 :])
+        end = data.rfind(b"</AppendedData>") + len(b"</AppendedData>")
+        for k, extra in enumerate([b"<FieldData/>", b"junk", b"<!-- open", b"</VTKFile>",
+                                   b"<UnstructuredGrid/>", b"<AppendedData/>", b"&nbsp;",
+                                   b"<a></b>"]):
+            write(out, tag, f"after{k}", data[:end] + extra + data[end:])
+        write(out, tag, "no-end", data[:end])
+        write(out, tag, "no-end-tags", data[: end - len(b"</AppendedData>")])
+    # Text that holds "<AppendedData" before the data set element, and
+    # between each two elements before the appended data.
+    marks = [b"<!-- <AppendedData -->", b"<!--<AppendedData encoding=\"base64\">-->",
+             b"<?x <AppendedData?>", b"<AppendedDataX/>", b"<!-- <AppendedData/> -->"]
+    places = sorted({n[2] for n in nodes if at < 0 or n[2] <= at})
+    for p in places:
+        for k, m in enumerate(marks):
+            write(out, tag, f"mark{k}-at{p}", data[:p] + m + data[p:])
+
+
 LEGACY_KEYWORDS = (b"DATASET", b"POINTS", b"CELLS", b"OFFSETS", b"CONNECTIVITY", b"CELL_TYPES",
                    b"POINT_DATA", b"CELL_DATA", b"SCALARS", b"LOOKUP_TABLE", b"FIELD", b"VECTORS",
                    b"NORMALS", b"COLOR_SCALARS", b"ASCII", b"BINARY", b"METADATA",
@@ -166,7 +252,8 @@ def legacy_words(out, path, data, tag):
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
-              "elements": elements, "legacy-words": legacy_words}
+              "elements": elements, "element-order": element_order,
+              "appended": appended, "legacy-words": legacy_words}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -6,6 +6,7 @@
 //! point-data array for the scalar. Every other cell type is refused with a
 //! message naming the cell; tetrahedralize first.
 
+mod appended_stop;
 mod legacy_layout;
 mod legacy_types;
 mod vtkio_errors;

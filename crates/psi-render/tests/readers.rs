@@ -3055,3 +3055,96 @@ fn a_root_without_type_and_appended_data_without_encoding_are_read_as_vtk_reads_
         assert_eq!(mesh.scalars, whole.scalars, "{name}");
     }
 }
+
+#[test]
+fn files_are_read_as_far_as_vtk_parses_them_as_xml() {
+    // VTK's parser stops at the file's first "<AppendedData" and ends the
+    // document there itself (finding 89, session 23): VTK 9.7.2 refused
+    // every file below that psi-render read, 298 of a probe's files.
+    let seeds = ["two-arrays-appended-base64-zlib.vtu", "tiny-ascii.vtu"];
+    for name in seeds {
+        let plain = std::fs::read(seed("vtu", name)).unwrap();
+        let text = String::from_utf8(plain.clone()).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        let grid = text.find("<UnstructuredGrid").unwrap();
+        let points = text.find("<Points>").unwrap();
+        let mut refused = vec![];
+        for mark in [
+            "<!-- <AppendedData -->",
+            "<?x <AppendedData?>",
+            "<AppendedDataX/>",
+        ] {
+            for at in [grid, points] {
+                refused.push((format!("{}{mark}{}", &text[..at], &text[at..]), at));
+            }
+        }
+        // A comment without the name, or with it after the data set, the
+        // appended data VTK stops at: VTK reads those as psi-render does.
+        let fine = text.replacen("<Points>", "<!-- <Appended -->\n<Points>", 1);
+        assert_reads_as(fine.as_bytes(), "density", &reference, name);
+        if let Some(appended) = text.find("<AppendedData") {
+            let end = text.find("</AppendedData>").unwrap() + "</AppendedData>".len();
+            let element = &text[appended..end];
+            let rest = format!("{}{}", &text[..appended], &text[end..]);
+            // Before the data set, and inside it.
+            refused.push((format!("{}{element}{}", &rest[..grid], &rest[grid..]), grid));
+            refused.push((
+                format!("{}{element}{}", &rest[..points], &rest[points..]),
+                points,
+            ));
+            let tag_end = appended + text[appended..].find('>').unwrap();
+            refused.push((
+                format!("{} x=\">\"{}", &text[..tag_end], &text[tag_end..]),
+                appended,
+            ));
+            // After the start tag VTK parses nothing: what is there is
+            // psi-render's reader's to refuse, and it says so.
+            for junk in ["<a></b>", "&nbsp;", "</VTKFile>"] {
+                let file = format!("{}{junk}{}", &text[..end], &text[end..]);
+                let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+                assert!(
+                    err.to_string()
+                        .contains("the XML after the appended data's start tag is not well-formed"),
+                    "{junk}: {err}"
+                );
+            }
+            let comment = format!("{}<!-- <AppendedData -->{}", &text[..end], &text[end..]);
+            assert_reads_as(comment.as_bytes(), "density", &reference, "comment after");
+        }
+        for (file, at) in refused {
+            let at = at + file[at..].find("<AppendedData").unwrap();
+            let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+            assert!(
+                err.to_string().contains(&format!(
+                    "the first \"<AppendedData\" in the file (byte {at})"
+                )) && err.to_string().contains("VTK's XML parser stops there"),
+                "{name}: {err}"
+            );
+        }
+    }
+    // The probe's files kept as regressions, each of a kind VTK refused.
+    for (name, says) in [
+        (
+            "vtkfail-appended-data-before-grid-327cab68.vtu",
+            "starts an AppendedData element before the UnstructuredGrid element",
+        ),
+        (
+            "vtkfail-gt-in-appended-data-tag-a721e1f9.vtu",
+            "starts an AppendedData element with '>' in an attribute value",
+        ),
+        (
+            "vtkfail-appended-data-name-in-comment-30ec9a3d.vtu",
+            "is in a comment",
+        ),
+        (
+            "vtkfail-appended-data-name-in-pi-88916626.vtu",
+            "is in a processing instruction",
+        ),
+        (
+            "vtkfail-appended-data-x-element-in-cells-037ddc4b.vtu",
+            "is in the name of another element",
+        ),
+    ] {
+        assert_refused_saying(name, says);
+    }
+}

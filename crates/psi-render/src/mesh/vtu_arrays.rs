@@ -839,8 +839,7 @@ impl XmlArrays {
         // arrays it holds so far.
         let mut frames: Vec<(Holder, HashSet<String>)> = Vec::new();
         let mut run = Run::default();
-        let mut syntax = super::xml_syntax::Document::default();
-        syntax.error = super::xml_syntax::non_char(xml);
+        let mut syntax = super::xml_syntax::Document::new(xml);
         let bom = xml.starts_with(b"\xEF\xBB\xBF");
         // The array vtkio reads being read: its index in `read_arrays`, and
         // how many elements are open inside it and around.
@@ -854,7 +853,7 @@ impl XmlArrays {
             let event = reader.read_event();
             let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
             if let Ok(e) = &event {
-                syntax.event(e, start, bom);
+                syntax.event(e, start, end, bom);
                 if let Some(c) = inline.as_mut().filter(|c| c.depth == open.len()) {
                     if let Some(what) = c.event(e) {
                         doc.refusal = doc.refusal.take().or(Some(format!(
@@ -888,11 +887,11 @@ impl XmlArrays {
             }
             match event {
                 // The deserializer stops at the same error, which is the
-                // file's refusal, as in [`super::xml_syntax::Document::first_error`]
+                // file's refusal, as in `Document::first_error`
                 // (it had been reported after any refusal before it).
                 Err(e) => {
                     if syntax.error.is_none() {
-                        syntax.error = Some(super::xml_syntax::not_well_formed(e, start));
+                        syntax.error = Some(syntax.not_well_formed(e, start));
                     }
                     break;
                 }

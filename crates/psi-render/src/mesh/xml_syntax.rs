@@ -15,6 +15,8 @@
 //! Entities other than the five predefined ones are undefined, as VTK
 //! files have no DTD.
 
+use super::appended_stop::AppendedStop;
+
 /// §2.3 `S`.
 fn is_space(b: u8) -> bool {
     matches!(b, b' ' | b'\t' | b'\r' | b'\n')
@@ -265,13 +267,14 @@ pub(crate) fn comment(raw: &[u8]) -> Result<(), String> {
 /// declaration only at the start (§2.8), one root element with nothing but
 /// white space, comments and processing instructions around it (§2.1),
 /// and every tag, text and comment well-formed.
-#[derive(Default)]
 pub(crate) struct Document {
     depth: usize,
     root_closed: bool,
     /// The document type declaration declares entities (expat expands
     /// them; this check does not).
     declares_entities: bool,
+    /// Where VTK's parser stops reading the file as XML.
+    stop: AppendedStop,
     /// The first rule broken.
     pub(crate) error: Option<String>,
 }
@@ -288,6 +291,18 @@ pub(crate) fn non_char(xml: &[u8]) -> Option<String> {
 }
 
 impl Document {
+    /// The rules for `xml`, whose events are to come; a byte XML does not
+    /// allow is its first error.
+    pub(crate) fn new(xml: &[u8]) -> Document {
+        Document {
+            depth: 0,
+            root_closed: false,
+            declares_entities: false,
+            stop: AppendedStop::new(xml),
+            error: non_char(xml),
+        }
+    }
+
     /// The first rule `xml` breaks, read on its own, or the error that
     /// stops quick-xml reading it. The scan of a file's arrays checks the
     /// same as it reads (`XmlArrays::scan`); this is for the bytes it does
@@ -297,19 +312,21 @@ impl Document {
     /// `type="UInt="density" …`, session 15).
     pub(crate) fn first_error(xml: &[u8]) -> Option<String> {
         use quick_xml::events::Event;
-        if let Some(error) = non_char(xml) {
-            return Some(error);
+        let mut doc = Document::new(xml);
+        if doc.error.is_some() {
+            return doc.error;
         }
         let mut reader = quick_xml::Reader::from_reader(xml);
         reader.config_mut().expand_empty_elements = true;
         let bom = xml.starts_with(b"\xEF\xBB\xBF");
-        let mut doc = Document::default();
         loop {
             let start = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
-            match reader.read_event() {
+            let event = reader.read_event();
+            let end = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
+            match event {
                 Ok(Event::Eof) => return None,
-                Ok(event) => doc.event(&event, start, bom),
-                Err(e) => return Some(not_well_formed(e, start)),
+                Ok(event) => doc.event(&event, start, end, bom),
+                Err(e) => return Some(doc.not_well_formed(e, start)),
             }
             if doc.error.is_some() {
                 return doc.error;
@@ -317,10 +334,20 @@ impl Document {
         }
     }
 
-    /// Check `event`, which starts at byte `start` of the document.
-    pub(crate) fn event(&mut self, event: &quick_xml::events::Event, start: usize, bom: bool) {
+    /// Check `event`, bytes `start..end` of the document.
+    pub(crate) fn event(
+        &mut self,
+        event: &quick_xml::events::Event,
+        start: usize,
+        end: usize,
+        bom: bool,
+    ) {
         use quick_xml::events::Event;
         if self.error.is_some() {
+            return;
+        }
+        if let Some(why) = self.stop.event(event, start, end, self.depth) {
+            self.error = Some(why);
             return;
         }
         let outside = self.depth == 0;
@@ -387,7 +414,24 @@ impl Document {
                 ));
                 return;
             }
-            self.error = Some(not_well_formed(e, start));
+            self.error = Some(self.not_well_formed(e, start));
+        }
+    }
+
+    /// The refusal of a file that is not well-formed at byte `byte`: VTK
+    /// refuses it, unless its parser has stopped before, at the appended
+    /// data (session 23: VTK 9.7.2 read 14 files with `<a></b>`, `&nbsp;`,
+    /// an open comment or a second `</VTKFile>` after `</AppendedData>`, or
+    /// no end tags, where psi-render said VTK refuses them).
+    pub(crate) fn not_well_formed(&self, what: impl std::fmt::Display, byte: usize) -> String {
+        if self.stop.stopped_before(byte) {
+            format!(
+                "the XML after the appended data's start tag is not well-formed: {what} \
+                 (byte {byte}); VTK does not read that part as XML, but psi-render's \
+                 reader (vtkio) does"
+            )
+        } else {
+            not_well_formed(what, byte)
         }
     }
 }
