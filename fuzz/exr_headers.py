@@ -44,9 +44,10 @@ def attribute(name, kind, value):
     return name + b"\0" + kind + b"\0" + struct.pack("<i", len(value)) + value
 
 
-def edited(data, edits):
+def edited(data, edits, extra=b""):
     """The file `data` with each attribute of `edits` (name: None to leave
-    it out, or (type, value)) replaced, added or left out."""
+    it out, or (type, value)) replaced, added or left out, and the bytes
+    `extra` (attributes) added at the header's end."""
     multi = data[5] & 0x10 != 0
     attrs, end = attributes(data)
     table_at = end + (2 if multi else 1)
@@ -64,6 +65,7 @@ def edited(data, edits):
     for name, edit in edits.items():
         if name not in given and edit is not None:
             body += attribute(name, *edit)
+    body += extra
     head = data[:8] + body + data[end:table_at]
     moved = len(head) - table_at
     offsets = struct.unpack_from(f"<{count}Q", data, table_at)
@@ -115,7 +117,63 @@ SEEDS = {
 }
 
 
+TYPES = [b"int", b"float", b"double", b"string", b"box2i", b"box2f", b"v2i", b"v2f", b"chlist",
+         b"compression", b"lineOrder", b"tiledesc", b"foo"]
+
+EVERY_SEEDS = [
+    "seed-scan-32-half-zip.exr",
+    "seed-scan-32-float-rle.exr",
+    "seed-tile-32-float-one-zip.exr",
+    "seed-one-part-multipart-tile-32-half-piz.exr",
+]
+
+
+def every_edit(data):
+    """(edit, file) for every edit of one attribute of `data`'s header:
+    left out, given twice, retyped (each other type, the value kept), each
+    byte of its value set to 0, 0xff and itself plus 1, a string value
+    made empty, 300 bytes long or given a 0 byte, and its size field one
+    more and one less (the table not moved: the file is then read from
+    the wrong places). Session 23's probe of every header attribute."""
+    attrs, _ = attributes(data)
+    for name, kind, start, stop in attrs:
+        tag = name.decode()
+        value_at = start + len(name) + len(kind) + 6
+        value = data[value_at:stop]
+        yield f"{tag}-del", edited(data, {name: None})
+        yield f"{tag}-twice", edited(data, {}, extra=data[start:stop])
+        for t in TYPES:
+            if t != kind:
+                yield f"{tag}-as-{t.decode()}", edited(data, {name: (t, value)})
+        for i in range(len(value)):
+            for k, b in enumerate((0, 0xFF, (value[i] + 1) & 0xFF)):
+                if b != value[i]:
+                    v = value[:i] + bytes([b]) + value[i + 1 :]
+                    yield f"{tag}-b{i}-{k}", edited(data, {name: (kind, v)})
+        if kind == b"string":
+            for k, v in enumerate((b"", b"x" * 300, value[:1] + b"\0" + value[1:])):
+                yield f"{tag}-s{k}", edited(data, {name: (kind, v)})
+        size_at = value_at - 4
+        (size,) = struct.unpack_from("<i", data, size_at)
+        for k, n in enumerate((size + 1, size - 1, -1, 0x7FFFFFFF)):
+            yield f"{tag}-size{k}", data[:size_at] + struct.pack("<i", n) + data[size_at + 4 :]
+
+
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--every":
+        out = sys.argv[2]
+        os.makedirs(out, exist_ok=True)
+        written = 0
+        for seed in EVERY_SEEDS:
+            with open(os.path.join(CORPUS, seed), "rb") as f:
+                data = f.read()
+            stem = seed.removeprefix("seed-").removesuffix(".exr")
+            for edit, bytes_ in every_edit(data):
+                with open(os.path.join(out, f"every-{stem}-{edit}.exr"), "wb") as f:
+                    f.write(bytes_)
+                written += 1
+        print(f"{written} files in {out}")
+        return
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     out = sys.argv[1]

@@ -10,6 +10,8 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py element-order OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py appended OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py legacy-words OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py legacy-lines OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py ascii-values OUT_DIR FILE.vtu...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -249,11 +251,83 @@ def legacy_words(out, path, data, tag):
                 write(out, tag, f"l{li}w{m.start()}-{k}", edited, ".vtk")
 
 
+NUMBER = re.compile(rb"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def legacy_values(v):
+    return ["nan", "NaN", "inf", "-inf", "1e400", "-1e400", "1e-400", "-0", "0x10", "1.5",
+            "1e1", "+" + v, v + ".", "." + v, v + ",", "1d0", "", v + " " + v, "\t" + v,
+            v + "\r", "4294967296", "-2147483649", "9" * 40, v + "e", v + "x"]
+
+
+def legacy_lines(out, path, data, tag):
+    lines = data.split(b"\n")
+    starts, at = [], 0
+    for line in lines:
+        starts.append(at)
+        at += len(line) + 1
+    # The data lines: after a section line, up to the next; the first,
+    # middle and last number of each section's lines.
+    sections, current = [], None
+    for li, line in enumerate(lines):
+        words = line.split()
+        if words and NUMBER.match(words[0]) and current is not None:
+            current.append(li)
+        else:
+            current = []
+            sections.append((li, current))
+    for head, body in sections:
+        if not body:
+            continue
+        tokens = [(li, m) for li in body for m in re.finditer(rb"\S+", lines[li])]
+        picks = {0, len(tokens) // 2, len(tokens) - 1}
+        for k in sorted(picks):
+            li, m = tokens[k]
+            s, e = starts[li] + m.start(), starts[li] + m.end()
+            for j, nv in enumerate(legacy_values(m.group().decode("latin1"))):
+                write(out, tag, f"l{head}t{k}-{j}", data[:s] + nv.encode("latin1") + data[e:],
+                      ".vtk")
+        first, last = body[0], body[-1]
+        for j, edit in enumerate([
+                lambda li: b"",  # the line left out
+                lambda li: lines[li] + b"\n",  # a blank line after it
+                lambda li: lines[li] + b"\n# note",  # a comment line after it
+                lambda li: lines[li] + b"\n" + lines[li],  # given twice
+                lambda li: lines[li].replace(b" ", b"\t"),
+                lambda li: lines[li] + b"\r",
+                lambda li: b"  " + lines[li] + b"  "]):
+            for li in sorted({first, last}):
+                edited_lines = lines[:li] + [edit(li)] + lines[li + 1:]
+                if j == 0:
+                    edited_lines = lines[:li] + lines[li + 1:]
+                write(out, tag, f"l{head}L{li}-{j}", b"\n".join(edited_lines), ".vtk")
+        if len(body) > 1:
+            joined = lines[:first] + [lines[first] + b" " + lines[first + 1]] + lines[first + 2:]
+            write(out, tag, f"l{head}-join", b"\n".join(joined), ".vtk")
+
+
+def ascii_values(out, path, data, tag):
+    # Every ASCII array: its first, middle and last value given each of
+    # the legacy probe's values.
+    for m in re.finditer(rb'<DataArray([^>]*format="ascii"[^>]*)>([^<]*)</DataArray>', data):
+        name = re.search(rb'Name="([^"]*)"', m.group(1))
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", name.group(1).decode("latin1")) if name else "unnamed"
+        tokens = list(re.finditer(rb"\S+", m.group(2)))
+        if not tokens:
+            continue
+        for k in sorted({0, len(tokens) // 2, len(tokens) - 1}):
+            t = tokens[k]
+            s, e = m.start(2) + t.start(), m.start(2) + t.end()
+            for j, nv in enumerate(legacy_values(t.group().decode("latin1"))):
+                write(out, tag, f"{name}-t{k}-{j}", data[:s] + nv.encode("latin1") + data[e:])
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
               "elements": elements, "element-order": element_order,
-              "appended": appended, "legacy-words": legacy_words}
+              "appended": appended, "legacy-words": legacy_words,
+              "legacy-lines": legacy_lines, "ascii-values": ascii_values}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -3148,3 +3148,56 @@ fn files_are_read_as_far_as_vtk_parses_them_as_xml() {
         assert_refused_saying(name, says);
     }
 }
+
+#[test]
+fn field_array_sizes_are_read_as_vtk_reads_them() {
+    // VTK reads a field array's NumberOfTuples and NumberOfComponents with
+    // a stream: no number is 0 tuples (the array read empty, whatever it
+    // holds) and 1 component, `2x` is 2, and 0 components are 1. VTK 9.7.2
+    // read each such file (session 23), where psi-render had said VTK
+    // reads nothing of them (13 of 13 as VTK read them); it crashed on or
+    // read nothing of negative sizes.
+    let plain = mesh::from_bytes(one_tet("", "").as_bytes(), false, "density").unwrap();
+    let field = |attrs: &str, ty: &str, data: &str| {
+        format!(
+            "<FieldData><Array type=\"{ty}\" Name=\"f\" {attrs} format=\"ascii\">{data}</Array>\
+             </FieldData>"
+        )
+    };
+    for (attrs, ty, data) in [
+        ("", "Float64", "1.5"),
+        ("NumberOfTuples=\"\"", "Float64", "1.5"),
+        ("NumberOfTuples=\"x\"", "Float64", "1.5"),
+        ("NumberOfTuples=\"99999999999999999999\"", "Float64", "1.5"),
+        ("NumberOfTuples=\"2x\"", "Float64", "1.5 2.5"),
+        ("NumberOfTuples=\"+1\"", "Float64", "1.5"),
+        ("NumberOfTuples=\"1.9\"", "Float64", "1.5"),
+        (
+            "NumberOfTuples=\"1\" NumberOfComponents=\"0\"",
+            "Float64",
+            "1.5",
+        ),
+        (
+            "NumberOfTuples=\"1\" NumberOfComponents=\"x\"",
+            "Float64",
+            "1.5",
+        ),
+        ("", "String", "104 105 0 106 0"),
+    ] {
+        let file = one_tet("", &field(attrs, ty, data));
+        assert_reads_as(file.as_bytes(), "density", &plain, &file);
+    }
+    for (attrs, says) in [
+        ("NumberOfTuples=\"-1\"", "has a negative NumberOfTuples"),
+        (
+            "NumberOfTuples=\"1\" NumberOfComponents=\"-1\"",
+            "has a negative NumberOfTuples",
+        ),
+        // One value, where 3 are wanted (VTK read no cells of it).
+        ("NumberOfTuples=\"3.0\"", "holds 1 numbers"),
+    ] {
+        let file = one_tet("", &field(attrs, "Float64", "1.5"));
+        let err = mesh::from_bytes(file.as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(says), "{attrs}: {err}");
+    }
+}

@@ -1101,8 +1101,12 @@ impl XmlArrays {
                 Some(v) => v.trim().parse::<u64>().ok(),
                 None => default,
             };
-            let tuples = number("NumberOfTuples", None);
-            match (tuples, number("NumberOfComponents", Some(1))) {
+            let (tuples, components) = if holder == Holder::FieldData {
+                field_array_size(attrs)
+            } else {
+                (None, number("NumberOfComponents", Some(1)))
+            };
+            match (tuples, components) {
                 (_, Some(components))
                     if components > 0 && (tuples.is_some() || holder != Holder::FieldData) =>
                 {
@@ -1123,8 +1127,9 @@ impl XmlArrays {
                 }
                 _ if holder == Holder::FieldData => {
                     self.refusal = self.refusal.take().or(Some(format!(
-                        "the field-data array \"{name}\" has no valid NumberOfTuples or \
-                         NumberOfComponents (VTK reads nothing of such a file)"
+                        "the field-data array \"{name}\" has a negative NumberOfTuples or \
+                         NumberOfComponents (VTK crashes on most such files, or reads nothing \
+                         of them)"
                     )))
                 }
                 _ => {
@@ -1986,4 +1991,47 @@ fn values<'a>(attrs: &'a [(String, String)], name: &str) -> Vec<&'a str> {
         .filter(|(k, _)| k == name)
         .map(|(_, v)| v.as_str())
         .collect()
+}
+
+/// A field-data array's tuples and components as VTK reads them
+/// (`vtkXMLReader::ReadFieldData`, `vtkXMLReader::CreateArray`): a
+/// `NumberOfTuples` missing or not a number is 0 tuples, and the array is
+/// read empty; `NumberOfComponents` missing, not a number or 0 is 1. VTK
+/// 9.7.2 read all such files of 4 seeds as a mesh with the field array of
+/// that size (session 23; psi-render had refused them saying VTK reads
+/// nothing of them); it crashed on `NumberOfComponents="-1"` (4 of 4) and
+/// crashed on or read nothing of `NumberOfTuples="-1"` (4 of 4; it read
+/// the 2 whose array was a `String` one): those are `None`, refused.
+fn field_array_size(attrs: &[(String, String)]) -> (Option<u64>, Option<u64>) {
+    let first = |k| values(attrs, k).first().copied();
+    let tuples = match first("NumberOfTuples").map(stream_integer::<i64>) {
+        None | Some(None) => Some(0),
+        Some(Some(n)) => u64::try_from(n).ok(),
+    };
+    let components = match first("NumberOfComponents").map(stream_integer::<i32>) {
+        None | Some(None) | Some(Some(0)) => Some(1),
+        Some(Some(n)) => u64::try_from(n).ok(),
+    };
+    (tuples, components)
+}
+
+/// An integer attribute as VTK reads it (`vtkXMLDataElement::
+/// GetScalarAttribute`, an `std::istringstream >>` of the type `T`): white
+/// space skipped, a sign, and the digits up to the first other character
+/// (`8x` is 8, `1.5` is 1, `0x10` is 0); `None` where the stream fails, on
+/// no digit or a number out of `T`'s range (C++11 sets the fail bit).
+fn stream_integer<T: TryFrom<i128>>(v: &str) -> Option<T> {
+    let v = v.trim_start_matches([' ', '\t', '\n', '\x0b', '\x0c', '\r']);
+    let (negative, digits) = match v.as_bytes().first() {
+        Some(b'-') => (true, &v[1..]),
+        Some(b'+') => (false, &v[1..]),
+        _ => (false, v),
+    };
+    let end = digits
+        .bytes()
+        .position(|b| !b.is_ascii_digit())
+        .unwrap_or(digits.len());
+    // (More than 38 digits overflow every type here, and i128 too.)
+    let magnitude: i128 = digits.get(..end).filter(|d| d.len() <= 38)?.parse().ok()?;
+    T::try_from(if negative { -magnitude } else { magnitude }).ok()
 }

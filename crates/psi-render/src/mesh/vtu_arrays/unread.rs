@@ -359,11 +359,16 @@ fn ascii_numbers(a: &UnreadArray, wanted: u64, kind: Kind) -> Result<Option<Held
 /// it holds. VTK reads the values it wants and ignores any after them
 /// (VTK 9.7.2, session 11: more numbers, more bytes, a header giving more
 /// bytes than the text holds); fewer it refuses. Strings must be exactly
-/// as many: VTK crashes on more, as on fewer.
+/// as many: VTK crashes on more, as on fewer; but of a field array of no
+/// tuples it reads none, whatever it holds (VTK 9.7.2, session 23: 6 of 6
+/// files whose `String` field array's `NumberOfTuples` VTK reads as 0).
 fn held_right(a: &UnreadArray, held: &Held, wanted: u64) -> Result<(), String> {
     let ascii = a.format == "ascii";
+    let none_read = wanted == 0 && a.holder == Holder::FieldData;
     match (a.ty.as_str(), type_size(&a.ty)) {
-        ("String", _) if held.zeros != wanted => Err(format!("holds {} strings", held.zeros)),
+        ("String", _) if held.zeros != wanted && !none_read => {
+            Err(format!("holds {} strings", held.zeros))
+        }
         ("Bit", _) if ascii && held.items < ascii_numbers_read("Bit", wanted) => {
             Err(format!("holds {} numbers", held.items))
         }
