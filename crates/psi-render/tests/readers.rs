@@ -3201,3 +3201,33 @@ fn field_array_sizes_are_read_as_vtk_reads_them() {
         assert!(err.to_string().contains(says), "{attrs}: {err}");
     }
 }
+
+#[test]
+fn legacy_nan_and_infinity_are_refused_saying_vtk_reads_them() {
+    // VTK's legacy reader reads `nan`, `inf` and `infinity` in any case
+    // and with a sign (VTK 9.7.2, session 23: 13 words, in a coordinate
+    // and a scalar); vtkio 0.7's parser stops at them. Words that only
+    // begin so VTK does not read either.
+    let text = std::fs::read_to_string(seed("vtk", "tiny-ascii.vtk")).unwrap();
+    for (word, says) in [
+        ("nan", "found \"nan\", which VTK reads as NaN or ±∞"),
+        (
+            "-Infinity",
+            "found \"-Infinity\", which VTK reads as NaN or ±∞",
+        ),
+        ("+INF", "found \"+INF\", which VTK reads as NaN or ±∞"),
+        (
+            "nan(1)",
+            "found \"nan(1)\" where a number of the array's type belongs",
+        ),
+        (
+            "infx",
+            "found \"infx\" where a number of the array's type belongs",
+        ),
+    ] {
+        let file = text.replacen("0.1 0.2 0.3", &format!("0.1 {word} 0.3"), 1);
+        assert_ne!(file, text);
+        let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
+        assert!(err.to_string().contains(says), "{word}: {err}");
+    }
+}

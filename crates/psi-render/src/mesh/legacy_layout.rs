@@ -631,6 +631,13 @@ impl<'a> Walker<'a> {
                     word = &word[..m];
                 }
             }
+            if matches!(kind, Kind::Float { .. }) && non_finite(word) {
+                let shown = String::from_utf8_lossy(word);
+                return Err(self.at(&format!(
+                    "found \"{shown}\", which VTK reads as NaN or ±∞ and the legacy parser \
+                     used here (vtkio 0.7) does not read"
+                )));
+            }
             if !fine(word) {
                 return Err(self.unexpected(word, "a number of the array's type"));
             }
@@ -895,6 +902,22 @@ pub(super) fn integer(word: &[u8]) -> Option<i128> {
         v = v * 10 + i128::from(d - b'0');
     }
     Some(if negative { -v } else { v })
+}
+
+/// Whether `word` is `[+-]?(nan|inf|infinity)` in any case, which VTK's
+/// legacy reader reads as NaN or ±∞ (VTK 9.7.2, session 23: 13 such words
+/// in a point coordinate and a scalar, each read; `nan(1)`, `nanx`, `na`,
+/// `infx`, `infinit` and `1.#INF` it does not read, and then reads no
+/// cells). vtkio 0.7's parser stops at them ("Parse error: Digit"), so
+/// they are refused, saying so.
+fn non_finite(word: &[u8]) -> bool {
+    let unsigned = match word.first() {
+        Some(b'+' | b'-') => &word[1..],
+        _ => word,
+    };
+    [&b"nan"[..], b"inf", b"infinity"]
+        .iter()
+        .any(|w| unsigned.eq_ignore_ascii_case(w))
 }
 
 /// Whether `word` is `[+-]?(d+[.d*]|.d+)([eE][+-]?d+)?`, a float C++ `>>`
