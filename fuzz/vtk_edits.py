@@ -12,6 +12,7 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py legacy-words OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py legacy-lines OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py ascii-values OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py gt-in-tags OUT_DIR FILE.vtu...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -322,12 +323,26 @@ def ascii_values(out, path, data, tag):
                 write(out, tag, f"{name}-t{k}-{j}", data[:s] + nv.encode("latin1") + data[e:])
 
 
+def gt_in_tags(out, path, data, tag):
+    # `>` in an attribute value of each start tag (XML allows it there):
+    # VTK finds an array's inline data, and the appended data, from the
+    # first `>` after the tag's start.
+    for i, m in enumerate(re.finditer(rb"<([A-Za-z_][\w.-]*)([^<>]*?)(/?)>", data)):
+        if m.group(1) in (b"xml",):
+            continue
+        end = m.end(2)
+        write(out, tag, f"t{i}-gt", data[:end] + b' x=">"' + data[end:])
+        write(out, tag, f"t{i}-gt-first",
+              data[: m.end(1)] + b' x="a>b"' + data[m.end(1) :])
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
               "elements": elements, "element-order": element_order,
               "appended": appended, "legacy-words": legacy_words,
-              "legacy-lines": legacy_lines, "ascii-values": ascii_values}
+              "legacy-lines": legacy_lines, "ascii-values": ascii_values,
+              "gt-in-tags": gt_in_tags}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -3231,3 +3231,47 @@ fn legacy_nan_and_infinity_are_refused_saying_vtk_reads_them() {
         assert!(err.to_string().contains(says), "{word}: {err}");
     }
 }
+
+#[test]
+fn a_gt_in_an_inline_array_s_attribute_is_refused_as_vtk_misreads_it() {
+    // VTK reads an inline array's data from the first '>' after its start
+    // tag begins (finding 90, session 23: VTK 9.7.2 refused or crashed on
+    // every such file of 10 seeds). XML allows '>' in a value: elsewhere
+    // it is read as written.
+    for name in ["tiny-ascii.vtu", "tiny-binary.vtu", "tiny-zlib.vtu"] {
+        let plain = std::fs::read(seed("vtu", name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        let text = String::from_utf8(plain).unwrap();
+        for (tag, refused) in [
+            ("<DataArray type=\"Float32\" Name=\"density\"", true),
+            ("<DataArray type=\"Int64\" Name=\"connectivity\"", true),
+            ("<PointData", false),
+            ("<Piece", false),
+        ] {
+            let file = text.replacen(tag, &format!("{tag} x=\"a>b\""), 1);
+            assert_ne!(file, text, "{tag}");
+            match mesh::from_bytes(file.as_bytes(), false, "density") {
+                Ok(m) if !refused => assert_eq!(m.scalars, reference.scalars),
+                Err(e) if refused => assert!(
+                    e.to_string().contains("has '>' in an attribute value"),
+                    "{name} {tag}: {e}"
+                ),
+                other => panic!("{name} {tag}: {:?}", other.map(|m| m.scalars.len())),
+            }
+        }
+    }
+    let appended = std::fs::read(seed("vtu", "two-arrays-appended-base64-zlib.vtu")).unwrap();
+    let reference = mesh::from_bytes(&appended, false, "density").unwrap();
+    let text = String::from_utf8(appended).unwrap();
+    let file = text.replacen("Name=\"density\"", "Name=\"density\" x=\">\"", 1);
+    assert_ne!(file, text);
+    assert_reads_as(file.as_bytes(), "density", &reference, "an appended array");
+    assert_refused_saying(
+        "vtkcrash-gt-in-array-attribute-5271195d.vtu",
+        "has '>' in an attribute value",
+    );
+    assert_refused_saying(
+        "vtkfail-gt-in-ascii-array-attribute-23f14e35.vtu",
+        "has '>' in an attribute value",
+    );
+}

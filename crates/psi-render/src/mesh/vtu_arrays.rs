@@ -955,6 +955,23 @@ impl XmlArrays {
                                 if values(&attrs, "format").first() != Some(&"appended") =>
                             {
                                 let name = values(&attrs, "Name").first().map_or("", |n| *n);
+                                // Finding 90 (session 23): VTK finds an
+                                // inline array's data after the first `>`
+                                // from its start tag's `<`
+                                // (`vtkXMLDataParser::SeekInlineDataPosition`),
+                                // which may be in an attribute's value, as XML
+                                // allows. VTK 9.7.2 refused 100 and crashed on
+                                // 4 of the 104 such files (every inline array
+                                // of 10 seeds given `x=">"` first or last) that
+                                // psi-render read.
+                                if memchr::memchr(b'>', &e).is_some() {
+                                    doc.refusal = doc.refusal.take().or(Some(format!(
+                                        "the array \"{name}\" has '>' in an attribute value: \
+                                         VTK takes it for the end of the start tag and reads \
+                                         the array's data from there (it refuses the file or \
+                                         crashes)"
+                                    )));
+                                }
                                 Some(format!("the array \"{name}\""))
                             }
                             _ => None,
