@@ -1263,15 +1263,21 @@ mod tests {
         for (what, disguise) in disguises {
             let read = super::from_bytes(disguise(honest, header).as_bytes(), false, "density");
             // VTK reads a CDATA section or a comment inside the data as the
-            // bytes they are, and a prefixed name as written, and refuses
-            // the file (findings 87 and 88); so does psi-render now.
+            // bytes they are, a prefixed name as written, and an inline
+            // array's data from the first '>', and refuses the file
+            // (findings 87, 88 and 90); so does psi-render now.
             if matches!(
                 what,
-                "a CDATA section" | "a comment inside the text" | "a namespace prefix"
+                "a CDATA section"
+                    | "a comment inside the text"
+                    | "a namespace prefix"
+                    | "'>' in an attribute"
             ) {
                 let err = read.expect_err(what).to_string();
                 assert!(
-                    err.contains("inside its data") || err.contains("namespace prefix"),
+                    err.contains("inside its data")
+                        || err.contains("namespace prefix")
+                        || err.contains("has '>' in an attribute value"),
                     "{what}: {err}"
                 );
             } else {
