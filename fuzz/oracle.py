@@ -112,8 +112,11 @@ def ours(command, paths, batch=200):
         out = subprocess.run(
             command + paths[start : start + batch], capture_output=True, text=True, check=True
         )
-        for line in out.stdout.splitlines():
-            yield json.loads(line)
+        # (Split at line feeds only: `splitlines` also splits at U+2028,
+        # U+0085 and others, which a message quoting the file may hold.)
+        for line in out.stdout.split("\n"):
+            if line:
+                yield json.loads(line)
 
 
 def tally(counts, kind, path, what):

@@ -3275,3 +3275,39 @@ fn a_gt_in_an_inline_array_s_attribute_is_refused_as_vtk_misreads_it() {
         "has '>' in an attribute value",
     );
 }
+
+#[test]
+fn white_space_vtk_does_not_skip_before_base64_is_refused() {
+    // vtkio trims Unicode white space from base64 text; VTK skips only
+    // ASCII white space to an array's data or the appended data's '_',
+    // and refused every such file (finding 91, session 23). After the
+    // data VTK reads, it is harmless.
+    for name in ["tiny-binary.vtu", "tiny-zlib.vtu"] {
+        let plain = std::fs::read(seed("vtu", name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        let text = String::from_utf8(plain).unwrap();
+        let tag = "Name=\"connectivity\" format=\"binary\" RangeMin=\"0\" RangeMax=\"7\">";
+        let at = text.find(tag).unwrap() + tag.len();
+        let data = at + text[at..].find(|c: char| !c.is_ascii_whitespace()).unwrap();
+        let end = data + text[data..].find(char::is_whitespace).unwrap();
+        for space in ["\u{a0}", "\u{85}", "\u{2028}", "\u{3000}"] {
+            let before = format!("{}{space}{}", &text[..data], &text[data..]);
+            let err = mesh::from_bytes(before.as_bytes(), false, "density").unwrap_err();
+            assert!(
+                err.to_string()
+                    .contains("begins with a character that is not ASCII"),
+                "{name} {space:?}: {err}"
+            );
+            let after = format!("{}{space}{}", &text[..end], &text[end..]);
+            assert_reads_as(after.as_bytes(), "density", &reference, name);
+        }
+    }
+    assert_refused_saying(
+        "vtkfail-nbsp-before-zlib-connectivity.vtu",
+        "begins with a character that is not ASCII",
+    );
+    assert_refused_saying(
+        "vtkfail-line-separator-before-appended-data.vtu",
+        "the appended data begins with a character that is not ASCII",
+    );
+}

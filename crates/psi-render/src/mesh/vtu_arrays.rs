@@ -948,6 +948,23 @@ impl XmlArrays {
                         }
                         if local.as_ref() == b"AppendedData" {
                             doc.appended_at = Some(end);
+                            // Finding 91: VTK skips ASCII white space to
+                            // the `_` (`FindAppendedDataPosition`); vtkio
+                            // trims any, U+00A0 too, and VTK then reads
+                            // the character as the data's first (6 of 6
+                            // files refused).
+                            let after = xml.get(end..).unwrap_or_default();
+                            let first = after
+                                .iter()
+                                .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'));
+                            if first.is_some_and(|b| !b.is_ascii()) {
+                                doc.refusal = doc.refusal.take().or(Some(
+                                    "the appended data begins with a character that is not \
+                                     ASCII before its '_': vtkio takes it for white space, \
+                                     VTK for the data's first byte, and VTK refuses the file"
+                                        .to_string(),
+                                ));
+                            }
                         }
                         let inline_data = match local.as_ref() {
                             b"AppendedData" => Some("the AppendedData element".to_string()),

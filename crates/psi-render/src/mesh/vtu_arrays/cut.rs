@@ -627,6 +627,7 @@ impl Cutter<'_> {
                 }
                 continue;
             }
+            self.check_leading_non_ascii(a)?;
             let Some(wanted) = self.wanted(a) else {
                 continue;
             };
@@ -690,6 +691,34 @@ impl Cutter<'_> {
              which VTK's decoder does not skip: VTK reads the values from there wrong or not at all",
             array_said(a)
         ))
+    }
+
+    /// Refuse an inline binary array `a`, compressed or not, whose base64
+    /// text begins, after ASCII white space, with a character that is not
+    /// ASCII (finding 91, session 23): vtkio trims white space such as
+    /// U+00A0, U+0085, U+2028 or U+3000 from the text, and VTK, which skips
+    /// only ASCII white space to the data
+    /// (`vtkXMLDataParser::SeekInlineDataPosition`), decodes its bytes as
+    /// base64 and refuses the file (48 of 48 such files of 2 seeds, 6 kinds
+    /// of white space, each of 4 arrays, that psi-render read). After the
+    /// data VTK reads it is harmless (108 files read the same).
+    fn check_leading_non_ascii(&self, a: &ReadArray) -> Result<(), String> {
+        let ReadData::Binary(Some(range)) = &a.data else {
+            return Ok(());
+        };
+        let text = &self.xml[range.clone()];
+        let first = text
+            .iter()
+            .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'));
+        if first.is_some_and(|b| !b.is_ascii()) {
+            return Err(format!(
+                "the binary {} begins with a character that is not ASCII before its base64 \
+                 text: vtkio takes it for white space, VTK's decoder for data, and VTK \
+                 refuses the file",
+                array_said(a)
+            ));
+        }
+        Ok(())
     }
 
     /// The number of values VTK reads of an array: its piece's points or
