@@ -13,6 +13,7 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py legacy-lines OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py ascii-values OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py gt-in-tags OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py unicode-space OUT_DIR FILE.vtu...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -336,13 +337,48 @@ def gt_in_tags(out, path, data, tag):
               data[: m.end(1)] + b' x="a>b"' + data[m.end(1) :])
 
 
+UNICODE_SPACES = {"nbsp": "\u00a0", "nel": "\u0085", "ls": "\u2028", "ideo": "\u3000",
+                  "en": "\u2002", "ogham": "\u1680"}
+
+
+def unicode_space(out, path, data, tag):
+    # White space that is not ASCII (Rust's `trim` removes it, C's
+    # `isspace` does not) in each array's text: after its first value,
+    # before it, after its last, and for a separating space; and before
+    # and after the appended data. Finding 91 came from it.
+    arrays = rb"(<(?:DataArray|Array)[^>]*>)([^<]*)(</(?:DataArray|Array)>)"
+    for k, m in enumerate(re.finditer(arrays, data)):
+        body = m.group(2)
+        tokens = list(re.finditer(rb"\S+", body))
+        if not tokens:
+            continue
+        first, last = tokens[0], tokens[-1]
+        for name, space in UNICODE_SPACES.items():
+            b = space.encode()
+            variants = [body[: first.end()] + b + body[first.end() :],
+                        body[: first.start()] + b + body[first.start() :],
+                        body[: last.end()] + b + body[last.end() :]]
+            if len(tokens) > 1:
+                variants.append(body[: first.end()] + b + body[first.end() + 1 :])
+            for j, v in enumerate(variants):
+                write(out, tag, f"a{k}-{name}-{j}", data[: m.start(2)] + v + data[m.end(2) :])
+    if b"<AppendedData" in data:
+        at = data.index(b"<AppendedData")
+        underscore = data.index(b"_", data.index(b">", at))
+        end = data.index(b"</AppendedData>")
+        for name, space in UNICODE_SPACES.items():
+            b = space.encode()
+            write(out, tag, f"app-{name}", data[:underscore] + b + data[underscore:])
+            write(out, tag, f"append-{name}", data[:end] + b + data[end:])
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
               "elements": elements, "element-order": element_order,
               "appended": appended, "legacy-words": legacy_words,
               "legacy-lines": legacy_lines, "ascii-values": ascii_values,
-              "gt-in-tags": gt_in_tags}
+              "gt-in-tags": gt_in_tags, "unicode-space": unicode_space}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]
