@@ -780,10 +780,10 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
             .find('"')
             .map(|j| s + j)
             .ok_or("unterminated offset attribute")?;
-        let v: usize = head[s..e]
-            .trim()
-            .parse()
-            .map_err(|_| format!("bad offset \"{}\"", &head[s..e]))?;
+        // (As VTK reads it: `8x` is 8, `vtu_arrays::stream_count`.)
+        let v: usize = vtu_arrays::stream_count(&head[s..e], vtu_arrays::ID_MAX)
+            .and_then(|v| usize::try_from(v).ok())
+            .ok_or_else(|| format!("bad offset \"{}\"", &head[s..e]))?;
         sites.push((s, e, v));
         from = e;
     }

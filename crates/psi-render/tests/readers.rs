@@ -2915,7 +2915,9 @@ fn counts_with_white_space_around_them_are_read_as_vtk_reads_them() {
     // Session 22: VTK reads `NumberOfPoints="       8"` (a fixed-width
     // writer's, Fortran's `I8`) as 8, and vtkio refused it ("invalid digit
     // found in string"): 88 files with white space before or after a
-    // count or offset, all of which VTK 9.7.2 read.
+    // count or offset, all of which VTK 9.7.2 read. Session 23: `+8`,
+    // `8x`, `8.5`, `+8e3` too (238 probe files read, all as VTK reads
+    // them).
     for name in [
         "two-arrays-ascii.vtu",
         "two-arrays-appended-base64-zlib.vtu",
@@ -2936,7 +2938,18 @@ fn counts_with_white_space_around_them_are_read_as_vtk_reads_them() {
             };
             let start = at + key.len() + 3;
             let end = start + text[start..].find('"').unwrap();
-            for (lead, trail) in [("       ", ""), ("", " "), ("\t", "\n"), (" ", "  ")] {
+            // And what else VTK's stream reads as the number (session 23):
+            // a sign, and text after the digits.
+            for (lead, trail) in [
+                ("       ", ""),
+                ("", " "),
+                ("\t", "\n"),
+                (" ", "  "),
+                ("+", ""),
+                ("", "x"),
+                ("", ".5"),
+                ("+", "e3"),
+            ] {
                 let edited = [
                     &bytes[..start],
                     lead.as_bytes(),

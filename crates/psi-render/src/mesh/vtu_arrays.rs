@@ -942,7 +942,7 @@ impl XmlArrays {
                             doc.data_array(&attrs, &mut frames, true);
                         } else if local.as_ref() == b"Piece" {
                             doc.pieces += 1;
-                            let size = |k| values(&attrs, k).first()?.trim().parse().ok();
+                            let size = |k| stream_count(values(&attrs, k).first()?, ID_MAX);
                             doc.piece_sizes
                                 .push([size("NumberOfPoints"), size("NumberOfCells")]);
                         }
@@ -1095,7 +1095,8 @@ impl XmlArrays {
         if let (Some((holder, _)), true) = (frames.last(), formats.contains(&"appended")) {
             let offset = values(attrs, "offset")
                 .first()
-                .and_then(|o| o.trim().parse().ok());
+                .and_then(|o| stream_count(o, ID_MAX))
+                .and_then(|o| usize::try_from(o).ok());
             if let Some(offset) = offset {
                 self.appended_arrays.push(AppendedArray {
                     piece: self.pieces.saturating_sub(1),
@@ -1119,7 +1120,7 @@ impl XmlArrays {
                 ty: ty.clone(),
                 components: values(attrs, "NumberOfComponents")
                     .first()
-                    .map_or(Some(1), |c| c.trim().parse::<u64>().ok()),
+                    .map_or(Some(1), |c| stream_count(c, INT_MAX)),
                 abstract_array,
             });
         }
@@ -1131,14 +1132,16 @@ impl XmlArrays {
             _ => false,
         };
         if unread {
-            let number = |k: &str, default: Option<u64>| match values(attrs, k).first() {
-                Some(v) => v.trim().parse::<u64>().ok(),
-                None => default,
-            };
             let (tuples, components) = if holder == Holder::FieldData {
                 field_array_size(attrs)
             } else {
-                (None, number("NumberOfComponents", Some(1)))
+                let components = values(attrs, "NumberOfComponents");
+                (
+                    None,
+                    components
+                        .first()
+                        .map_or(Some(1), |c| stream_count(c, INT_MAX)),
+                )
             };
             match (tuples, components) {
                 (_, Some(components))
@@ -1155,7 +1158,8 @@ impl XmlArrays {
                         tuples: tuples.filter(|_| holder == Holder::FieldData),
                         offset: values(attrs, "offset")
                             .first()
-                            .and_then(|o| o.trim().parse().ok()),
+                            .and_then(|o| stream_count(o, ID_MAX))
+                            .and_then(|o| usize::try_from(o).ok()),
                         text: Vec::new(),
                     });
                 }
@@ -1329,7 +1333,7 @@ impl XmlArrays {
                     self.offsets.extend(
                         offsets
                             .iter()
-                            .filter_map(|v| v.trim().parse::<u32>().ok())
+                            .filter_map(|v| stream_count(v, u32::MAX.into()))
                             .map(|v| (v as usize, array.clone())),
                     );
                 }
@@ -2047,6 +2051,22 @@ fn field_array_size(attrs: &[(String, String)]) -> (Option<u64>, Option<u64>) {
         Some(Some(n)) => u64::try_from(n).ok(),
     };
     (tuples, components)
+}
+
+/// The largest `vtkIdType` (a count of points, cells or tuples, and an
+/// offset: `vtkTypeInt64`), and the largest `int` (a number of components).
+pub(super) const ID_MAX: u64 = i64::MAX as u64;
+pub(super) const INT_MAX: u64 = i32::MAX as u64;
+
+/// A count or offset attribute as VTK reads it ([`stream_integer`]), when
+/// that is a number from 0 to `max`: `8x`, `+8` and `8.5` are 8.
+/// (Session 23: session 22's attribute probes had 231 files psi-render
+/// refused with "an attribute VTK reads as an integer is not one" and 103
+/// with "bad offset", which VTK read so.)
+pub(crate) fn stream_count(v: &str, max: u64) -> Option<u64> {
+    stream_integer::<i64>(v)
+        .and_then(|n| u64::try_from(n).ok())
+        .filter(|&n| n <= max)
 }
 
 /// An integer attribute as VTK reads it (`vtkXMLDataElement::

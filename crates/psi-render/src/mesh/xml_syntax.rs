@@ -420,9 +420,10 @@ impl Document {
 
     /// The refusal of a file that is not well-formed at byte `byte`: VTK
     /// refuses it, unless its parser has stopped before, at the appended
-    /// data (session 23: VTK 9.7.2 read 14 files with `<a></b>`, `&nbsp;`,
-    /// an open comment or a second `</VTKFile>` after `</AppendedData>`, or
-    /// no end tags, where psi-render said VTK refuses them).
+    /// data (session 23: VTK 9.7.2 read the 21 probe files with `<a></b>`,
+    /// `&nbsp;`, an open comment, a second `</VTKFile>` or an element after
+    /// `</AppendedData>`, or without its end tags; psi-render had said VTK
+    /// refuses those that are not well-formed).
     pub(crate) fn not_well_formed(&self, what: impl std::fmt::Display, byte: usize) -> String {
         if self.stop.stopped_before(byte) {
             format!(

@@ -34,7 +34,8 @@ enum Edit {
 /// format is not `ascii`, `binary` or `appended` (or missing)
 /// `format="ascii"`; an `appended` one without an offset is left to its
 /// refusal, which says what VTK does ([`super::XmlArrays::scan`]). An
-/// offset counts where it is digits (spaces around them allowed), and only
+/// offset counts where VTK's stream reads a number of it
+/// ([`super::stream_count`]: `8`, ` 8 `, `8x`, `+8`), and only
 /// elements with at most one `format` and one `offset` are changed.
 ///
 /// **Arrays VTK skips** are blanked, start tag to end tag:
@@ -378,10 +379,7 @@ fn format_as_read(xml: &[u8], e: &quick_xml::events::BytesStart) -> Option<(Rang
     }
     let offset = match offsets.as_slice() {
         [] => false,
-        [v] => {
-            let v = v.trim_ascii();
-            !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit())
-        }
+        [v] => super::stream_count(v, super::ID_MAX).is_some(),
         _ => return None,
     };
     let format: &'static [u8] = match (offset, formats.as_slice()) {

@@ -188,16 +188,18 @@ impl XmlArrays {
         }
         let components = match components {
             None => Some(1),
-            Some(c) => c.trim().parse().ok(),
+            Some(c) => super::stream_count(&c, super::INT_MAX),
         };
         let data = match (format.as_deref(), offset, components) {
             (_, _, None) => ReadData::Unknown,
             (Some("ascii"), None, _) => ReadData::Ascii(None),
             (Some("binary"), None, _) => ReadData::Binary(None),
-            (Some("appended"), Some(o), _) => match o.trim().parse() {
-                Ok(o) => ReadData::Appended(o, value_range(xml, e, b"offset")),
-                Err(_) => ReadData::Unknown,
-            },
+            (Some("appended"), Some(o), _) => {
+                match super::stream_count(&o, super::ID_MAX).and_then(|o| usize::try_from(o).ok()) {
+                    Some(o) => ReadData::Appended(o, value_range(xml, e, b"offset")),
+                    None => ReadData::Unknown,
+                }
+            }
             _ => ReadData::Unknown,
         };
         self.read_arrays.push(ReadArray {
@@ -335,35 +337,37 @@ impl XmlArrays {
         }
     }
 
-    /// Note the counts of a start tag that vtkio cannot read for white
-    /// space around their number: VTK reads `NumberOfPoints="       8"`
-    /// (as a fixed-width writer, Fortran's `I8`, writes it) as 8, its
-    /// stream skipping the white space, and vtkio refuses the file ("invalid
-    /// digit found in string"; session 22, 88 files of 6 seeds with a
-    /// space, tab or line break before or after `NumberOfPoints`,
-    /// `NumberOfCells`, `NumberOfComponents` or `offset`, all of which VTK
-    /// 9.7.2 read). vtkio is handed the number alone. (A value written with
-    /// a character reference stays refused, as does one with other text
-    /// after the number, `8x`, which VTK reads as 8.)
+    /// Note the counts of a start tag that vtkio cannot read as VTK reads
+    /// them. VTK reads `NumberOfPoints="       8"` (as a fixed-width
+    /// writer, Fortran's `I8`, writes it) as 8, its stream skipping the
+    /// white space, and vtkio refuses the file ("invalid digit found in
+    /// string"; session 22, 88 files of 6 seeds with a space, tab or line
+    /// break before or after `NumberOfPoints`, `NumberOfCells`,
+    /// `NumberOfComponents` or `offset`, all of which VTK 9.7.2 read); the
+    /// stream reads `8x`, `+8` and `8.5` as 8 too (session 23). vtkio is
+    /// handed the number VTK reads ([`super::stream_count`]). (A number
+    /// the stream cannot read, or a negative one, stays refused.)
     pub(super) fn read_counts(
         &mut self,
         xml: &[u8],
         e: &quick_xml::events::BytesStart,
         attrs: &[(String, String)],
     ) {
-        for key in [
-            "NumberOfPoints",
-            "NumberOfCells",
-            "NumberOfComponents",
-            "NumberOfTuples",
-            "offset",
+        for (key, max) in [
+            ("NumberOfPoints", super::ID_MAX),
+            ("NumberOfCells", super::ID_MAX),
+            ("NumberOfComponents", super::INT_MAX),
+            ("NumberOfTuples", super::ID_MAX),
+            ("offset", super::ID_MAX),
         ] {
             let given = values(attrs, key);
             let [v] = given.as_slice() else {
                 continue;
             };
-            let number = v.trim_ascii();
-            if number.len() != v.len() && number.parse::<u64>().is_ok() {
+            let Some(number) = super::stream_count(v, max).map(|n| n.to_string()) else {
+                continue;
+            };
+            if number != *v {
                 self.unread_values.extend(
                     value_range(xml, e, key.as_bytes()).map(|r| (r, number.as_bytes().to_vec())),
                 );
