@@ -41,6 +41,27 @@ makes a few at random, a probe makes all of them.
   leading 0, `.0`, empty, doubled, a tab before or after it, a carriage
   return after it) and for a number 6 more (±1, twice, −1, 2³², `e0`).
 
+Session 23's, from reading where VTK's XML parser scans bytes:
+
+- `element-order`: every two sibling elements swapped, every element made
+  the first of its siblings, every array moved into every other container.
+- `appended`: the appended data moved before and into every other
+  element, `>` in an attribute of its start tag, text, markup and elements
+  after it, its end tags left out; and at every element boundary before
+  it a comment, a processing instruction or an element holding the bytes
+  `<AppendedData`. Finding 89 came from it.
+- `gt-in-tags`: `x=">"` last and `x="a>b"` first in every start tag.
+  Finding 90 came from it.
+- `unicode-space`: six kinds of white space that is not ASCII around and
+  between every array's values and around the appended data. Finding 91
+  came from it.
+- `ascii-values`: every ASCII array's first, middle and last value given
+  25 others (`nan`, `inf`, `1e400`, `-0`, `0x10`, `1.5`, a sign, a point,
+  a comma, `1d0`, empty, doubled, a tab, a CR, 2³², 40 nines, `ve`, `vx`).
+- `legacy-lines`: the same values in each legacy data section's first,
+  middle and last value, and its first and last line left out, doubled,
+  given a blank or comment line after it, tabs, a CR, spaces around.
+
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
 """
@@ -236,12 +257,18 @@ def legacy_values_for(v):
     return vs
 
 
-def legacy_words(out, path, data, tag):
+def split_lines(data):
+    """The file's lines and where each starts."""
     lines = data.split(b"\n")
     starts, at = [], 0
     for line in lines:
         starts.append(at)
         at += len(line) + 1
+    return lines, starts
+
+
+def legacy_words(out, path, data, tag):
+    lines, starts = split_lines(data)
     for li, line in enumerate(lines):
         field_array = re.match(rb"^[A-Za-z_]\w* \d+ \d+ \w+$", line)
         if not (li < 4 or line.split(b" ")[0] in LEGACY_KEYWORDS or field_array):
@@ -263,11 +290,7 @@ def legacy_values(v):
 
 
 def legacy_lines(out, path, data, tag):
-    lines = data.split(b"\n")
-    starts, at = [], 0
-    for line in lines:
-        starts.append(at)
-        at += len(line) + 1
+    lines, starts = split_lines(data)
     # The data lines: after a section line, up to the next; the first,
     # middle and last number of each section's lines.
     sections, current = [], None
