@@ -2075,17 +2075,14 @@ pub(crate) fn stream_count(v: &str, max: u64) -> Option<u64> {
 /// (`8x` is 8, `1.5` is 1, `0x10` is 0); `None` where the stream fails, on
 /// no digit or a number out of `T`'s range (C++11 sets the fail bit).
 fn stream_integer<T: TryFrom<i128>>(v: &str) -> Option<T> {
-    let v = v.trim_start_matches([' ', '\t', '\n', '\x0b', '\x0c', '\r']);
-    let (negative, digits) = match v.as_bytes().first() {
-        Some(b'-') => (true, &v[1..]),
-        Some(b'+') => (false, &v[1..]),
-        _ => (false, v),
-    };
-    let end = digits
-        .bytes()
+    let v = v
+        .trim_start_matches([' ', '\t', '\n', '\x0b', '\x0c', '\r'])
+        .as_bytes();
+    let signed = usize::from(matches!(v.first(), Some(b'+' | b'-')));
+    let end = v[signed..]
+        .iter()
         .position(|b| !b.is_ascii_digit())
-        .unwrap_or(digits.len());
-    // (More than 38 digits overflow every type here, and i128 too.)
-    let magnitude: i128 = digits.get(..end).filter(|d| d.len() <= 38)?.parse().ok()?;
-    T::try_from(if negative { -magnitude } else { magnitude }).ok()
+        .map_or(v.len(), |n| signed + n);
+    // The sign and digits, read as the legacy walk reads a whole word.
+    T::try_from(super::legacy_layout::integer(&v[..end])?).ok()
 }
