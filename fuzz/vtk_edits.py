@@ -14,6 +14,8 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py ascii-values OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py gt-in-tags OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py unicode-space OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py references OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py unknown-attributes OUT_DIR FILE.vtu...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -395,13 +397,40 @@ def unicode_space(out, path, data, tag):
             write(out, tag, f"append-{name}", data[:end] + b + data[end:])
 
 
+def references(out, path, data, tag):
+    # Every attribute value (but `RangeMin` and `RangeMax`) written as
+    # character references: each character (`&#56;` for `8`), and the
+    # first one only, in hexadecimal (`&#x38;8`). XML readers, VTK's
+    # expat among them, read the value the references stand for.
+    for m in re.finditer(rb'\s([A-Za-z_]+)="([^"<>&]*)"', data):
+        key, v = m.group(1).decode(), m.group(2).decode("latin1")
+        if key in ("RangeMin", "RangeMax") or not v:
+            continue
+        variants = ["".join(f"&#{ord(c)};" for c in v), f"&#x{ord(v[0]):x};" + v[1:]]
+        for k, nv in enumerate(variants):
+            edited = data[: m.start(2)] + nv.encode("latin1") + data[m.end(2):]
+            write(out, tag, f"{key}-ref{k}", edited)
+
+
+def unknown_attributes(out, path, data, tag):
+    # An attribute VTK does not read added to each start tag (`x="1"`),
+    # and one it reads on other elements (`Name="x"`); VTK ignores both.
+    for i, m in enumerate(re.finditer(rb"<([A-Za-z_][\w.-]*)([^<>]*?)(/?)>", data)):
+        end = m.end(2)
+        for k, a in enumerate([b' x="1"', b' Name="x"']):
+            if a[1:6] in m.group(2):
+                continue
+            write(out, tag, f"t{i}-{m.group(1).decode()}-u{k}", data[:end] + a + data[end:])
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
               "elements": elements, "element-order": element_order,
               "appended": appended, "legacy-words": legacy_words,
               "legacy-lines": legacy_lines, "ascii-values": ascii_values,
-              "gt-in-tags": gt_in_tags, "unicode-space": unicode_space}
+              "gt-in-tags": gt_in_tags, "unicode-space": unicode_space,
+              "references": references, "unknown-attributes": unknown_attributes}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -685,23 +685,94 @@ fn scalar_values(data: &IOBuffer, name: &str, np: usize) -> Result<Vec<f64>, Str
         .ok_or_else(|| format!("point array \"{name}\" is not numeric"))
 }
 
-/// Whether an `<AppendedData …` start tag has `encoding="raw"` (or
-/// `'raw'`, with white space around `=` as XML allows). Another attribute
-/// of value "raw" is not it: VTK reads such data as base64 and fails.
-fn encoding_is_raw(tag: &str) -> bool {
-    let mut rest = tag;
-    while let Some(at) = rest.find("encoding") {
-        let before = rest[..at].chars().next_back();
-        let after = rest[at + "encoding".len()..].trim_start();
-        rest = &rest[at + "encoding".len()..];
-        if !before.is_some_and(char::is_whitespace) {
-            continue;
+/// Whether an `<AppendedData …` start tag (`tag`, from its `<` to before
+/// its `>`) has `encoding="raw"` as an XML reader reads it: quoted either
+/// way, white space around `=`, a reference for a character
+/// (`&#114;aw`). Only `raw` is: VTK reads the data as base64 for any other
+/// value (`vtkXMLDataParser::StartElement`), and an attribute of value "raw"
+/// other than `encoding` is not it.
+fn encoding_is_raw(tag: &[u8]) -> bool {
+    let Some(content) = tag.strip_prefix(b"<") else {
+        return false;
+    };
+    let content = content.strip_suffix(b"/").unwrap_or(content);
+    let name_len = content
+        .iter()
+        .position(|b| b.is_ascii_whitespace())
+        .unwrap_or(content.len());
+    let e = quick_xml::events::BytesStart::from_content(String::from_utf8_lossy(content), name_len);
+    e.attributes()
+        .with_checks(false)
+        .flatten()
+        .any(|a| a.key.as_ref() == b"encoding" && a.unescape_value().is_ok_and(|v| v == "raw"))
+}
+
+/// What the raw appended data's conversion reads of the XML before it,
+/// `head`, read as an XML reader (VTK's expat) reads it: attribute values
+/// quoted either way, with white space around `=` and references for
+/// characters. (Finding 92, session 24: a text search for ` offset="`,
+/// `header_type="UInt64"` and `BigEndian` missed `offset = "36"`,
+/// `offset='36'` and `offset="&#51;6"`, which VTK reads, and took an
+/// attribute `x="BigEndian"` for the byte order; such files were refused,
+/// several saying VTK refuses them.)
+struct RawHead {
+    /// The root's `header_type`: 8 bytes for `UInt64`, else 4 (VTK reads
+    /// an empty value as none, and so as `UInt32`; another is refused
+    /// after the conversion).
+    header_bytes: usize,
+    /// The root's `byte_order` is `BigEndian`.
+    big_endian: bool,
+    /// The root names a compressor (VTK reads an empty value as none).
+    compressed: bool,
+    /// The value of each array's `offset` as written in `head`, and the
+    /// offset VTK reads there.
+    sites: Vec<(std::ops::Range<usize>, usize)>,
+}
+
+fn raw_head(head: &[u8]) -> Result<RawHead, String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_reader(head);
+    let mut read = RawHead {
+        header_bytes: 4,
+        big_endian: false,
+        compressed: false,
+        sites: Vec::new(),
+    };
+    let mut root = true;
+    loop {
+        let e = match reader.read_event() {
+            Ok(Event::Start(e) | Event::Empty(e)) => e,
+            // The XML checks after the conversion refuse a malformed head.
+            Ok(Event::Eof) | Err(_) => break,
+            Ok(_) => continue,
+        };
+        let array = matches!(e.name().as_ref(), b"DataArray" | b"Array");
+        for a in e.attributes().with_checks(false).flatten() {
+            let Ok(value) = a.unescape_value() else {
+                continue;
+            };
+            match a.key.as_ref() {
+                b"header_type" if root => read.header_bytes = if value == "UInt64" { 8 } else { 4 },
+                b"byte_order" if root => read.big_endian = value == "BigEndian",
+                b"compressor" if root => read.compressed = !value.is_empty(),
+                b"offset" if array => {
+                    // As VTK reads it: `8x` is 8 (`vtu_arrays::stream_count`).
+                    let offset = vtu_arrays::stream_count(&value, vtu_arrays::ID_MAX)
+                        .and_then(|v| usize::try_from(v).ok())
+                        .ok_or_else(|| format!("bad offset \"{value}\""))?;
+                    let std::borrow::Cow::Borrowed(raw) = a.value else {
+                        return Err(format!("bad offset \"{value}\""));
+                    };
+                    let at = vtu_arrays::borrowed_range(head, raw)
+                        .ok_or_else(|| format!("bad offset \"{value}\""))?;
+                    read.sites.push((at, offset));
+                }
+                _ => {}
+            }
         }
-        if let Some(value) = after.strip_prefix('=').map(str::trim_start) {
-            return value.starts_with("\"raw\"") || value.starts_with("'raw'");
-        }
+        root = false;
     }
-    false
+    Ok(read)
 }
 
 /// VTK's XML `AppendedData encoding="raw"` (VTK's and ParaView's default
@@ -715,8 +786,7 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
         return Ok(None);
     };
     let tag_len = find(&bytes[tag_start..], b">").ok_or("unterminated <AppendedData> tag")?;
-    let tag = String::from_utf8_lossy(&bytes[tag_start..tag_start + tag_len]);
-    if !encoding_is_raw(&tag) {
+    if !encoding_is_raw(&bytes[tag_start..tag_start + tag_len]) {
         return Ok(None);
     }
     // The tag is written anew below, so the check of the XML after this
@@ -740,17 +810,12 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
         .ok_or("the file is truncated: </AppendedData> is missing")?;
     let blob = &bytes[blob_start..blob_end];
 
-    let vtkfile_tag = head
-        .find("<VTKFile")
-        .and_then(|s| head[s..].find('>').map(|e| &head[s..s + e]))
-        .ok_or("no <VTKFile> element")?;
-    let header_bytes = if vtkfile_tag.contains("header_type=\"UInt64\"") {
-        8
-    } else {
-        4
-    };
-    let big_endian = vtkfile_tag.contains("BigEndian");
-    let compressed = vtkfile_tag.contains("compressor=");
+    let RawHead {
+        header_bytes,
+        big_endian,
+        compressed,
+        sites,
+    } = raw_head(head.as_bytes())?;
     let read_num = |at: usize| -> Result<usize, String> {
         let b = blob
             .get(
@@ -770,24 +835,7 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
         }
         usize::try_from(v).map_err(|_| "bad size in appended data".to_string())
     };
-
-    // Every `offset="N"` in the XML head, in order of appearance.
-    let mut sites: Vec<(usize, usize, usize)> = Vec::new(); // (start, end, value) of N's digits
-    let mut from = 0;
-    while let Some(i) = head[from..].find(" offset=\"") {
-        let s = from + i + " offset=\"".len();
-        let e = head[s..]
-            .find('"')
-            .map(|j| s + j)
-            .ok_or("unterminated offset attribute")?;
-        // (As VTK reads it: `8x` is 8, `vtu_arrays::stream_count`.)
-        let v: usize = vtu_arrays::stream_count(&head[s..e], vtu_arrays::ID_MAX)
-            .and_then(|v| usize::try_from(v).ok())
-            .ok_or_else(|| format!("bad offset \"{}\"", &head[s..e]))?;
-        sites.push((s, e, v));
-        from = e;
-    }
-    let mut offsets: Vec<usize> = sites.iter().map(|s| s.2).collect();
+    let mut offsets: Vec<usize> = sites.iter().map(|s| s.1).collect();
     offsets.sort_unstable();
     offsets.dedup();
     let engine = base64::engine::general_purpose::STANDARD;
@@ -832,17 +880,17 @@ pub(crate) fn raw_appended_to_base64(bytes: &[u8]) -> Result<Option<Vec<u8>>, St
     }
     let mut out = Vec::with_capacity(head.len() + out_blob.len() + 64);
     let mut last = 0;
-    for &(s, e, v) in &sites {
-        out.extend_from_slice(&head.as_bytes()[last..s]);
+    for (at, v) in &sites {
+        out.extend_from_slice(&head.as_bytes()[last..at.start]);
         out.extend_from_slice(
             new_offset
-                .get(&v)
+                .get(v)
                 .copied()
                 .unwrap_or(0)
                 .to_string()
                 .as_bytes(),
         );
-        last = e;
+        last = at.end;
     }
     out.extend_from_slice(&head.as_bytes()[last..]);
     out.extend_from_slice(b"<AppendedData encoding=\"base64\">\n_");

@@ -3324,3 +3324,205 @@ fn white_space_vtk_does_not_skip_before_base64_is_refused() {
         "the appended data begins with a character that is not ASCII",
     );
 }
+
+/// `file` with its first `from` replaced by `to`.
+fn replaced(file: &[u8], from: &str, to: &str) -> Vec<u8> {
+    let at = file
+        .windows(from.len())
+        .position(|w| w == from.as_bytes())
+        .unwrap();
+    [&file[..at], to.as_bytes(), &file[at + from.len()..]].concat()
+}
+
+#[test]
+fn raw_appended_data_s_attributes_are_read_as_xml_reads_them() {
+    // Finding 92 (session 24): the raw appended data's conversion to base64
+    // found its offsets and the root's header type and byte order by a
+    // text search, which missed `offset = "96"`, `offset='96'` and
+    // `offset="&#57;6"` (VTK reads all three as 96) and took an attribute
+    // `x="BigEndian"` for the byte order. Such files were refused, some
+    // saying VTK refuses them; VTK 9.7.2 read all 22 of a probe.
+    let plain = std::fs::read(seed("vtu", "two-arrays-appended-raw.vtu")).unwrap();
+    let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+    let root = "header_type=\"UInt32\"";
+    for (from, to) in [
+        ("offset=\"96\"", "offset = \"96\""),
+        ("offset=\"96\"", "offset='96'"),
+        ("offset=\"96\"", "offset\n=\"96\""),
+        ("offset=\"96\"", "offset=\"&#57;6\""),
+        ("offset=\"360\"", "offset=\"&#x33;60\""),
+        (root, "header_type=\"UInt32\" x=\"BigEndian\""),
+        (root, "header_type=\"UInt32\" x='header_type=\"UInt64\"'"),
+        (root, "header_type=\"UInt32\" x=\"compressor=\""),
+        (root, "header_type=\"&#85;Int32\""),
+        (root, "header_type=\"\""),
+        ("encoding=\"raw\"", "encoding=\"&#114;aw\""),
+        ("encoding=\"raw\"", "encoding = 'raw'"),
+    ] {
+        let file = replaced(&plain, from, to);
+        assert_reads_as(&file, "density", &reference, to);
+    }
+}
+
+#[test]
+fn counts_written_with_references_are_read_as_vtk_reads_them() {
+    // VTK's XML parser (expat) replaces references in attribute values
+    // before VTK reads them: NumberOfPoints="&#56;" is 8. vtkio reads
+    // integers as written ("invalid digit found in string"); it is handed
+    // the number (session 24: 60 files of a probe, all read by VTK 9.7.2,
+    // and as many offsets and header types).
+    for name in ["tiny-ascii.vtu", "tiny-binary.vtu", "tiny-zlib.vtu"] {
+        let plain = std::fs::read(seed("vtu", name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        for (from, to) in [
+            ("NumberOfPoints=\"8\"", "NumberOfPoints=\"&#56;\""),
+            ("NumberOfCells=\"5\"", "NumberOfCells=\"&#x35;\""),
+            ("NumberOfCells=\"5\"", "NumberOfCells=\"&#32;5\""),
+            ("NumberOfComponents=\"3\"", "NumberOfComponents=\"&#51;\""),
+            ("header_type=\"UInt32\"", "header_type=\"&#85;Int32\""),
+            ("header_type=\"UInt32\"", "header_type=\"\""),
+        ] {
+            let file = replaced(&plain, from, to);
+            assert_reads_as(&file, "density", &reference, &format!("{name}: {to}"));
+        }
+        // A header type VTK does not read, written so, is still refused.
+        let file = replaced(
+            &plain,
+            "header_type=\"UInt32\"",
+            "header_type=\"&#85;Int16\"",
+        );
+        let err = mesh::from_bytes(&file, false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains("header_type \"UInt16\""),
+            "{name}: {err}"
+        );
+    }
+    let plain = std::fs::read(seed("vtu", "two-arrays-appended-base64-zlib.vtu")).unwrap();
+    let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+    let file = replaced(&plain, "offset=\"80\"", "offset=\"&#56;0\"");
+    assert_reads_as(&file, "density", &reference, "offset=\"&#56;0\"");
+}
+
+#[test]
+fn numbers_of_components_are_read_as_vtk_reads_them() {
+    // VTK reads no NumberOfComponents, an empty one (it keeps no empty
+    // attribute), one the stream reads no number from and 0 as 1
+    // component (session 24, VTK 9.7.2: 25 files of 5 seeds read as the
+    // seed); vtkio refused them. It crashed on -1 (std::length_error) and
+    // spent minutes on 2147483648 (naming as many components) and on white
+    // space only (an undefined count): those are refused.
+    let says = "a NumberOfComponents that is negative, out of range or white space";
+    for name in [
+        "tiny-ascii.vtu",
+        "tiny-binary.vtu",
+        "two-arrays-appended-raw.vtu",
+    ] {
+        let plain = std::fs::read(seed("vtu", name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        let with = |v: &str| {
+            replaced(
+                &plain,
+                "Name=\"density\"",
+                &format!("Name=\"density\" NumberOfComponents=\"{v}\""),
+            )
+        };
+        for v in ["x", "", "0", "1x", " 1", "&#49;", "+1", "-"] {
+            assert_reads_as(&with(v), "density", &reference, &format!("{name}: {v:?}"));
+        }
+        for v in [
+            "-1",
+            "2147483648",
+            "4294967296",
+            " ",
+            "99999999999999999999",
+        ] {
+            let err = mesh::from_bytes(&with(v), false, "density").unwrap_err();
+            assert!(err.to_string().contains(says), "{name} {v:?}: {err}");
+        }
+    }
+    // The same in field data.
+    let plain = mesh::from_bytes(one_tet("", "").as_bytes(), false, "density").unwrap();
+    let field = |v: &str| {
+        one_tet(
+            "",
+            &format!(
+                "<FieldData><Array type=\"Float64\" Name=\"f\" NumberOfTuples=\"1\" \
+                 NumberOfComponents=\"{v}\" format=\"ascii\">1.5</Array></FieldData>"
+            ),
+        )
+    };
+    assert_reads_as(field("").as_bytes(), "density", &plain, "field, empty");
+    for v in ["2147483648", " "] {
+        let err = mesh::from_bytes(field(v).as_bytes(), false, "density").unwrap_err();
+        assert!(err.to_string().contains(says), "field {v:?}: {err}");
+    }
+}
+
+#[test]
+fn appended_data_encodings_other_than_raw_are_read_as_base64_as_vtk_reads_them() {
+    // VTK reads appended data as raw for `encoding="raw"` only, and as
+    // base64 for any other value (`vtkXMLDataParser::StartElement`); vtkio
+    // refused all but `base64` ("unknown variant"). Session 22's attribute
+    // probe had 20 such files, all of which VTK 9.7.2 read.
+    let plain = std::fs::read(seed("vtu", "two-arrays-appended-base64-zlib.vtu")).unwrap();
+    let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+    for v in ["base64 ", "BASE64", "", "x", "&#98;ase64", "raw "] {
+        let file = replaced(&plain, "encoding=\"base64\"", &format!("encoding=\"{v}\""));
+        assert_reads_as(&file, "density", &reference, v);
+    }
+}
+
+#[test]
+fn attributes_of_cells_are_ignored_as_vtk_ignores_them() {
+    // vtkio refuses any attribute of `Cells` ("unknown field `@x`,
+    // expected `DataArray`"), and of no other element; VTK reads none of
+    // them (session 24: 38 files of 11 seeds, all read by VTK 9.7.2).
+    for name in [
+        "tiny-ascii.vtu",
+        "tiny-zlib.vtu",
+        "two-arrays-appended-raw.vtu",
+    ] {
+        let plain = std::fs::read(seed("vtu", name)).unwrap();
+        let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+        for attrs in [" x=\"1\"", " Name=\"x\"", " x=\"a>b\" y='2'"] {
+            let file = replaced(&plain, "<Cells>", &format!("<Cells{attrs}>"));
+            assert_reads_as(&file, "density", &reference, &format!("{name}:{attrs}"));
+        }
+    }
+}
+
+#[test]
+fn arrays_without_a_name_are_read_or_refused_as_vtk_reads_them() {
+    // VTK 9.7.2 refuses a file whose first piece has a point- or cell-data
+    // array without a Name, or with an empty one (VTK keeps no empty
+    // attribute: the two are one), and reads a field array without one
+    // and a later piece's, which it reads into the first piece's arrays
+    // by position (session 24: 6 files of the attribute-deletion probe,
+    // 10 made for it). psi-render refused all, saying VTK does.
+    let plain = std::fs::read(seed("vtu", "vtk-pieces-5-f32-pf-x4-binary-p2.vtu")).unwrap();
+    let reference = mesh::from_bytes(&plain, false, "density").unwrap();
+    for field in ["Name=\"TimeValue\" ", "Name=\"note\" "] {
+        assert_reads_as(&replaced(&plain, field, ""), "density", &reference, field);
+    }
+    let second = plain
+        .windows(6)
+        .enumerate()
+        .filter(|(_, w)| w == b"<Piece")
+        .nth(1)
+        .unwrap()
+        .0;
+    for (name, to) in [("Name=\"quality\"", ""), ("Name=\"labels\"", "Name=\"\"")] {
+        let mut later = plain[..second].to_vec();
+        later.extend(replaced(&plain[second..], name, to));
+        let err = mesh::from_bytes(&later, false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains("piece 2 declares other arrays"),
+            "{name}: {err}"
+        );
+        let err = mesh::from_bytes(&replaced(&plain, name, to), false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains("has no Name") || err.to_string().contains("an empty Name"),
+            "{name}: {err}"
+        );
+    }
+}

@@ -30,7 +30,7 @@ mod stream;
 mod unread;
 
 pub(crate) use as_read::{as_vtk_reads, without_array_elements};
-pub(crate) use cut::unparsed_ascii_word;
+pub(crate) use cut::{borrowed_range, unparsed_ascii_word};
 
 /// The base64 decoding vtkio 0.7 applies to compressed arrays (padded,
 /// trailing bits allowed): what it decodes, this reads too. (A strict
@@ -912,6 +912,7 @@ impl XmlArrays {
                         doc.encoding(&attrs);
                         doc.read_version(xml, &e, &attrs);
                         doc.read_byte_order(xml, &e, &attrs);
+                        doc.read_header_type(xml, &e, &attrs);
                         doc.read_type(xml, &e, &attrs);
                         open.push(TextOf::Nothing);
                         frames.push((Holder::Other, HashSet::new()));
@@ -921,6 +922,9 @@ impl XmlArrays {
                         doc.read_data_set(local.as_ref());
                         if local.as_ref() == b"AppendedData" {
                             doc.read_appended_encoding(xml, &e, &attrs);
+                        }
+                        if local.as_ref() == b"Cells" {
+                            doc.read_cells(xml, &e);
                         }
                         let parent = frames.last().map_or(Holder::Other, |(h, _)| *h);
                         if let Some(why) = not_an_array(parent, local.as_ref()) {
@@ -1113,14 +1117,21 @@ impl XmlArrays {
             holder,
             Holder::PointData | Holder::CellData | Holder::Points | Holder::Cells
         ) {
+            let components = array_components(vtk_value(attrs, "NumberOfComponents"));
+            // (A later piece's is read into the first piece's arrays: such a
+            // piece declares other arrays, below.)
+            if components.is_none()
+                && vtk_value(attrs, "NumberOfComponents").is_some()
+                && self.pieces <= 1
+            {
+                self.refusal = self.refusal.take().or(Some(unread_components(&name)));
+            }
             self.piece_arrays.push(PieceArray {
                 piece: self.pieces.saturating_sub(1),
                 holder,
                 name: name.clone(),
                 ty: ty.clone(),
-                components: values(attrs, "NumberOfComponents")
-                    .first()
-                    .map_or(Some(1), |c| stream_count(c, INT_MAX)),
+                components,
                 abstract_array,
             });
         }
@@ -1135,12 +1146,9 @@ impl XmlArrays {
             let (tuples, components) = if holder == Holder::FieldData {
                 field_array_size(attrs)
             } else {
-                let components = values(attrs, "NumberOfComponents");
                 (
                     None,
-                    components
-                        .first()
-                        .map_or(Some(1), |c| stream_count(c, INT_MAX)),
+                    array_components(vtk_value(attrs, "NumberOfComponents")),
                 )
             };
             match (tuples, components) {
@@ -1165,28 +1173,27 @@ impl XmlArrays {
                 }
                 _ if holder == Holder::FieldData => {
                     self.refusal = self.refusal.take().or(Some(format!(
-                        "the field-data array \"{name}\" has a negative NumberOfTuples or \
-                         NumberOfComponents (VTK crashes on most such files, or reads nothing \
-                         of them)"
+                        "the field-data array \"{name}\" has a negative NumberOfTuples, or a \
+                         NumberOfComponents that is negative, out of range or white space \
+                         (VTK crashes on most such files, reads nothing of them or takes \
+                         minutes over them)"
                     )))
                 }
-                _ => {
-                    self.refusal = self.refusal.take().or(Some(format!(
-                        "the array \"{name}\" has no valid NumberOfComponents (VTK \
-                         refuses the file)"
-                    )))
-                }
+                _ => self.refusal = self.refusal.take().or(Some(unread_components(&name))),
             }
         }
         if let Some((holder, _)) = frames.last() {
-            if matches!(
-                holder,
-                Holder::PointData | Holder::CellData | Holder::FieldData
-            ) && names.is_empty()
+            // VTK reads a field array without a name, and reads a later
+            // piece's arrays into the first piece's, by position (session
+            // 24: 6 of 6 files of the attribute-deletion probe; those
+            // later pieces are refused as declaring other arrays).
+            let first_piece = self.pieces <= 1;
+            if matches!(holder, Holder::PointData | Holder::CellData)
+                && names.is_empty()
+                && first_piece
             {
                 self.refusal = self.refusal.take().or(Some(
-                    "a point-, cell- or field-data array has no Name (VTK refuses the file)"
-                        .to_string(),
+                    "a point- or cell-data array has no Name (VTK refuses the file)".to_string(),
                 ));
             }
             // Finding 86 (session 22): VTK 9.7.2 reads nothing of a file
@@ -1194,7 +1201,10 @@ impl XmlArrays {
             // `Array`, in any encoding) has `Name=""`, and says nothing of
             // why (40 of 40 such files, every encoding); it reads an empty
             // field-data name (8 files), and a name of white space (12).
-            if matches!(holder, Holder::PointData | Holder::CellData) && names == [""] {
+            if matches!(holder, Holder::PointData | Holder::CellData)
+                && names == [""]
+                && first_piece
+            {
                 self.refusal = self.refusal.take().or(Some(
                     "a point- or cell-data array has an empty Name (VTK refuses the file)"
                         .to_string(),
@@ -1376,13 +1386,13 @@ impl XmlArrays {
     /// `Compressor` (any other name is none), `ScalarType` (any other name
     /// is `Float64`) and `ByteOrder` read them; nothing if no compressor.
     fn encoding(&mut self, root: &[(String, String)]) {
-        self.header64 = values(root, "header_type").first() == Some(&"UInt64");
+        // As VTK reads it: references replaced, and an empty value none
+        // (`XmlArrays::read_header_type`).
+        let header_type = vtk_value(root, "header_type");
+        self.header64 = header_type == Some("UInt64");
         // VTK reads 32- and 64-bit headers only ("Unsupported header_type",
         // and nothing of the file; a fuzzed `UInt48`, session 9).
-        if let Some(other) = values(root, "header_type")
-            .into_iter()
-            .find(|t| !matches!(*t, "UInt32" | "UInt64"))
-        {
+        if let Some(other) = header_type.filter(|t| !matches!(*t, "" | "UInt32" | "UInt64")) {
             self.refusal = self.refusal.take().or(Some(format!(
                 "header_type \"{other}\" is not UInt32 or UInt64 (VTK refuses the file)"
             )));
@@ -1402,11 +1412,8 @@ impl XmlArrays {
         if self.compressors.is_empty() {
             return;
         }
-        let mut types: Vec<Option<&str>> =
-            values(root, "header_type").into_iter().map(Some).collect();
-        if types.is_empty() {
-            types.push(None); // vtkio's default, UInt32
-        }
+        // vtkio is handed the header type VTK reads: an empty one as UInt32.
+        let types = [header_type.map(|t| if t.is_empty() { "UInt32" } else { t })];
         let mut orders: Vec<bool> = values(root, "byte_order")
             .iter()
             .map(|o| *o == "BigEndian")
@@ -2031,32 +2038,41 @@ fn values<'a>(attrs: &'a [(String, String)], name: &str) -> Vec<&'a str> {
         .collect()
 }
 
+/// The value of a start tag's attribute `name` as VTK reads it, its
+/// references replaced (`&#51;6` is `36`), if the tag gives it once.
+/// ([`attribute_values`] lists an attribute written with a reference twice:
+/// as it reads, then as written.)
+pub(super) fn vtk_value<'a>(attrs: &'a [(String, String)], name: &str) -> Option<&'a str> {
+    match values(attrs, name).as_slice() {
+        [v] => Some(v),
+        [v, written] if written.contains('&') && v != written => Some(v),
+        _ => None,
+    }
+}
+
 /// A field-data array's tuples and components as VTK reads them
 /// (`vtkXMLReader::ReadFieldData`, `vtkXMLReader::CreateArray`): a
 /// `NumberOfTuples` missing or not a number is 0 tuples, and the array is
-/// read empty; `NumberOfComponents` missing, not a number or 0 is 1. VTK
+/// read empty; `NumberOfComponents` as [`array_components`] reads it. VTK
 /// 9.7.2 read all such files of 4 seeds as a mesh with the field array of
 /// that size (session 23; psi-render had refused them saying VTK reads
-/// nothing of them); it crashed on `NumberOfComponents="-1"` (4 of 4) and
-/// crashed on or read nothing of `NumberOfTuples="-1"` (4 of 4; it read
-/// the 2 whose array was a `String` one): those are `None`, refused.
+/// nothing of them); it crashed on or read nothing of
+/// `NumberOfTuples="-1"` (4 of 4; it read the 2 whose array was a
+/// `String` one): those are `None`, refused.
 fn field_array_size(attrs: &[(String, String)]) -> (Option<u64>, Option<u64>) {
     let first = |k| values(attrs, k).first().copied();
     let tuples = match first("NumberOfTuples").map(stream_integer::<i64>) {
         None | Some(None) => Some(0),
         Some(Some(n)) => u64::try_from(n).ok(),
     };
-    let components = match first("NumberOfComponents").map(stream_integer::<i32>) {
-        None | Some(None) | Some(Some(0)) => Some(1),
-        Some(Some(n)) => u64::try_from(n).ok(),
-    };
+    let components = array_components(first("NumberOfComponents"));
     (tuples, components)
 }
 
 /// The largest `vtkIdType` (a count of points, cells or tuples, and an
-/// offset: `vtkTypeInt64`), and the largest `int` (a number of components).
+/// offset: `vtkTypeInt64`). (A number of components, an `int`, is read by
+/// [`array_components`].)
 pub(super) const ID_MAX: u64 = i64::MAX as u64;
-pub(super) const INT_MAX: u64 = i32::MAX as u64;
 
 /// A count or offset attribute as VTK reads it ([`stream_integer`]), when
 /// that is a number from 0 to `max`: `8x`, `+8` and `8.5` are 8.
@@ -2067,6 +2083,48 @@ pub(crate) fn stream_count(v: &str, max: u64) -> Option<u64> {
     stream_integer::<i64>(v)
         .and_then(|n| u64::try_from(n).ok())
         .filter(|&n| n <= max)
+}
+
+/// Why an array whose `NumberOfComponents` [`array_components`] does not
+/// read is refused. (Of the 122 such files of session 24's probes, VTK
+/// 9.7.2 crashed on 29, took more than 10 s over 82 and refused 8; it read
+/// only 3, a value of white space.)
+fn unread_components(name: &str) -> String {
+    format!(
+        "the array \"{name}\" has a NumberOfComponents that is negative, out of range or \
+         white space (VTK crashes on, refuses or takes minutes over such files)"
+    )
+}
+
+/// An array's `NumberOfComponents` as VTK reads it
+/// (`vtkXMLReader::CreateArray`): none is 1, and so is an empty value (VTK
+/// keeps no empty attribute, `vtkXMLDataElement::SetAttribute`), one the
+/// stream reads no number from (`x`: the stream stores 0, and the array
+/// keeps its 1) and 0 (`vtkAbstractArray` clamps it to 1). `None` for
+/// the values VTK cannot read: negative (VTK crashed on a field array's
+/// `-1`, 4 of 4, session 23), out of `int`'s range (the stream stores
+/// `INT_MAX`, for which VTK names as many components and took more than a
+/// minute, 12 of 12, session 24) and white space only (the stream stores
+/// nothing, and VTK used an undefined value: it read 4 of 5 such files and
+/// took more than 5 s on one).
+pub(super) fn array_components(v: Option<&str>) -> Option<u64> {
+    let Some(v) = v.filter(|v| !v.is_empty()) else {
+        return Some(1);
+    };
+    match stream_integer::<i32>(v) {
+        Some(0) => Some(1),
+        Some(n) => u64::try_from(n).ok(),
+        None if no_stream_digits(v) && !v.trim_ascii().is_empty() => Some(1),
+        None => None,
+    }
+}
+
+/// Whether the stream reads no digits from `v` (after white space and a
+/// sign), as opposed to too many.
+fn no_stream_digits(v: &str) -> bool {
+    let v = v.trim_start_matches([' ', '\t', '\n', '\x0b', '\x0c', '\r']);
+    let v = v.strip_prefix(['+', '-']).unwrap_or(v);
+    !v.starts_with(|c: char| c.is_ascii_digit())
 }
 
 /// An integer attribute as VTK reads it (`vtkXMLDataElement::

@@ -164,8 +164,8 @@ impl XmlArrays {
     ) -> bool {
         let one = |k: &str| match values(attrs, k).as_slice() {
             [] => Some(None),
-            [v] => Some(Some(v.to_string())),
-            _ => None, // two readings
+            // As VTK reads it; none if written twice.
+            _ => super::vtk_value(attrs, k).map(|v| Some(v.to_string())),
         };
         let (Some(name), Some(ty), Some(format), Some(components), Some(offset)) = (
             one("Name"),
@@ -186,10 +186,7 @@ impl XmlArrays {
         if !read {
             return false;
         }
-        let components = match components {
-            None => Some(1),
-            Some(c) => super::stream_count(&c, super::INT_MAX),
-        };
+        let components = super::array_components(components.as_deref());
         let data = match (format.as_deref(), offset, components) {
             (_, _, None) => ReadData::Unknown,
             (Some("ascii"), None, _) => ReadData::Ascii(None),
@@ -290,6 +287,55 @@ impl XmlArrays {
         }
     }
 
+    /// Note the root's `header_type` if vtkio cannot read it as VTK does:
+    /// written with references (`&#85;Int32`, which VTK's expat reads as
+    /// `UInt32` and vtkio does not), or empty, which VTK reads as no
+    /// attribute (`vtkXMLDataElement::SetAttribute` keeps no empty value),
+    /// so as 32-bit headers, and vtkio refuses ("unknown variant ``").
+    /// VTK 9.7.2 read all 22 such files of a probe (session 24; psi-render
+    /// had said VTK refuses them). vtkio is handed `UInt32` or `UInt64`.
+    pub(super) fn read_header_type(
+        &mut self,
+        xml: &[u8],
+        e: &quick_xml::events::BytesStart,
+        attrs: &[(String, String)],
+    ) {
+        let read = match super::vtk_value(attrs, "header_type") {
+            Some("") => "UInt32",
+            Some(v @ ("UInt32" | "UInt64")) => v,
+            _ => return,
+        };
+        if values(attrs, "header_type") != [read] {
+            self.unread_values
+                .extend(value_range(xml, e, b"header_type").map(|r| (r, read.as_bytes().to_vec())));
+        }
+    }
+
+    /// Note the attributes of a `Cells` start tag: vtkio refuses any
+    /// ("unknown field `@x`, expected `DataArray`"), and VTK reads none of
+    /// them (session 24: `x="1"`, `Name="x"` and `x="a>b"` added to `Cells`
+    /// in 38 files of 11 seeds, all of which VTK 9.7.2 read as it read the
+    /// seed; on every other element vtkio ignores them too). vtkio is handed
+    /// the tag without them.
+    pub(super) fn read_cells(&mut self, xml: &[u8], e: &quick_xml::events::BytesStart) {
+        for a in e.attributes().with_checks(false).flatten() {
+            let std::borrow::Cow::Borrowed(value) = a.value else {
+                continue;
+            };
+            let (Some(key), Some(value)) = (
+                borrowed_range(xml, a.key.as_ref()),
+                borrowed_range(xml, value),
+            ) else {
+                continue;
+            };
+            // To the closing quote.
+            if matches!(xml.get(value.end), Some(b'"' | b'\'')) {
+                self.unread_values
+                    .push((key.start..value.end + 1, Vec::new()));
+            }
+        }
+    }
+
     /// Note where the root's `type` would go if it has none: vtkio wants
     /// one ("missing field `@type`") and VTK 9.7.2 reads the file by its
     /// data set's element (session 22: 7 files of an attribute-deletion
@@ -317,15 +363,26 @@ impl XmlArrays {
 
     /// Note an `AppendedData` start tag without an `encoding`: vtkio wants
     /// one ("missing field `@encoding`") and VTK 9.7.2 reads the data as
-    /// base64 (session 22, the same probe). vtkio is given `base64`.
+    /// base64 (session 22, the same probe). vtkio is given `base64`. So it
+    /// is for any value but `raw` (which is converted before,
+    /// `mesh::raw_appended_to_base64`): VTK reads the data as base64 then
+    /// (`vtkXMLDataParser::StartElement`; session 22's attribute probe had
+    /// 20 files, `"base64 "`, `"BASE64"`, `""`, `"1e1"`, …, all of which VTK
+    /// read, and psi-render refused with vtkio's "unknown variant").
     pub(super) fn read_appended_encoding(
         &mut self,
         xml: &[u8],
         e: &quick_xml::events::BytesStart,
         attrs: &[(String, String)],
     ) {
-        if values(attrs, "encoding").is_empty() {
-            self.add_attribute(xml, e, b" encoding=\"base64\"");
+        match super::vtk_value(attrs, "encoding") {
+            _ if values(attrs, "encoding").is_empty() => {
+                self.add_attribute(xml, e, b" encoding=\"base64\"");
+            }
+            Some(v) if v != "raw" && values(attrs, "encoding") != ["base64"] => self
+                .unread_values
+                .extend(value_range(xml, e, b"encoding").map(|r| (r, b"base64".to_vec()))),
+            _ => {}
         }
     }
 
@@ -345,29 +402,36 @@ impl XmlArrays {
     /// break before or after `NumberOfPoints`, `NumberOfCells`,
     /// `NumberOfComponents` or `offset`, all of which VTK 9.7.2 read); the
     /// stream reads `8x`, `+8` and `8.5` as 8 too (session 23). vtkio is
-    /// handed the number VTK reads ([`super::stream_count`]). (A number
-    /// the stream cannot read, or a negative one, stays refused.)
+    /// handed the number VTK reads ([`super::stream_count`]), also where
+    /// it is written with references (`&#56;`, which vtkio reads as
+    /// written; session 24: 60 files of a probe, all read by VTK). A
+    /// `NumberOfComponents` VTK reads as 1 (`x`, empty, 0:
+    /// [`super::array_components`]) is handed as 1. (A count the stream
+    /// cannot read, or a negative one, stays refused.)
     pub(super) fn read_counts(
         &mut self,
         xml: &[u8],
         e: &quick_xml::events::BytesStart,
         attrs: &[(String, String)],
     ) {
-        for (key, max) in [
-            ("NumberOfPoints", super::ID_MAX),
-            ("NumberOfCells", super::ID_MAX),
-            ("NumberOfComponents", super::INT_MAX),
-            ("NumberOfTuples", super::ID_MAX),
-            ("offset", super::ID_MAX),
+        for key in [
+            "NumberOfPoints",
+            "NumberOfCells",
+            "NumberOfComponents",
+            "NumberOfTuples",
+            "offset",
         ] {
-            let given = values(attrs, key);
-            let [v] = given.as_slice() else {
+            let Some(v) = super::vtk_value(attrs, key) else {
                 continue;
             };
-            let Some(number) = super::stream_count(v, max).map(|n| n.to_string()) else {
+            let read = match key {
+                "NumberOfComponents" => super::array_components(Some(v)),
+                _ => super::stream_count(v, super::ID_MAX),
+            };
+            let Some(number) = read.map(|n| n.to_string()) else {
                 continue;
             };
-            if number != *v {
+            if values(attrs, key) != [number.as_str()] {
                 self.unread_values.extend(
                     value_range(xml, e, key.as_bytes()).map(|r| (r, number.as_bytes().to_vec())),
                 );
@@ -1057,8 +1121,8 @@ fn lz4_literals(bytes: &[u8]) -> Vec<u8> {
     out
 }
 
-/// Where the value of start tag `e`'s one attribute `key` is in `xml`, if
-/// it is written there as it reads (no references).
+/// Where the value of start tag `e`'s one attribute `key` is in `xml`, as
+/// written (with any references).
 fn value_range(xml: &[u8], e: &quick_xml::events::BytesStart, key: &[u8]) -> Option<Range<usize>> {
     let mut found = None;
     for a in e.attributes().with_checks(false).flatten() {
@@ -1068,7 +1132,7 @@ fn value_range(xml: &[u8], e: &quick_xml::events::BytesStart, key: &[u8]) -> Opt
         let std::borrow::Cow::Borrowed(v) = a.value else {
             return None;
         };
-        if found.is_some() || memchr::memchr(b'&', v).is_some() {
+        if found.is_some() {
             return None;
         }
         found = Some(borrowed_range(xml, v)?);
@@ -1083,7 +1147,7 @@ fn after_name(xml: &[u8], e: &quick_xml::events::BytesStart) -> Option<usize> {
 
 /// Where `part`, which borrows from `xml` (the reader reads a slice), is in
 /// it; checked.
-pub(super) fn borrowed_range(xml: &[u8], part: &[u8]) -> Option<Range<usize>> {
+pub(crate) fn borrowed_range(xml: &[u8], part: &[u8]) -> Option<Range<usize>> {
     let start = (part.as_ptr() as usize).checked_sub(xml.as_ptr() as usize)?;
     let range = start..start.checked_add(part.len())?;
     (xml.get(range.clone())?.as_ptr() == part.as_ptr()).then_some(range)
