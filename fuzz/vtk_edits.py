@@ -16,6 +16,7 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py unicode-space OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py references OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py unknown-attributes OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py base64-padding OUT_DIR FILE.vtu...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -423,6 +424,26 @@ def unknown_attributes(out, path, data, tag):
             write(out, tag, f"t{i}-{m.group(1).decode()}-u{k}", data[:end] + a + data[end:])
 
 
+def base64_padding(out, path, data, tag):
+    # In the base64 text of every inline binary array, a character made
+    # `=` at each place (every n-th of a text longer than 48), and `==`
+    # put between two quartets: VTK's decoder reads `=` as a zero in a
+    # quartet's first two places and as the stream's end in its last two
+    # (`vtkBase64Utilities::DecodeTriplet`).
+    for m in re.finditer(rb"<(Array|DataArray)\b([^>]*)>([^<]*)<", data):
+        if b'format="binary"' not in m.group(2):
+            continue
+        text = m.group(3)
+        lead = len(text) - len(text.lstrip())
+        chars = text.strip()
+        step = max(1, len(chars) // 24)
+        for pos in range(0, len(chars), step):
+            at = m.start(3) + lead + pos
+            write(out, tag, f"a{m.start()}-p{pos}-eq", data[:at] + b"=" + data[at + 1:])
+            if pos % 4 == 0 and pos:
+                write(out, tag, f"a{m.start()}-p{pos}-pad", data[:at] + b"==" + data[at:])
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
@@ -430,7 +451,8 @@ def main():
               "appended": appended, "legacy-words": legacy_words,
               "legacy-lines": legacy_lines, "ascii-values": ascii_values,
               "gt-in-tags": gt_in_tags, "unicode-space": unicode_space,
-              "references": references, "unknown-attributes": unknown_attributes}
+              "references": references, "unknown-attributes": unknown_attributes,
+              "base64-padding": base64_padding}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -144,12 +144,13 @@ fn position(reader: &quick_xml::Reader<&[u8]>) -> usize {
 /// in the file it ran; `None` at the end of the file or at an error. An
 /// end tag pops the innermost of `frames` (pushed by the walk for each
 /// element it opens) and ends what `blanking` reads past; text and CDATA
-/// go to `on_text` (the text, where it ran, the innermost frame).
+/// go to `on_text` (the text, whether it is a CDATA section, where it
+/// ran, the innermost frame).
 fn next_tag<'a, F>(
     reader: &mut quick_xml::Reader<&'a [u8]>,
     frames: &mut Vec<F>,
     blanking: &mut Blanking,
-    mut on_text: impl FnMut(&[u8], Range<usize>, Option<&F>, &mut Blanking),
+    mut on_text: impl FnMut(&[u8], bool, Range<usize>, Option<&F>, &mut Blanking),
 ) -> Option<(quick_xml::events::BytesStart<'a>, bool, Range<usize>)> {
     loop {
         let (range, event) = next_event(reader);
@@ -160,8 +161,8 @@ fn next_tag<'a, F>(
                 frames.pop();
                 blanking.end(range.end, frames.len());
             }
-            Ok(Event::Text(t)) => on_text(&t, range, frames.last(), blanking),
-            Ok(Event::CData(t)) => on_text(&t, range, frames.last(), blanking),
+            Ok(Event::Text(t)) => on_text(&t, false, range, frames.last(), blanking),
+            Ok(Event::CData(t)) => on_text(&t, true, range, frames.last(), blanking),
             Ok(Event::Eof) | Err(_) => return None,
             Ok(_) => {}
         }
@@ -251,7 +252,7 @@ pub(crate) fn without_array_elements(xml: &[u8]) -> Option<Vec<u8>> {
     // Every open element: point or cell data, or another (empty).
     let mut frames: Vec<&'static [u8]> = Vec::new();
     while let Some((e, empty, Range { start, end })) =
-        next_tag(&mut reader, &mut frames, &mut blanking, |_, _, _, _| {})
+        next_tag(&mut reader, &mut frames, &mut blanking, |_, _, _, _, _| {})
     {
         let local = e.local_name();
         let kind: &'static [u8] = match local.as_ref() {
@@ -277,12 +278,15 @@ pub(crate) fn without_array_elements(xml: &[u8]) -> Option<Vec<u8>> {
 /// `Points`, `Cells`), and not already inside a skipped array.
 fn blank_text(
     text: &[u8],
+    cdata: bool,
     range: Range<usize>,
     parent: Option<&(Holder, HashSet<Vec<u8>>)>,
     blanking: &mut Blanking,
 ) {
     let holds_elements = parent.is_some_and(|(holder, _)| *holder != Holder::Other);
-    if holds_elements && !blanking.inside() && !text.trim_ascii().is_empty() {
+    // An empty CDATA section too: vtkio refuses it in `Cells` ("unknown
+    // field `$text`"), and VTK 9.7.2 read 3 of 3 such files (session 24).
+    if holds_elements && !blanking.inside() && (cdata || !text.trim_ascii().is_empty()) {
         blanking.edits.push((range, Edit::Blank));
     }
 }
@@ -315,8 +319,8 @@ fn after_appended_data(
             from.saturating_add(range.end),
         );
         match event {
-            Ok(Event::Text(t)) => blank_text(&t, start..end, parent, blanking),
-            Ok(Event::CData(t)) => blank_text(&t, start..end, parent, blanking),
+            Ok(Event::Text(t)) => blank_text(&t, false, start..end, parent, blanking),
+            Ok(Event::CData(t)) => blank_text(&t, true, start..end, parent, blanking),
             Ok(Event::Comment(_) | Event::PI(_)) => {}
             _ => return,
         }

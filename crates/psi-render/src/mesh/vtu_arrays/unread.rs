@@ -74,7 +74,8 @@ impl XmlArrays {
                         return Some(format!(
                             "the {kind} array \"{name}\" has white space in its base64 text \
                              (after {at} characters), which VTK's decoder does not skip: VTK \
-                             refuses such a file, reads no cells of it or crashes"
+                             refuses such a file, reads no cells of it, crashes or misreads the \
+                             array"
                         ));
                     }
                     self.binary(a, &chars, xml.len(), limit)
@@ -94,6 +95,8 @@ impl XmlArrays {
             };
             // What it holds when that is not what it should; why it cannot
             // be read at all.
+            let more_strings =
+                a.ty == "String" && matches!(&held, Ok(Some(h)) if h.zeros > wanted);
             let (what, unreadable) = match held {
                 Ok(Some(held)) => match held_right(a, &held, wanted) {
                     Ok(()) => continue,
@@ -101,6 +104,15 @@ impl XmlArrays {
                 },
                 Ok(None) => continue,
                 Err(why) => (why, true),
+            };
+            // VTK crashed on a `String` array of 5 strings for 4 (session
+            // 11) and read all 7 files of a later probe whose piece declared
+            // fewer than its `String` arrays held (session 24): not
+            // memory-safe, and not "cannot read".
+            let consequence = if more_strings {
+                "VTK crashes on or misreads such files"
+            } else {
+                consequence
             };
             return Some(if unreadable {
                 format!("the {kind} array \"{name}\" {what} ({consequence})")
