@@ -646,6 +646,10 @@ fn text_between_elements_is_ignored_as_vtk_ignores_it() {
             ("</Points>", "&amp; 1 2 3"),
             ("</UnstructuredGrid>", "junk"),
             ("</VTKFile>", "after"),
+            // An empty CDATA section (session 24: vtkio refused it in
+            // `Cells`, "unknown field `$text`"; VTK read 3 of 3).
+            ("<Cells>", "<![CDATA[]]>"),
+            ("<Points>", "<![CDATA[]]>"),
         ] {
             let mut i = find(&file, at);
             if !at.starts_with("</") {
