@@ -3345,7 +3345,8 @@ fn raw_appended_data_s_attributes_are_read_as_xml_reads_them() {
     // text search, which missed `offset = "96"`, `offset='96'` and
     // `offset="&#57;6"` (VTK reads all three as 96) and took an attribute
     // `x="BigEndian"` for the byte order. Such files were refused, some
-    // saying VTK refuses them; VTK 9.7.2 read all 22 of a probe.
+    // saying VTK refuses them; VTK 9.7.2 read all 36 files of a probe, 18 of
+    // which psi-render had refused.
     let plain = std::fs::read(seed("vtu", "two-arrays-appended-raw.vtu")).unwrap();
     let reference = mesh::from_bytes(&plain, false, "density").unwrap();
     let root = "header_type=\"UInt32\"";

@@ -2086,9 +2086,10 @@ pub(crate) fn stream_count(v: &str, max: u64) -> Option<u64> {
 }
 
 /// Why an array whose `NumberOfComponents` [`array_components`] does not
-/// read is refused. (Of the 122 such files of session 24's probes, VTK
-/// 9.7.2 crashed on 29, took more than 10 s over 82 and refused 8; it read
-/// only 3, a value of white space.)
+/// read is refused. (Of the 117 such files of session 24's probes, VTK
+/// 9.7.2 crashed on 28, took more than 10 s over 70 and refused 9; it read
+/// 3 of white space, and 7 where the array was a later piece's, which it
+/// reads into the first piece's arrays: those are refused as such.)
 fn unread_components(name: &str) -> String {
     format!(
         "the array \"{name}\" has a NumberOfComponents that is negative, out of range or \
@@ -2103,10 +2104,10 @@ fn unread_components(name: &str) -> String {
 /// keeps its 1) and 0 (`vtkAbstractArray` clamps it to 1). `None` for
 /// the values VTK cannot read: negative (VTK crashed on a field array's
 /// `-1`, 4 of 4, session 23), out of `int`'s range (the stream stores
-/// `INT_MAX`, for which VTK names as many components and took more than a
-/// minute, 12 of 12, session 24) and white space only (the stream stores
-/// nothing, and VTK used an undefined value: it read 4 of 5 such files and
-/// took more than 5 s on one).
+/// `INT_MAX`, for which VTK names as many components: more than 10 s on
+/// 62 files, session 24) and white space only (the stream stores nothing,
+/// and VTK counts on an undefined value: of 16 files it read 3, refused 5
+/// and took more than 10 s over 8).
 pub(super) fn array_components(v: Option<&str>) -> Option<u64> {
     let Some(v) = v.filter(|v| !v.is_empty()) else {
         return Some(1);

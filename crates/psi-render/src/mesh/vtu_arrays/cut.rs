@@ -292,8 +292,10 @@ impl XmlArrays {
     /// `UInt32` and vtkio does not), or empty, which VTK reads as no
     /// attribute (`vtkXMLDataElement::SetAttribute` keeps no empty value),
     /// so as 32-bit headers, and vtkio refuses ("unknown variant ``").
-    /// VTK 9.7.2 read all 22 such files of a probe (session 24; psi-render
-    /// had said VTK refuses them). vtkio is handed `UInt32` or `UInt64`.
+    /// VTK 9.7.2 read all 26 such files of the probes (session 24: 18 with
+    /// references, 8 empty; psi-render had said VTK refuses them), and
+    /// psi-render now reads them as it does. vtkio is handed `UInt32` or
+    /// `UInt64`.
     pub(super) fn read_header_type(
         &mut self,
         xml: &[u8],

@@ -95,8 +95,7 @@ impl XmlArrays {
             };
             // What it holds when that is not what it should; why it cannot
             // be read at all.
-            let more_strings =
-                a.ty == "String" && matches!(&held, Ok(Some(h)) if h.zeros > wanted);
+            let more_strings = a.ty == "String" && matches!(&held, Ok(Some(h)) if h.zeros > wanted);
             let (what, unreadable) = match held {
                 Ok(Some(held)) => match held_right(a, &held, wanted) {
                     Ok(()) => continue,
