@@ -3531,3 +3531,33 @@ fn arrays_without_a_name_are_read_or_refused_as_vtk_reads_them() {
         );
     }
 }
+
+#[test]
+fn base64_vtk_misreads_in_arrays_vtkio_skips_is_refused_saying_so() {
+    // VTK's decoder reads `=` in a quartet's first two places as `A` and
+    // ends at one in the last two or at a byte that is not base64; it read
+    // 103 of 216 such files of session 24's `base64-padding` probe as a
+    // mesh, the array misread, where psi-render had said it cannot.
+    let plain = std::fs::read(seed("vtu", "vtk-pieces-5-f32-pf-x4-binary-p2.vtu")).unwrap();
+    let tag = "Name=\"labels\" format=\"binary\">";
+    let at = plain
+        .windows(tag.len())
+        .position(|w| w == tag.as_bytes())
+        .unwrap()
+        + tag.len();
+    let data = at
+        + plain[at..]
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+            .unwrap();
+    for (place, byte) in [(9, b'='), (16, b'*'), (1, b'=')] {
+        let mut file = plain.clone();
+        file[data + place] = byte;
+        let err = mesh::from_bytes(&file, false, "density").unwrap_err();
+        assert!(
+            err.to_string().contains("VTK's decoder misreads such text"),
+            "{place} {}: {err}",
+            byte as char
+        );
+    }
+}

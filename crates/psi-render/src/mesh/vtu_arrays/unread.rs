@@ -37,6 +37,11 @@ struct Held {
     zeros: u64,
 }
 
+/// Why an uncompressed binary array cannot be read: its header does not
+/// decode as base64, or its text does not.
+const NO_HEADER: &str = "has no readable binary header";
+const NOT_BASE64: &str = "is not base64";
+
 impl Held {
     fn add(&mut self, bytes: &[u8]) {
         self.items += bytes.len() as u64;
@@ -110,6 +115,14 @@ impl XmlArrays {
             // memory-safe, and not "cannot read".
             let consequence = if more_strings {
                 "VTK crashes on or misreads such files"
+            } else if unreadable && [NOT_BASE64, NO_HEADER].contains(&what.as_str()) {
+                // VTK's decoder reads `=` in a quartet's first two places
+                // as `A`, and ends its stream at one in the last two or at
+                // a byte that is not base64 (`vtkBase64Utilities::
+                // DecodeTriplet`): of 216 such files of session 24's
+                // `base64-padding` probe VTK read 103 as a mesh, the array
+                // misread, and refused the others.
+                "VTK's decoder misreads such text: it refuses the file or reads other values"
             } else {
                 consequence
             };
@@ -196,7 +209,7 @@ impl XmlArrays {
                 .get(..b64_len(hb))
                 .and_then(|c| BASE64.decode(c).ok())
                 .filter(|h| h.len() >= hb)
-                .ok_or("has no readable binary header")?;
+                .ok_or(NO_HEADER)?;
             // VTK reads the bytes it wants where the header gives at least
             // as many and the text holds them: a header that gives more than
             // the text holds is no fault of itself (session 11: VTK 9.7.2
@@ -205,7 +218,7 @@ impl XmlArrays {
             let end = appended_stream_end(text, hb, bytes);
             let decoded = BASE64
                 .decode(&text[..end])
-                .map_err(|_| "is not base64".to_string())?;
+                .map_err(|_| NOT_BASE64.to_string())?;
             let present = decoded.len().saturating_sub(hb) as u64;
             // But of a string array, whose bytes VTK cannot know from its
             // values, it reads all the header gives: past its data (VTK
