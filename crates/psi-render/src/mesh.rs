@@ -587,6 +587,35 @@ fn find_scalar(
             n.to_string()
         }
     };
+    // Finding 93 (session 24): VTK's legacy reader adds each array to the
+    // point data by name (`vtkFieldData::AddArray` replaces an array of the
+    // same name), so of two `SCALARS`, `FIELD` or other arrays of the
+    // scalar's name it keeps the last it reads; and it reads only the
+    // first `SCALARS` section unless told to read all. psi-render took the
+    // first, and read other values than VTK (3 of 3 files). The XML reader
+    // keeps the first ("Another point data array named density already
+    // exists. Ignoring."), as psi-render does.
+    if notes.legacy {
+        let named = data
+            .point
+            .iter()
+            .map(|attr| match attr {
+                Attribute::DataArray(d) => {
+                    usize::from(d.elem != ElementType::LookupTable && shown(&d.name) == name)
+                }
+                Attribute::Field { data_array, .. } => {
+                    data_array.iter().filter(|f| shown(&f.name) == name).count()
+                }
+            })
+            .sum::<usize>();
+        if named > 1 {
+            return Err(format!(
+                "the file has {named} point-data arrays named \"{name}\": VTK's legacy reader \
+                 keeps the last it reads, and reads only the first SCALARS section unless told \
+                 to read all, so which one VTK reads is not the file's to say"
+            ));
+        }
+    }
     let mut available = Vec::new();
     for attr in &data.point {
         match attr {

@@ -3561,3 +3561,56 @@ fn base64_vtk_misreads_in_arrays_vtkio_skips_is_refused_saying_so() {
         );
     }
 }
+
+#[test]
+fn legacy_files_vtk_reads_otherwise_or_loops_on_are_refused() {
+    // Session 24, from reading `vtkDataReader`: VTK keeps the last of two
+    // point arrays of one name (finding 93: psi-render read the first, 3
+    // of 3 files read other values than VTK); `getline(line, 256)` fails on
+    // 256 blanks after a binary header's last word (finding 94: VTK
+    // refused 2 of 2); and 256 spaces or carriage returns after an array's
+    // values make its search for `METADATA` loop forever (finding 95: 5 of
+    // 5 ran past 10 s). 255 are read, as VTK reads them.
+    let ascii = std::fs::read(seed("vtk", "tiny-ascii.vtk")).unwrap();
+    let reference = mesh::from_bytes(&ascii, true, "density").unwrap();
+    let legacy = |bytes: &[u8]| mesh::from_bytes(bytes, true, "density");
+    let scalars = b"SCALARS density float 1\nLOOKUP_TABLE default\n9 9 9 9 9 9 9 9\n";
+    let err = legacy(&[&ascii[..], scalars].concat()).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("2 point-data arrays named \"density\""),
+        "{err}"
+    );
+    let line = "1e-37 1e-37 1e-37 \n";
+    for (blanks, refused) in [
+        (" ".repeat(255), false),
+        (" ".repeat(256), true),
+        ("\r".repeat(300), true),
+    ] {
+        let file = replaced(&ascii, line, &format!("1e-37 1e-37 1e-37{blanks}\n"));
+        match legacy(&file) {
+            Ok(m) => assert!(
+                !refused && m.scalars == reference.scalars,
+                "{}",
+                blanks.len()
+            ),
+            Err(e) => assert!(refused && e.to_string().contains("loops forever"), "{e}"),
+        }
+    }
+    let binary = std::fs::read(seed("vtk", "tiny-binary.vtk")).unwrap();
+    let reference = mesh::from_bytes(&binary, true, "density").unwrap();
+    for (blanks, refused) in [(255, false), (256, true)] {
+        let file = replaced(
+            &binary,
+            "POINTS 8 float",
+            &format!("POINTS 8 float{}", " ".repeat(blanks)),
+        );
+        match legacy(&file) {
+            Ok(m) => assert!(!refused && m.points == reference.points, "{blanks}"),
+            Err(e) => assert!(
+                refused && e.to_string().contains("256 or more blanks"),
+                "{e}"
+            ),
+        }
+    }
+}

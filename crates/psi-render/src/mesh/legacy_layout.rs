@@ -28,7 +28,9 @@
 //! or trailing bytes; integers within the type's range), but for the last
 //! glued to its `METADATA` block (`0.4METADATA`). Binary values
 //! start after the header's line, which must end at its last word (VTK
-//! skips up to 255 bytes there), and must lie inside the file.
+//! skips up to 255 bytes there, and fails on more), and must lie inside the
+//! file. No 256 spaces or carriage returns may follow an array's values on
+//! their line (VTK's search for a `METADATA` block loops forever on them).
 //!
 //! After each array a `METADATA` block may follow (VTK 8+ writes one), on
 //! the next line or right after the last value: it ends at an empty line,
@@ -557,8 +559,19 @@ impl<'a> Walker<'a> {
         }
         if self.binary {
             // The header's line ends at its last word.
+            let after = self.pos;
             while self.pos < self.b.len() && matches!(self.b[self.pos], b' ' | b'\t' | b'\r') {
                 self.pos += 1;
+            }
+            // Finding 94 (session 24): VTK reads the rest of the line with
+            // `getline(line, 256)`, which fails on 256 bytes or more; the
+            // values are then never read, and VTK refused 2 of 2 such files
+            // ("Unrecognized keyword") that psi-render read.
+            if self.pos - after > 255 {
+                return Err(self.at(
+                    "the header line before binary values has 256 or more blanks after its \
+                     last word, which VTK's reader does not read past",
+                ));
             }
             if self.b.get(self.pos) != Some(&b'\n') {
                 return Err(
@@ -664,6 +677,16 @@ impl<'a> Walker<'a> {
         while i < self.b.len() && matches!(self.b[i], b' ' | b'\r' | b'\n') {
             if self.b[i] == b'\n' {
                 at = i + 1;
+            } else if i + 1 - at >= 256 {
+                // Finding 95 (session 24): VTK peeks 256 bytes at a time
+                // for the block and, where all are spaces or carriage
+                // returns, peeks the same 256 again: it never returns
+                // (VTK 9.7.2 ran more than 10 s on 5 of 5 such files, and
+                // read those of 255).
+                return Err(self.at(
+                    "256 or more spaces or carriage returns follow an array's values on \
+                     their line, on which VTK's reader loops forever",
+                ));
             }
             i += 1;
         }
