@@ -3614,3 +3614,34 @@ fn legacy_files_vtk_reads_otherwise_or_loops_on_are_refused() {
         }
     }
 }
+
+#[test]
+fn legacy_information_blocks_are_read_as_vtk_reads_them() {
+    // Finding 96 (session 24): VTK reads an INFORMATION count with
+    // `sscanf("information %d")` (`INFORMATION 2\t3` is 2 keys: the walk
+    // had read 0, and VTK read no cells of such a file), and after the
+    // last key a vector's `DATA 0` ends the block (VTK read the line after
+    // it as a section, and refused the file).
+    let ascii = std::fs::read(seed("vtk", "tiny-ascii.vtk")).unwrap();
+    let reference = mesh::from_bytes(&ascii, true, "density").unwrap();
+    let line = "0 1e-37 1e-37 1e-37 1e-37 1e-37 \n";
+    let key = |data: &str| format!("NAME L2_NORM_RANGE LOCATION vtkDataArray\n{data}\n");
+    let block = |body: String| replaced(&ascii, line, &format!("{line}METADATA\n{body}\n"));
+    for (body, reads) in [
+        (format!("INFORMATION 1\n{}", key("DATA 2 0 1")), true),
+        (format!("information1\n{}", key("DATA 2 0 1")), true),
+        (format!("INFORMATION 1x\n{}", key("DATA 2 0 1")), true),
+        (format!("INFORMATION 2\t3\n{}", key("DATA 2 0 1")), false),
+        (format!("INFORMATION 1\n{}", key("DATA 0")), true),
+        (
+            format!("INFORMATION 2\n{}{}", key("DATA 0"), key("DATA 2 0 1")),
+            true,
+        ),
+        (format!("INFORMATION 1\n{}CELLS_X\n", key("DATA 0")), false),
+    ] {
+        match mesh::from_bytes(&block(body.clone()), true, "density") {
+            Ok(m) => assert!(reads && m.scalars == reference.scalars, "{body:?}"),
+            Err(e) => assert!(!reads, "{body:?}: {e}"),
+        }
+    }
+}

@@ -729,16 +729,37 @@ impl<'a> Walker<'a> {
                     self.line()
                         .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
                 }
-            } else if let Some(n) = lower.strip_prefix(b"information ") {
-                // `sscanf("information %d")`: the first word.
-                let first = n
-                    .trim_ascii()
-                    .split(|&b| b == b' ')
-                    .next()
-                    .unwrap_or_default();
-                let keys = integer(first).and_then(|k| usize::try_from(k).ok());
-                for _ in 0..keys.unwrap_or(0) {
-                    self.information_key()?;
+            } else if let Some(n) = lower.strip_prefix(b"information") {
+                // `sscanf(line, "information %d", &numKeys)`: any white
+                // space or none, a sign and the digits up to another byte
+                // (`information1`, `INFORMATION 2\t3` and `INFORMATION 1x`
+                // are 1, 2 and 1 keys). With no number `numKeys` is not
+                // set; VTK 9.7.2 read the 2 corpus files of that kind
+                // (`INFORMATIONA`, `INFORMATION +`) as of no keys, as the walk
+                // does. (Finding 96, session 24: the walk took the first
+                // word whole and read 0 keys of `2\t3`, where VTK read 2 and
+                // no cells.)
+                let n = n.trim_ascii_start();
+                let signed = usize::from(matches!(n.first(), Some(b'+' | b'-')));
+                let digits = n[signed..]
+                    .iter()
+                    .take_while(|b| b.is_ascii_digit())
+                    .count();
+                let keys = if digits == 0 {
+                    0
+                } else {
+                    integer(&n[..signed + digits])
+                        .and_then(|k| i32::try_from(k).ok())
+                        .ok_or_else(|| self.at("an INFORMATION count out of int's range"))?
+                };
+                for k in 1..=keys.max(0) {
+                    // After the last key, a vector's `DATA 0` ends the block.
+                    if self.information_key()? && k == keys && !self.next_line_empty() {
+                        return Err(self.at(
+                            "the last INFORMATION key is a vector's DATA 0, which ends VTK's \
+                             METADATA block: VTK reads the lines after it as sections",
+                        ));
+                    }
                 }
             }
         }
@@ -748,8 +769,13 @@ impl<'a> Walker<'a> {
 
     /// One key of an `INFORMATION` block: `NAME key LOCATION class`, then
     /// `DATA value` (a number or a string), `DATA n v₁ … vₙ` (a vector) or
-    /// `DATA n` and n lines (a string vector).
-    fn information_key(&mut self) -> Result<(), String> {
+    /// `DATA n` and n lines (a string vector). `true` for a vector's
+    /// `DATA 0`, after which VTK does not read the line's end: the next key
+    /// it reads after skipping that empty rest, but after the last key the
+    /// block loop meets it and ends the block (finding 96, session 24: what
+    /// followed before the blank line VTK read as sections, and refused;
+    /// vtkio reads it as the block's).
+    fn information_key(&mut self) -> Result<bool, String> {
         let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
         let name = self.line().map(trimmed).unwrap_or_default();
         if !name.starts_with(b"NAME ") {
@@ -799,13 +825,20 @@ impl<'a> Walker<'a> {
         // two). A block that ends before its last key's NAME line VTK
         // reports ("Unexpected EOF while parsing INFORMATION section").
         if fine || self.at_end() {
-            Ok(())
+            Ok(fine && holds == KeyData::Doubles && words.get(1).copied() == Some(b"0"))
         } else {
             Err(self.at(
                 "an INFORMATION key whose DATA line does not hold the values VTK reads of \
                  it (VTK would read the next lines as its values, or stop reading the file)",
             ))
         }
+    }
+
+    /// Whether the next line is empty (a `\r` at most), or there is none.
+    fn next_line_empty(&self) -> bool {
+        let next = self.b.get(self.pos..).unwrap_or_default();
+        let next = &next[..memchr::memchr(b'\n', next).unwrap_or(next.len())];
+        next.strip_suffix(b"\r").unwrap_or(next).is_empty()
     }
 
     /// The rest of the current line, without its `\n`.
