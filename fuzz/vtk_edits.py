@@ -110,6 +110,17 @@ def attribute_presence(out, path, data, tag):
         write(out, tag, f"{key}-1", twice)
 
 
+def base64_places(data, m, first):
+    # Every n-th place from `first` in the base64 text of an array matched
+    # by `m` (group 3; about 24 places of a text longer than 48): the place
+    # in the text and its byte in `data`.
+    text = m.group(3)
+    lead = len(text) - len(text.lstrip())
+    chars = text.strip()
+    for pos in range(first, len(chars), max(1, len(chars) // 24)):
+        yield pos, m.start(3) + lead + pos
+
+
 def base64_space(out, path, data, tag):
     for m in re.finditer(rb"<(Array|DataArray)\b([^>]*)>([^<]*)<", data):
         attrs = m.group(2)
@@ -120,12 +131,7 @@ def base64_space(out, path, data, tag):
                    or b'type="Bit"' in attrs or in_field)
         if not skipped:
             continue
-        text = m.group(3)
-        lead = len(text) - len(text.lstrip())
-        chars = text.strip()
-        step = max(1, len(chars) // 24)
-        for pos in range(1, len(chars), step):
-            at = m.start(3) + lead + pos
+        for pos, at in base64_places(data, m, 1):
             for space in (b" ", b"\n"):
                 write(out, tag, f"a{m.start()}-p{pos}-{space[0]}", data[:at] + space + data[at:])
 
@@ -433,12 +439,7 @@ def base64_padding(out, path, data, tag):
     for m in re.finditer(rb"<(Array|DataArray)\b([^>]*)>([^<]*)<", data):
         if b'format="binary"' not in m.group(2):
             continue
-        text = m.group(3)
-        lead = len(text) - len(text.lstrip())
-        chars = text.strip()
-        step = max(1, len(chars) // 24)
-        for pos in range(0, len(chars), step):
-            at = m.start(3) + lead + pos
+        for pos, at in base64_places(data, m, 0):
             write(out, tag, f"a{m.start()}-p{pos}-eq", data[:at] + b"=" + data[at + 1:])
             if pos % 4 == 0 and pos:
                 write(out, tag, f"a{m.start()}-p{pos}-pad", data[:at] + b"==" + data[at:])

@@ -3374,8 +3374,8 @@ fn counts_written_with_references_are_read_as_vtk_reads_them() {
     // VTK's XML parser (expat) replaces references in attribute values
     // before VTK reads them: NumberOfPoints="&#56;" is 8. vtkio reads
     // integers as written ("invalid digit found in string"); it is handed
-    // the number (session 24: 60 files of a probe, all read by VTK 9.7.2,
-    // and as many offsets and header types).
+    // the number (session 24: of a probe, 60 count files, 28 offset files
+    // and 18 header-type files, all read by VTK 9.7.2).
     for name in ["tiny-ascii.vtu", "tiny-binary.vtu", "tiny-zlib.vtu"] {
         let plain = std::fs::read(seed("vtu", name)).unwrap();
         let reference = mesh::from_bytes(&plain, false, "density").unwrap();
