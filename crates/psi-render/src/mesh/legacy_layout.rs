@@ -38,7 +38,7 @@
 //! ([`Walker::metadata`]).
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
-fn is_space(b: u8) -> bool {
+pub(super) fn is_space(b: u8) -> bool {
     matches!(b, b' ' | b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
 }
 
@@ -739,18 +739,13 @@ impl<'a> Walker<'a> {
                 // does. (Finding 96, session 24: the walk took the first
                 // word whole and read 0 keys of `2\t3`, where VTK read 2 and
                 // no cells.)
-                let n = n.trim_ascii_start();
-                let signed = usize::from(matches!(n.first(), Some(b'+' | b'-')));
-                let digits = n[signed..]
-                    .iter()
-                    .take_while(|b| b.is_ascii_digit())
-                    .count();
-                let keys = if digits == 0 {
-                    0
-                } else {
-                    integer(&n[..signed + digits])
+                let number = stream_digits(n);
+                let keys = if number.iter().any(u8::is_ascii_digit) {
+                    integer(number)
                         .and_then(|k| i32::try_from(k).ok())
                         .ok_or_else(|| self.at("an INFORMATION count out of int's range"))?
+                } else {
+                    0
                 };
                 for k in 1..=keys.max(0) {
                     // After the last key, a vector's `DATA 0` ends the block.
@@ -938,6 +933,23 @@ impl<'a> Walker<'a> {
         let more = if word.len() > 40 { "…" } else { "" };
         self.at(&format!("found \"{shown}{more}\" where {expected} belongs"))
     }
+}
+
+/// What a C or C++ integer read (`>>`, `sscanf("%d")`) takes of `text`:
+/// white space skipped ([`is_space`]), then a sign and the digits up to
+/// the first other byte. Without a digit it reads no number.
+pub(super) fn stream_digits(text: &[u8]) -> &[u8] {
+    let start = text
+        .iter()
+        .position(|&b| !is_space(b))
+        .unwrap_or(text.len());
+    let text = &text[start..];
+    let signed = usize::from(matches!(text.first(), Some(b'+' | b'-')));
+    let digits = text[signed..]
+        .iter()
+        .take_while(|b| b.is_ascii_digit())
+        .count();
+    &text[..signed + digits]
 }
 
 /// `[+-]?[0-9]+` as an integer (C++ `>>` into an integer reads this).

@@ -1117,13 +1117,11 @@ impl XmlArrays {
             holder,
             Holder::PointData | Holder::CellData | Holder::Points | Holder::Cells
         ) {
-            let components = array_components(vtk_value(attrs, "NumberOfComponents"));
+            let given = vtk_value(attrs, "NumberOfComponents");
+            let components = array_components(given);
             // (A later piece's is read into the first piece's arrays: such a
             // piece declares other arrays, below.)
-            if components.is_none()
-                && vtk_value(attrs, "NumberOfComponents").is_some()
-                && self.pieces <= 1
-            {
+            if components.is_none() && given.is_some() && self.pieces <= 1 {
                 self.refusal = self.refusal.take().or(Some(unread_components(&name)));
             }
             self.piece_arrays.push(PieceArray {
@@ -2109,23 +2107,21 @@ fn unread_components(name: &str) -> String {
 /// and VTK counts on an undefined value: of 16 files it read 3, refused 5
 /// and took more than 10 s over 8).
 pub(super) fn array_components(v: Option<&str>) -> Option<u64> {
+    use super::legacy_layout::{is_space, stream_digits};
     let Some(v) = v.filter(|v| !v.is_empty()) else {
         return Some(1);
     };
     match stream_integer::<i32>(v) {
         Some(0) => Some(1),
         Some(n) => u64::try_from(n).ok(),
-        None if no_stream_digits(v) && !v.trim_ascii().is_empty() => Some(1),
+        // No digits (not too many), in more than white space.
+        None if !stream_digits(v.as_bytes()).iter().any(u8::is_ascii_digit)
+            && !v.bytes().all(is_space) =>
+        {
+            Some(1)
+        }
         None => None,
     }
-}
-
-/// Whether the stream reads no digits from `v` (after white space and a
-/// sign), as opposed to too many.
-fn no_stream_digits(v: &str) -> bool {
-    let v = v.trim_start_matches([' ', '\t', '\n', '\x0b', '\x0c', '\r']);
-    let v = v.strip_prefix(['+', '-']).unwrap_or(v);
-    !v.starts_with(|c: char| c.is_ascii_digit())
 }
 
 /// An integer attribute as VTK reads it (`vtkXMLDataElement::
@@ -2134,14 +2130,7 @@ fn no_stream_digits(v: &str) -> bool {
 /// (`8x` is 8, `1.5` is 1, `0x10` is 0); `None` where the stream fails, on
 /// no digit or a number out of `T`'s range (C++11 sets the fail bit).
 fn stream_integer<T: TryFrom<i128>>(v: &str) -> Option<T> {
-    let v = v
-        .trim_start_matches([' ', '\t', '\n', '\x0b', '\x0c', '\r'])
-        .as_bytes();
-    let signed = usize::from(matches!(v.first(), Some(b'+' | b'-')));
-    let end = v[signed..]
-        .iter()
-        .position(|b| !b.is_ascii_digit())
-        .map_or(v.len(), |n| signed + n);
+    use super::legacy_layout::stream_digits;
     // The sign and digits, read as the legacy walk reads a whole word.
-    T::try_from(super::legacy_layout::integer(&v[..end])?).ok()
+    T::try_from(super::legacy_layout::integer(stream_digits(v.as_bytes()))?).ok()
 }
