@@ -7,6 +7,7 @@
 //! message naming the cell; tetrahedralize first.
 
 mod appended_stop;
+mod legacy_keys;
 mod legacy_layout;
 mod legacy_types;
 mod vtkio_errors;
@@ -330,7 +331,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                 unsigned_short: aliased.is_some_and(|a| {
                     a.unsigned_short
                         .iter()
-                        .any(|n| decode_legacy_name(n) == scalar)
+                        .any(|n| legacy_name_is(n.as_bytes(), scalar))
                 }),
                 legacy: true,
             };
@@ -378,31 +379,59 @@ struct ReadNotes {
 /// DecodeString`): VTK's writer encodes white space and other bytes as
 /// `%XX` (`my%20density`), and its reader decodes them, so the name a
 /// user sees in ParaView is `my density`. vtkio 0.7 keeps the encoded
-/// name. A `%` not followed by two hexadecimal digits is kept as it is.
-pub(crate) fn decode_legacy_name(name: &str) -> std::borrow::Cow<'_, str> {
-    if !name.contains('%') {
-        return name.into();
+/// name.
+///
+/// The decoding is VTK 9.7.2's, byte for byte (finding 97, session 25):
+/// a `%` with two bytes after it becomes the byte `sscanf("0x" + those
+/// two, "%x")` reads, which is 0 where the first is no hexadecimal digit
+/// and the first digit's value where only the second is none (`%4g` is
+/// 4); a `%` in the last two bytes is dropped (`density%4` is `density4`);
+/// and the name ends at the first byte 0 (`density%zz`, `density%` and
+/// `dens%00ity` are all `density`, `dens`). psi-render had kept a `%`
+/// without two hexadecimal digits, so of `SCALARS density` and a later
+/// `FIELD` array `density%zz` it read the first, where VTK's second
+/// replaced it (12 of 12 such files read other values than VTK).
+///
+/// `None` for a name of 1 or 2 bytes that holds a `%`: VTK's length test
+/// (`cc <= len - 3`, in `size_t`) wraps, and it decodes the bytes after
+/// the name's end, whatever its buffer held before.
+pub(crate) fn decode_legacy_name(b: &[u8]) -> Option<std::borrow::Cow<'_, [u8]>> {
+    if !b.contains(&b'%') {
+        return Some(b.into());
     }
-    let b = name.as_bytes();
+    if b.len() < 3 {
+        return None;
+    }
+    let hex = |c: u8| char::from(c).to_digit(16).map(|d| d as u8);
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
-        let hex = b
-            .get(i + 1..i + 3)
-            .filter(|h| h.iter().all(u8::is_ascii_hexdigit))
-            .and_then(|h| u8::from_str_radix(std::str::from_utf8(h).ok()?, 16).ok());
-        match (b[i], hex) {
-            (b'%', Some(byte)) => {
-                out.push(byte);
+        match b[i] {
+            b'%' if i + 2 < b.len() => {
+                out.push(match (hex(b[i + 1]), hex(b[i + 2])) {
+                    (Some(h), Some(l)) => h << 4 | l,
+                    (Some(h), None) => h,
+                    (None, _) => 0,
+                });
                 i += 3;
             }
-            (c, _) => {
+            b'%' => i += 1,
+            c => {
                 out.push(c);
                 i += 1;
             }
         }
     }
-    String::from_utf8_lossy(&out).into_owned().into()
+    if let Some(end) = out.iter().position(|&c| c == 0) {
+        out.truncate(end);
+    }
+    Some(out.into())
+}
+
+/// Whether legacy array `name` is `scalar` as VTK reads names (see
+/// [`decode_legacy_name`]).
+pub(crate) fn legacy_name_is(name: &[u8], scalar: &str) -> bool {
+    decode_legacy_name(name).is_some_and(|n| *n == *scalar.as_bytes())
 }
 
 /// The mesh of `vtk`, with point array `scalar`.
@@ -579,14 +608,36 @@ fn find_scalar(
             _ => values,
         })
     };
-    // The name as VTK shows it.
+    // The name as VTK shows it, and whether it is the scalar's.
     let shown = |n: &str| -> String {
-        if notes.legacy {
-            decode_legacy_name(n).into_owned()
-        } else {
-            n.to_string()
+        match decode_legacy_name(n.as_bytes()) {
+            Some(d) if notes.legacy => String::from_utf8_lossy(&d).into_owned(),
+            _ => n.to_string(),
         }
     };
+    let is = |n: &str| {
+        if notes.legacy {
+            legacy_name_is(n.as_bytes(), name)
+        } else {
+            n == name
+        }
+    };
+    if notes.legacy {
+        let names = data.point.iter().flat_map(|attr| match attr {
+            Attribute::DataArray(d) => vec![&d.name],
+            Attribute::Field { data_array, .. } => data_array.iter().map(|f| &f.name).collect(),
+        });
+        if let Some(n) = names
+            .into_iter()
+            .find(|n| decode_legacy_name(n.as_bytes()).is_none())
+        {
+            return Err(format!(
+                "point array name \"{n}\" is of 1 or 2 bytes and holds a %: VTK's decoding \
+                 of it reads past the name's end, so the name VTK gives the array is not the \
+                 file's to say"
+            ));
+        }
+    }
     // Finding 93 (session 24): VTK's legacy reader adds each array to the
     // point data by name (`vtkFieldData::AddArray` replaces an array of the
     // same name), so of two `SCALARS`, `FIELD` or other arrays of the
@@ -601,10 +652,10 @@ fn find_scalar(
             .iter()
             .map(|attr| match attr {
                 Attribute::DataArray(d) => {
-                    usize::from(d.elem != ElementType::LookupTable && shown(&d.name) == name)
+                    usize::from(d.elem != ElementType::LookupTable && is(&d.name))
                 }
                 Attribute::Field { data_array, .. } => {
-                    data_array.iter().filter(|f| shown(&f.name) == name).count()
+                    data_array.iter().filter(|f| is(&f.name)).count()
                 }
             })
             .sum::<usize>();
@@ -633,7 +684,7 @@ fn find_scalar(
                 data,
                 elem,
             }) => {
-                if shown(n) == name {
+                if is(n) {
                     let values = values(data)?;
                     return Ok(match (elem, data) {
                         (ElementType::ColorScalars(_), IOBuffer::F32(_)) => values
@@ -647,7 +698,7 @@ fn find_scalar(
             }
             Attribute::Field { data_array, .. } => {
                 for fa in data_array {
-                    if shown(&fa.name) == name {
+                    if is(&fa.name) {
                         return values(&fa.data);
                     }
                     available.push(shown(&fa.name));
@@ -656,8 +707,8 @@ fn find_scalar(
         }
     }
     let in_cells = data.cell.iter().any(|a| match a {
-        Attribute::DataArray(d) => d.elem != ElementType::LookupTable && shown(&d.name) == name,
-        Attribute::Field { data_array, .. } => data_array.iter().any(|f| shown(&f.name) == name),
+        Attribute::DataArray(d) => d.elem != ElementType::LookupTable && is(&d.name),
+        Attribute::Field { data_array, .. } => data_array.iter().any(|f| is(&f.name)),
     });
     if in_cells {
         return Err(format!(
@@ -1227,6 +1278,39 @@ pub fn write(mesh: &TetMesh, path: &Path, encoding: Encoding) -> Result<(), Erro
 
 #[cfg(test)]
 mod tests {
+    /// The names VTK 9.7.2 gave arrays of these names in a legacy file
+    /// (session 25, `GetName()` of each).
+    #[test]
+    fn legacy_names_decode_as_vtk_decodes_them() {
+        for (name, vtk) in [
+            ("density", &b"density"[..]),
+            ("my%20density", b"my density"),
+            ("density%zz", b"density"),
+            ("density%", b"density"),
+            ("density%4", b"density4"),
+            ("density%g1", b"density"),
+            ("density%1g", b"density\x01"),
+            ("dens%zzity", b"dens"),
+            ("dens%7", b"dens7"),
+            ("density%00", b"density"),
+            ("%64ensity", b"density"),
+            ("density%2", b"density2"),
+            ("de%6Esity", b"density"),
+            ("density%%", b"density"),
+            ("density%%41", b"density"),
+            ("density%0A", b"density\n"),
+        ] {
+            assert_eq!(
+                super::decode_legacy_name(name.as_bytes()).as_deref(),
+                Some(vtk),
+                "{name}"
+            );
+        }
+        for name in ["%", "a%", "%4", "%%"] {
+            assert_eq!(super::decode_legacy_name(name.as_bytes()), None, "{name}");
+        }
+    }
+
     /// Found by fuzzing (target `vtu`): a raw appended block whose size is
     /// near 2⁶⁴ made `off + header_bytes + n` overflow (a panic in debug
     /// builds, a wrapped range in release ones).

@@ -3645,3 +3645,110 @@ fn legacy_information_blocks_are_read_as_vtk_reads_them() {
         }
     }
 }
+
+#[test]
+fn legacy_information_keys_are_read_by_the_types_vtk_reads_them_as() {
+    // Session 25: VTK reads a key it finds by its name and location by the
+    // key's type (`fuzz/vtk_keys.py` lists VTK 9.7.2's 157 keys), skips
+    // empty lines before a key, and reads nothing more of a key it does
+    // not find. The walk had typed six keys and refused empty lines between
+    // keys; a string vector's `DATA vtkDataSet`, which fails VTK's stream
+    // (VTK then read no arrays after the block), it took for one word.
+    let ascii = std::fs::read(seed("vtk", "tiny-ascii.vtk")).unwrap();
+    let reference = mesh::from_bytes(&ascii, true, "density").unwrap();
+    let line = "0 1e-37 1e-37 1e-37 1e-37 1e-37 \n";
+    let key = |name: &str, data: &str| format!("NAME {name}\n{data}\n");
+    let block = |n: usize, keys: &str| {
+        replaced(
+            &ascii,
+            line,
+            &format!("{line}METADATA\nINFORMATION {n}\n{keys}\n"),
+        )
+    };
+    const L2: &str = "L2_NORM_RANGE LOCATION vtkDataArray";
+    // A string vector and an integer vector.
+    const TYPES: &str = "INPUT_REQUIRED_DATA_TYPE LOCATION vtkAlgorithm";
+    const EXTENT: &str = "WHOLE_EXTENT LOCATION vtkStreamingDemandDrivenPipeline";
+    let two = format!("{}\n{}", key(L2, "DATA 2 0 1"), key(L2, "DATA 2 0 1"));
+    for (n, keys, reads) in [
+        (2, two, true),
+        (1, format!("\n\n{}", key(L2, "DATA 2 0 1")), true),
+        (1, key("X LOCATION Y", "DATA abc def"), true),
+        (1, key(TYPES, "DATA 2\nvtkDataSet\nvtkPolyData"), true),
+        (1, key(TYPES, "DATA vtkDataSet"), false),
+        (1, key(TYPES, "DATA 2\n\nvtkPolyData"), false),
+        (1, key(EXTENT, "DATA 6 0 1 0 1 0 1"), true),
+        (1, format!("{}CELLS_X\n", key(EXTENT, "DATA 0")), false),
+        (
+            1,
+            key("GUI_HIDE LOCATION vtkAbstractArray", "DATA x"),
+            false,
+        ),
+        (
+            1,
+            key("UNITS_LABEL LOCATION vtkDataArray", "DATA m/s"),
+            true,
+        ),
+        // The second key's place is a line after the block's empty line.
+        (2, format!("{}\nCELLS_X", key(L2, "DATA 2 0 1")), false),
+    ] {
+        match mesh::from_bytes(&block(n, &keys), true, "density") {
+            Ok(m) => assert!(reads && m.scalars == reference.scalars, "{keys:?}"),
+            Err(e) => assert!(!reads, "{keys:?}: {e}"),
+        }
+    }
+}
+
+#[test]
+fn legacy_array_names_are_decoded_byte_for_byte_as_vtk_decodes_them() {
+    // Finding 97 (session 25): VTK decodes a `%` without two hexadecimal
+    // digits too (to a byte 0, which ends the name, or to the first
+    // digit's value), and drops one in a name's last two bytes. Of a
+    // SCALARS `density` and a later FIELD array `density%zz` VTK keeps the
+    // second (both are "density" to it); psi-render read the first.
+    let ascii = std::fs::read(seed("vtk", "tiny-ascii.vtk")).unwrap();
+    let reference = mesh::from_bytes(&ascii, true, "density").unwrap();
+    let values = "9 9 9 9 9 9 9 9\n";
+    for name in [
+        "density%zz",
+        "density%",
+        "density%g1",
+        "density%%",
+        "density%00",
+    ] {
+        let file = replaced(
+            &ascii,
+            "density 1 8 float\n",
+            &format!("d 1 8 float\n{values}{name} 1 8 float\n"),
+        );
+        let file = replaced(&file, "FIELD FieldData 1", "FIELD FieldData 2");
+        // `d` first: the second array is the density.
+        let m = mesh::from_bytes(&file, true, "density").unwrap();
+        assert_eq!(m.scalars, reference.scalars, "{name}");
+        let two = replaced(&file, "d 1 8 float", "density 1 8 float");
+        let err = mesh::from_bytes(&two, true, "density").unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("2 point-data arrays named \"density\""),
+            "{name}: {err}"
+        );
+    }
+    for (name, scalar) in [
+        ("dens%7", "dens7"),
+        ("dens%4gity", "dens\u{4}ity"),
+        ("de%6Esity", "density"),
+    ] {
+        let file = replaced(&ascii, "density 1 8 float", &format!("{name} 1 8 float"));
+        let m = mesh::from_bytes(&file, true, scalar).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(m.scalars.len(), 8);
+    }
+    // VTK's decoding of a name of 1 or 2 bytes with a `%` reads past it.
+    let file = replaced(&ascii, "density 1 8 float", "d 1 8 float");
+    let file = replaced(&file, "FIELD FieldData 1", "FIELD FieldData 2");
+    let file = [&file[..], b"a% 1 8 float\n", values.as_bytes()].concat();
+    let err = mesh::from_bytes(&file, true, "d").unwrap_err();
+    assert!(
+        err.to_string().contains("reads past the name's end"),
+        "{err}"
+    );
+}

@@ -156,15 +156,54 @@ struct Walker<'a> {
     metadata: Vec<std::ops::Range<usize>>,
 }
 
-/// What an `INFORMATION` key's DATA line holds, for the keys VTK writes.
-#[derive(Clone, Copy, PartialEq)]
-enum KeyData {
-    /// A count and that many doubles.
-    Doubles,
-    /// One 32-bit integer.
-    Int,
-    /// A key psi-render does not know: one word, or a count and that many.
-    Any,
+/// The type `vtkDataReader::ReadInformation` reads a key it finds as
+/// (`SafeDownCast`, in its order), from `super::legacy_keys`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum KeyType {
+    /// `DATA v`, a double.
+    Double,
+    /// `DATA n v₁ … vₙ`, doubles.
+    DoubleVector,
+    /// `DATA v`, a 64-bit integer.
+    IdType,
+    /// `DATA v`, an `int`.
+    Integer,
+    /// `DATA n v₁ … vₙ`, `int`s.
+    IntegerVector,
+    /// A line `DATA word`.
+    String,
+    /// `DATA n`, then n lines.
+    StringVector,
+    /// `DATA v`, an `unsigned long` (VTK 9.7.2 has no key of this type;
+    /// `fuzz/vtk_keys.py` writes one a later VTK may have).
+    #[allow(dead_code)]
+    UnsignedLong,
+    /// A key VTK finds and does not read ("is not serializable").
+    NotRead,
+}
+
+/// The type of the key VTK finds by `name` and `location`, if it finds one.
+fn key_type(name: &[u8], location: &[u8]) -> Option<KeyType> {
+    let keys = super::legacy_keys::KEYS;
+    keys.binary_search_by(|&(n, l, _)| (n.as_bytes(), l.as_bytes()).cmp(&(name, location)))
+        .ok()
+        .map(|i| keys[i].2)
+}
+
+/// `sscanf(line, "NAME %s LOCATION %s")` of a line that starts with
+/// `NAME `: both words, or `None` where it reads fewer than two.
+fn name_and_location(rest: &[u8]) -> Option<(&[u8], &[u8])> {
+    let word = |t: &[u8]| -> Option<(usize, usize)> {
+        let start = t.iter().position(|&b| !is_space(b))?;
+        let len = t[start..].iter().take_while(|&&b| !is_space(b)).count();
+        Some((start, start + len))
+    };
+    let (s, e) = word(rest)?;
+    let after = &rest[e..];
+    let after = &after[after.iter().take_while(|&&b| is_space(b)).count()..];
+    let after = after.strip_prefix(b"LOCATION")?;
+    let (ls, le) = word(after)?;
+    Some((&rest[s..e], &after[ls..le]))
 }
 
 /// Which attribute section is being walked.
@@ -192,8 +231,7 @@ impl<'a> Walker<'a> {
         let version = first
             .strip_prefix(b"# vtk DataFile Version")
             .ok_or("the first line is not \"# vtk DataFile Version x.y\"")?;
-        // `sscanf("%d.%d")`; a version it cannot read counts as 0.0.
-        let major = leading_int(version.trim_ascii_start()).unwrap_or(0);
+        let major = header_major(version);
         self.line().ok_or("the file ends after its first line")?;
         let ty = self.word().ok_or("the file ends before ASCII or BINARY")?;
         self.binary = match &ty.to_ascii_lowercase()[..] {
@@ -437,10 +475,12 @@ impl<'a> Walker<'a> {
                 // VTK reads no such array, and with it ends its reading of
                 // the attributes, silently: every array after it is gone
                 // (fuzz/vtk_mutants.py, session 9: `quality 1 0 float` in
-                // the cell data, and VTK had no point data).
+                // the cell data, and VTK had no point data), and so are
+                // the FIELD's arrays before it (session 25: 15 of 15 probe
+                // files, VTK 9.7.2).
                 return Err(self.at(&format!(
                     "the FIELD array \"{}\" has {components} components of {tuples} \
-                     tuples; VTK stops reading the file's arrays there",
+                     tuples; VTK reads none of its FIELD's arrays and no arrays after them",
                     String::from_utf8_lossy(name)
                 )));
             }
@@ -451,8 +491,7 @@ impl<'a> Walker<'a> {
 
     /// Refuse the scalar as a bit array (found by fuzz/vtk_mutants.py).
     fn not_bit_scalar(&self, point_data: bool, name: &[u8], ty: &[u8]) -> Result<(), String> {
-        let named =
-            std::str::from_utf8(name).is_ok_and(|n| super::decode_legacy_name(n) == self.scalar);
+        let named = super::legacy_name_is(name, self.scalar);
         if point_data && named && ty.eq_ignore_ascii_case(b"bit") {
             return Err(format!(
                 "point array \"{}\" is a bit array; psi-render needs a numeric scalar",
@@ -479,7 +518,7 @@ impl<'a> Walker<'a> {
     /// Cells before version 5: `size` 32-bit integers, each cell its point
     /// count and then its points. VTK reads an ASCII file's `n` cells by
     /// their counts, a binary file's `size` integers: they must agree.
-    fn legacy_cells(&mut self, n: usize, size: usize, major: u32) -> Result<(), String> {
+    fn legacy_cells(&mut self, n: usize, size: usize, major: i32) -> Result<(), String> {
         let int = kind(b"int")?;
         if self.binary {
             return self.values(int, size);
@@ -492,7 +531,7 @@ impl<'a> Walker<'a> {
             if word.eq_ignore_ascii_case(b"OFFSETS") {
                 return Err(self.at(&format!(
                     "CELLS in OFFSETS/CONNECTIVITY form need file version 5 or later; \
-                     the header says version {major}"
+                     VTK reads the header's version as {major}"
                 )));
             }
             let count = self.number_word(word, "a cell's point count")?;
@@ -762,57 +801,123 @@ impl<'a> Walker<'a> {
         Ok(())
     }
 
-    /// One key of an `INFORMATION` block: `NAME key LOCATION class`, then
-    /// `DATA value` (a number or a string), `DATA n v₁ … vₙ` (a vector) or
-    /// `DATA n` and n lines (a string vector). `true` for a vector's
-    /// `DATA 0`, after which VTK does not read the line's end: the next key
-    /// it reads after skipping that empty rest, but after the last key the
-    /// block loop meets it and ends the block (finding 96, session 24: what
-    /// followed before the blank line VTK read as sections, and refused;
-    /// vtkio reads it as the block's).
+    /// One key of an `INFORMATION` block, read as `vtkDataReader::
+    /// ReadInformation` reads it (session 25, from its source, and 258
+    /// probe files against VTK 9.7.2):
+    /// - empty lines before it are skipped;
+    /// - a line that does not start with `NAME ` takes the key's place
+    ///   ("Ignoring line in INFORMATION block"), as does a `NAME` line
+    ///   without `LOCATION`, a key VTK does not find by its name and
+    ///   location ([`key_type`]), and one of a type VTK does not read: VTK
+    ///   reads no `DATA` line for them, which the block then holds as a line
+    ///   of its own;
+    /// - a key it finds it reads by its type: a number, a count and that
+    ///   many numbers, a line `DATA word`, or a count and that many lines.
+    ///
+    /// Before, the walk read every key as `NAME` and `DATA` lines of six
+    /// keys' types, and took any other key's one-line `DATA` as fine: VTK's
+    /// `INPUT_REQUIRED_DATA_TYPE`, a string vector, with `DATA vtkDataSet`
+    /// fails VTK's stream, and VTK read no arrays after it, where psi-render
+    /// read the scalar after (2 files, a DIFF); and an empty line between
+    /// keys was refused, which VTK reads (24 files).
+    ///
+    /// What VTK reads across lines (a count and values on lines of their
+    /// own) or of a word's first bytes (`1.5x`) the walk refuses, as it
+    /// does a line VTK ignores found after an empty one: that line is one
+    /// after the block's end to vtkio. `true` for a vector's `DATA 0`,
+    /// after which VTK does not read the line's end: the next key it reads
+    /// after skipping that empty rest, but after the last key the block
+    /// loop meets it and ends the block (finding 96, session 24).
     fn information_key(&mut self) -> Result<bool, String> {
         let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
-        let name = self.line().map(trimmed).unwrap_or_default();
-        if !name.starts_with(b"NAME ") {
-            return Err(self.at(
-                "INFORMATION declares more keys than its block holds (VTK would read \
-                 the next lines as keys)",
-            ));
+        let mut skipped = false;
+        let line = loop {
+            let Some(line) = self.line().map(trimmed) else {
+                // "Unexpected EOF while parsing INFORMATION section."
+                return Err(self.at(
+                    "INFORMATION declares more keys than its block holds (VTK reports \
+                     the file's end)",
+                ));
+            };
+            if line.first().is_some_and(|&b| b != 0) {
+                break line;
+            }
+            skipped = true;
+        };
+        if line.len() > MAX_WORD {
+            return Err(
+                self.at("a METADATA line of more than 255 bytes (VTK's reading fails on it)")
+            );
         }
-        // The keys VTK itself writes on arrays, by name and location, and
-        // what their DATA holds: VTK reads it with `>>`, and a number that
-        // does not parse (or overflows) sets the stream's failbit, after
-        // which VTK reads nothing more of the file (a mutant's `GUI_HIDE`
-        // of 2147483648: VTK lost the point data after it, session 9).
-        // Vectors (`vtkInformationDoubleVectorKey`) hold a count and that
-        // many values, never one word.
-        let mut key = name.split(|&b| b == b' ').filter(|w| !w.is_empty());
-        let (id, location) = (
-            key.nth(1).unwrap_or_default(),
-            key.nth(1).unwrap_or_default(),
-        );
-        let holds = match (id, location) {
-            (b"L2_NORM_RANGE" | b"L2_NORM_FINITE_RANGE" | b"COMPONENT_RANGE", b"vtkDataArray")
-            | (b"DISCRETE_VALUE_SAMPLE_PARAMETERS", b"vtkAbstractArray") => KeyData::Doubles,
-            (b"GUI_HIDE" | b"MAX_DISCRETE_VALUES", b"vtkAbstractArray") => KeyData::Int,
-            _ => KeyData::Any,
+        let key = line
+            .strip_prefix(b"NAME ")
+            .and_then(name_and_location)
+            .map(|(name, location)| key_type(name, location));
+        let ty = match key {
+            Some(Some(ty)) if ty != KeyType::NotRead => ty,
+            None if skipped => {
+                return Err(self.at(
+                    "INFORMATION declares more keys than its block holds: VTK reads a line \
+                     after the block's empty line as a key",
+                ))
+            }
+            // VTK reads nothing more of the key.
+            _ => return Ok(false),
         };
         let data = self.line().map(trimmed).unwrap_or_default();
         let words: Vec<&[u8]> = data
-            .split(|&b| b == b' ')
+            .split(|&b| is_space(b))
             .filter(|w| !w.is_empty())
             .collect();
-        let int = |w: &[u8]| integer(w).is_some_and(|v| i32::try_from(v).is_ok());
-        let fine = match (holds, &words[..]) {
-            (KeyData::Any, [b"DATA", _]) => true,
-            (KeyData::Int, [b"DATA", v]) => int(v),
-            (KeyData::Any | KeyData::Doubles, [b"DATA", n, values @ ..]) => {
-                int(n)
-                    && integer(n) == Some(values.len() as i128)
-                    && (holds == KeyData::Any || values.iter().all(|v| decimal(v, 8)))
-            }
-            _ => false,
+        let int =
+            |w: &[u8], min: i128, max: i128| integer(w).is_some_and(|v| (min..=max).contains(&v));
+        let i32_ = |w: &[u8]| int(w, i32::MIN.into(), i32::MAX.into());
+        let count = |w: &[u8]| int(w, 0, i32::MAX.into());
+        let number = |w: &[u8]| match ty {
+            KeyType::Double | KeyType::DoubleVector => decimal(w, 8),
+            KeyType::IdType => int(w, i64::MIN.into(), i64::MAX.into()),
+            KeyType::UnsignedLong => int(w, 0, u64::MAX.into()),
+            _ => i32_(w),
         };
+        let tag = words.first().is_some_and(|w| w.starts_with(b"DATA"));
+        let mut fine = tag && data.len() <= MAX_WORD;
+        let mut empty_rest = false;
+        match ty {
+            KeyType::Double | KeyType::IdType | KeyType::Integer | KeyType::UnsignedLong => {
+                fine &= words.get(1).is_some_and(|&v| number(v));
+            }
+            KeyType::DoubleVector | KeyType::IntegerVector => {
+                let n = words.get(1).filter(|&&n| count(n)).and_then(|n| integer(n));
+                let n = n.map_or(usize::MAX, |n| n as usize);
+                fine &= words.len() >= n.saturating_add(2)
+                    && words[2..n + 2].iter().all(|&v| number(v))
+                    && (n > 0 || words.len() == 2);
+                empty_rest = n == 0;
+            }
+            // `sscanf(line, "DATA %s")`: whatever the line, VTK has read it.
+            KeyType::String => fine = data.len() <= MAX_WORD,
+            KeyType::StringVector => {
+                let n = words.get(1).filter(|&&n| i32_(n)).and_then(|n| integer(n));
+                fine &= n.is_some();
+                for _ in 0..n.unwrap_or(0).max(0) {
+                    match self.line().map(trimmed) {
+                        // An empty value line ends the block to vtkio, which
+                        // reads the lines after it as sections; VTK reads
+                        // them as values (2 probe files: VTK lost the
+                        // arrays after the block, psi-render read them).
+                        Some(value) if value.first().is_some_and(|&b| b != 0) => {
+                            fine &= value.len() <= MAX_WORD;
+                        }
+                        Some(_) => fine = false,
+                        None => {
+                            fine &= self.at_end();
+                            break;
+                        }
+                    }
+                }
+            }
+            KeyType::NotRead => {}
+        }
         // A key whose DATA line is missing or short where the file ends:
         // VTK reads what came before, with no error (fuzz/corpus/vtk/
         // 1ed4a92f: `NAME L 0`, an empty line and the end; VTK 9.7.2,
@@ -820,7 +925,7 @@ impl<'a> Walker<'a> {
         // two). A block that ends before its last key's NAME line VTK
         // reports ("Unexpected EOF while parsing INFORMATION section").
         if fine || self.at_end() {
-            Ok(fine && holds == KeyData::Doubles && words.get(1).copied() == Some(b"0"))
+            Ok(fine && empty_rest)
         } else {
             Err(self.at(
                 "an INFORMATION key whose DATA line does not hold the values VTK reads of \
@@ -1039,18 +1144,32 @@ pub(super) fn decimal(word: &[u8], bytes: usize) -> bool {
     }
 }
 
-/// The integer a line starts with (`sscanf("%d")`).
-fn leading_int(s: &[u8]) -> Option<u32> {
-    let end = s
-        .iter()
-        .position(|b| !b.is_ascii_digit())
-        .unwrap_or(s.len());
-    std::str::from_utf8(&s[..end]).ok()?.parse().ok()
+/// The file's major version as VTK reads it from the first line's rest,
+/// after `# vtk DataFile Version` (`vtkDataReader::ReadHeader`): with
+/// `sscanf("%d.%d")`, which must read both numbers, else the version is
+/// 0.0. Each number is what a C integer read takes ([`stream_digits`]:
+/// white space skipped, a sign, digits), and must lie in `int`'s range:
+/// VTK 9.7.2 read `+5.1`, `\v5.1` and `5. 1` as 5 and `5`, `5.`,
+/// `5 .1`, `2147483648.1` and `5.99999999999` as 0 (session 25: the walk
+/// had taken `2147483653.1` as a version 5 file and read its cells, where
+/// VTK read version 0 and refused them, and refused `+5.1` and `\v5.1`).
+fn header_major(rest: &[u8]) -> i32 {
+    let int = |t: &[u8]| -> Option<(i32, usize)> {
+        let skip = t.iter().position(|&b| !is_space(b)).unwrap_or(t.len());
+        let digits = stream_digits(&t[skip..]);
+        let v = i32::try_from(integer(digits)?).ok()?;
+        Some((v, skip + digits.len()))
+    };
+    let version = int(rest).and_then(|(major, end)| {
+        let minor = rest[end..].strip_prefix(b".")?;
+        int(minor).map(|_| major)
+    });
+    version.unwrap_or(0)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{check, decimal, integer};
+    use super::{check, decimal, header_major, integer};
 
     const HEAD: &str = "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n";
 
@@ -1060,6 +1179,47 @@ mod tests {
 
     fn ascii(body: &str) -> Result<(), String> {
         check(format!("{HEAD}{body}").as_bytes(), "d")
+    }
+
+    #[test]
+    fn header_versions_are_read_as_vtk_reads_them() {
+        // VTK 9.7.2's GetFileMajorVersion() of `# vtk DataFile Version` and
+        // each of these (session 25).
+        for (rest, major) in [
+            (" 5.1", 5),
+            (" +5.1", 5),
+            (" \t5.1", 5),
+            (" \x0b5.1", 5),
+            (" 5.1x", 5),
+            (" 05.1", 5),
+            (" -5.1", -5),
+            (" 5. 1", 5),
+            (" 5.+1", 5),
+            (" 5.-1", 5),
+            (" 2147483647.1", 2147483647),
+            (" -2147483648.1", -2147483648),
+            (" 5.1.2", 5),
+            ("5.1", 5),
+            (" \r5.1", 5),
+            (" 5", 0),
+            (" 5.", 0),
+            (" 5 .1", 0),
+            (" +-5.1", 0),
+            (" 2147483648.1", 0),
+            (" -2147483649.1", 0),
+            (" 99999999999.1", 0),
+            (" 5.99999999999", 0),
+            (" x5.1", 0),
+            (" .5", 0),
+            (" 0x5.1", 0),
+            (" 5e0.1", 0),
+            (" 5,1", 0),
+            (" 5..1", 0),
+            (" + 5.1", 0),
+            ("", 0),
+        ] {
+            assert_eq!(header_major(rest.as_bytes()), major, "{rest:?}");
+        }
     }
 
     #[test]
