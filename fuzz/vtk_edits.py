@@ -17,6 +17,7 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py references OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py unknown-attributes OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py base64-padding OUT_DIR FILE.vtu...
+    python3 fuzz/vtk_edits.py information OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -64,6 +65,16 @@ Session 23's, from reading where VTK's XML parser scans bytes:
 - `legacy-lines`: the same values in each legacy data section's first,
   middle and last value, and its first and last line left out, doubled,
   given a blank or comment line after it, tabs, a CR, spaces around.
+
+Session 25's, from reading `vtkDataReader::ReadInformation`:
+
+- `information`: the first and last `INFORMATION` block of a legacy file
+  given one key of each type VTK reads (and one it does not read, one it
+  does not find, and one an earlier walk typed that VTK 9.7.2 has not), each
+  with 20 `DATA` lines (a number, a word, vectors short and long, a count
+  and lines, an empty line among them, nothing), in 5 places (alone, with
+  an empty line before it, before another key, a line after it, and with
+  an `INFORMATION` count one more than it holds).
 
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
@@ -444,6 +455,42 @@ def base64_padding(out, path, data, tag):
             if pos % 4 == 0 and pos:
                 write(out, tag, f"a{m.start()}-p{pos}-pad", data[:at] + b"==" + data[at:])
 
+# One key of each type `ReadInformation` reads, one it does not read, one it
+# does not find, and `MAX_DISCRETE_VALUES` (an enum, not a key, in VTK 9.7.2).
+INFORMATION_KEYS = [
+    "DATA_TIME_STEP LOCATION vtkDataObject", "L2_NORM_RANGE LOCATION vtkDataArray",
+    "NUMBER_OF_BLANKED_POINTS LOCATION vtkOverlappingAMR", "GUI_HIDE LOCATION vtkAbstractArray",
+    "WHOLE_EXTENT LOCATION vtkStreamingDemandDrivenPipeline",
+    "UNITS_LABEL LOCATION vtkDataArray", "INPUT_REQUIRED_DATA_TYPE LOCATION vtkAlgorithm",
+    "REQUEST_DATA LOCATION vtkDemandDrivenPipeline", "X LOCATION Y",
+    "MAX_DISCRETE_VALUES LOCATION vtkAbstractArray"]
+INFORMATION_DATA = [
+    "DATA 1", "DATA 1.5", "DATA -1", "DATA 2147483648", "DATA x", "DATA", "DATA 0",
+    "DATA 2 0 1", "DATA 2 0", "DATA 2 0 1 junk", "DATA 2\nfoo\nbar", "DATA 2\n\nbar",
+    "DATA 0 junk", "DATAX 1", "DATA\t1", "DATA 1.5x", "DATA 3 a b c", "DATA 2\n0 1", "",
+    "DATA 1 2"]
+
+
+def information(out, path, data, tag):
+    blocks = list(re.finditer(rb"\nMETADATA\nINFORMATION (\d+)\n", data))
+    for b in {blocks[0].start(), blocks[-1].start()} if blocks else []:
+        m = next(x for x in blocks if x.start() == b)
+        # The block's keys run to its empty line.
+        end = data.index(b"\n\n", m.end() - 1)
+        head = data[:m.start()] + b"\nMETADATA\n"
+        tail = data[end + 1:]
+        l2 = b"NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0 1\n"
+        for i, name in enumerate(INFORMATION_KEYS):
+            for j, d in enumerate(INFORMATION_DATA):
+                key = f"NAME {name}\n{d}\n".encode() if d else f"NAME {name}\n".encode()
+                for k, body in enumerate([
+                        b"INFORMATION 1\n" + key,
+                        b"INFORMATION 1\n\n" + key,
+                        b"INFORMATION 2\n" + key + l2,
+                        b"INFORMATION 1\n" + key + b"COMPONENT_X\n",
+                        b"INFORMATION 2\n" + key]):
+                    write(out, tag, f"i{m.start()}-k{i}-d{j}-p{k}", head + body + tail, ".vtk")
+
 
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
@@ -453,7 +500,8 @@ def main():
               "legacy-lines": legacy_lines, "ascii-values": ascii_values,
               "gt-in-tags": gt_in_tags, "unicode-space": unicode_space,
               "references": references, "unknown-attributes": unknown_attributes,
-              "base64-padding": base64_padding}
+              "base64-padding": base64_padding,
+              "information": information}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

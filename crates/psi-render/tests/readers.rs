@@ -3691,11 +3691,36 @@ fn legacy_information_keys_are_read_by_the_types_vtk_reads_them_as() {
         ),
         // The second key's place is a line after the block's empty line.
         (2, format!("{}\nCELLS_X", key(L2, "DATA 2 0 1")), false),
+        // VTK crashes on a string vector of 0 (`fuzz/vtk_edits.py
+        // information`: 16 of 16 files), and reads a string key's data
+        // from the block's empty line.
+        (1, key(TYPES, "DATA 0"), false),
+        (
+            1,
+            format!("NAME UNITS_LABEL LOCATION vtkDataArray\n"),
+            false,
+        ),
     ] {
         match mesh::from_bytes(&block(n, &keys), true, "density") {
             Ok(m) => assert!(reads && m.scalars == reference.scalars, "{keys:?}"),
             Err(e) => assert!(!reads, "{keys:?}: {e}"),
         }
+    }
+    // A block that ends the file may end short of its values (VTK reads
+    // what came before), but not with a negative count, on which VTK's
+    // reading fails.
+    for (data, reads) in [("DATA 2 0", true), ("DATA -1", false)] {
+        let file = [
+            &ascii[..],
+            b"METADATA\nINFORMATION 1\n",
+            key(L2, data).as_bytes(),
+        ]
+        .concat();
+        assert_eq!(
+            mesh::from_bytes(&file, true, "density").is_ok(),
+            reads,
+            "{data}"
+        );
     }
 }
 

@@ -879,6 +879,17 @@ impl<'a> Walker<'a> {
             KeyType::UnsignedLong => int(w, 0, u64::MAX.into()),
             _ => i32_(w),
         };
+        // The key's data on an empty line: VTK reads that line (a string
+        // key's) or the lines after it (a number's) as the data, where
+        // vtkio's block ends at it (2 probe files, a string key without its
+        // DATA line: VTK read the next section as the block's and lost the
+        // cells, psi-render read them).
+        if data.first().is_none_or(|&b| b == 0) && !self.at_end() {
+            return Err(self.at(
+                "an INFORMATION key without its DATA line: VTK reads the block's empty line \
+                 or the lines after it as the key's data",
+            ));
+        }
         let tag = words.first().is_some_and(|w| w.starts_with(b"DATA"));
         let mut fine = tag && data.len() <= MAX_WORD;
         let mut empty_rest = false;
@@ -887,6 +898,20 @@ impl<'a> Walker<'a> {
                 fine &= words.get(1).is_some_and(|&v| number(v));
             }
             KeyType::DoubleVector | KeyType::IntegerVector => {
+                if tag
+                    && words
+                        .get(1)
+                        .and_then(|&n| integer(n))
+                        .is_some_and(|n| n < 0)
+                {
+                    // `std::vector::reserve` of a negative `int` throws:
+                    // VTK 9.7.2 reported an error on 4 of 4 probe files,
+                    // at the file's end too.
+                    return Err(self.at(
+                        "an INFORMATION vector key of a negative count, on which VTK's \
+                         reading fails",
+                    ));
+                }
                 let n = words.get(1).filter(|&&n| count(n)).and_then(|n| integer(n));
                 let n = n.map_or(usize::MAX, |n| n as usize);
                 fine &= words.len() >= n.saturating_add(2)
@@ -898,6 +923,14 @@ impl<'a> Walker<'a> {
             KeyType::String => fine = data.len() <= MAX_WORD,
             KeyType::StringVector => {
                 let n = words.get(1).filter(|&&n| i32_(n)).and_then(|n| integer(n));
+                if tag && n == Some(0) {
+                    // `info->Set(svKey, nullptr, 0)` takes the null pointer
+                    // for a string: VTK 9.7.2 crashed on 16 of 16 probe
+                    // files, psi-render had read them.
+                    return Err(
+                        self.at("a string vector INFORMATION key of DATA 0, on which VTK crashes")
+                    );
+                }
                 fine &= n.is_some();
                 for _ in 0..n.unwrap_or(0).max(0) {
                     match self.line().map(trimmed) {
