@@ -3697,7 +3697,7 @@ fn legacy_information_keys_are_read_by_the_types_vtk_reads_them_as() {
         (1, key(TYPES, "DATA 0"), false),
         (
             1,
-            format!("NAME UNITS_LABEL LOCATION vtkDataArray\n"),
+            "NAME UNITS_LABEL LOCATION vtkDataArray\n".to_string(),
             false,
         ),
     ] {
