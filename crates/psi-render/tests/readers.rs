@@ -3777,3 +3777,30 @@ fn legacy_array_names_are_decoded_byte_for_byte_as_vtk_decodes_them() {
         "{err}"
     );
 }
+
+#[test]
+fn legacy_component_names_that_vtk_and_vtkio_end_apart_are_refused() {
+    // Finding 98 (session 25): VTK reads every component name with
+    // `ReadLine`, an empty one too, and vtkio ends the METADATA block at
+    // the first empty line. Of `x`, an empty name and a FIELD, VTK took the
+    // FIELD's line for the third name and lost its arrays; psi-render read
+    // the density from it.
+    let ascii = std::fs::read(seed("vtk", "tiny-ascii.vtk")).unwrap();
+    let reference = mesh::from_bytes(&ascii, true, "density").unwrap();
+    let vectors = format!("VECTORS v float\n{}\n", ["1"; 24].join(" "));
+    for (names, reads) in [
+        ("x\ny\nz\n\n", true),
+        // VTK writes an empty name for a component without one.
+        ("x\ny\n\n\n", true),
+        ("x\n\n", false),
+        ("x\n\nz\n\n", false),
+        ("x\ny\n\n", false),
+    ] {
+        let block = format!("{vectors}METADATA\nCOMPONENT_NAMES\n{names}FIELD FieldData 1");
+        let file = replaced(&ascii, "FIELD FieldData 1", &block);
+        match mesh::from_bytes(&file, true, "density") {
+            Ok(m) => assert!(reads && m.scalars == reference.scalars, "{names:?}"),
+            Err(e) => assert!(!reads, "{names:?}: {e}"),
+        }
+    }
+}

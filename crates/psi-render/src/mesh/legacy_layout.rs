@@ -764,9 +764,32 @@ impl<'a> Walker<'a> {
             }
             let lower = line.to_ascii_lowercase();
             if lower.starts_with(b"component_names") {
+                // Finding 98 (session 25): VTK reads each name with
+                // `ReadLine`, an empty one too (VTK writes one for a
+                // component without a name), and ends the block at the
+                // first empty line after them; vtkio's block ends at the
+                // first empty line. Of `x`, an empty line and a FIELD, VTK
+                // took the FIELD's line for a name and lost its arrays, and
+                // psi-render read them (2 of 5 probe files; a third lost
+                // the FIELD to vtkio and was refused saying the file had no
+                // such array). So after an empty name only empty lines may
+                // follow, up to VTK's end of the block.
+                let (mut unnamed, mut late) = (false, false);
                 for _ in 0..components {
-                    self.line()
+                    let name = self
+                        .line()
+                        .map(trimmed)
                         .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
+                    let empty = name.first().is_none_or(|&b| b == 0);
+                    late |= unnamed && !empty;
+                    unnamed |= empty;
+                }
+                if late || (unnamed && !self.next_line_empty()) {
+                    return Err(self.at(
+                        "a line after an empty COMPONENT_NAMES name and before the METADATA \
+                         block's end: VTK reads it as the block's, vtkio as the file's next \
+                         section",
+                    ));
                 }
             } else if let Some(n) = lower.strip_prefix(b"information") {
                 // `sscanf(line, "information %d", &numKeys)`: any white
@@ -962,7 +985,8 @@ impl<'a> Walker<'a> {
         } else {
             Err(self.at(
                 "an INFORMATION key whose DATA line does not hold the values VTK reads of \
-                 it (VTK would read the next lines as its values, or stop reading the file)",
+                 it as psi-render reads them (VTK may read the next lines as its values, a \
+                 number from a word's first bytes, or stop reading the file)",
             ))
         }
     }
