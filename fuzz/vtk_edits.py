@@ -18,6 +18,8 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py unknown-attributes OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py base64-padding OUT_DIR FILE.vtu...
     python3 fuzz/vtk_edits.py information OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py legacy-names OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py legacy-version OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -75,6 +77,13 @@ Session 25's, from reading `vtkDataReader::ReadInformation`:
   and lines, an empty line among them, nothing), in 5 places (alone, with
   an empty line before it, before another key, a line after it, and with
   an `INFORMATION` count one more than it holds).
+- `legacy-names`: every array name of a legacy file (SCALARS, FIELD
+  arrays) given 17 `%` forms VTK's `DecodeString` reads its own way
+  (`%zz`, a `%` at the end, `%00`, `%%`, …), one at a time, after the
+  name and after its first letter. Finding 97 came from its hand-written
+  first version.
+- `legacy-version`: the version line's number given 39 other forms (a
+  sign, white space, overflow, one number, `5.`, `5 .1`, …).
 
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
@@ -491,6 +500,39 @@ def information(out, path, data, tag):
                         b"INFORMATION 2\n" + key]):
                     write(out, tag, f"i{m.start()}-k{i}-d{j}-p{k}", head + body + tail, ".vtk")
 
+LEGACY_NAME_EDITS = ["%zz", "%", "%4", "%g1", "%1g", "%00", "%2", "%%", "%%41", "%0A", "%7",
+                     "%-1", "%+1", "%4g", "%20", "%e9", "%zzx"]
+LEGACY_VERSIONS = [
+    "+5.1", "\t5.1", " 5.1", "\x0b5.1", "\x0c5.1", "5.1x", "5", "5.", "05.1", "-5.1", "5 .1",
+    "5. 1", "5.+1", "5.-1", "+-5.1", "99999999999.1", "4294967301.1", "2147483653.1",
+    "2147483647.1", "2147483648.1", "-2147483648.1", "-2147483649.1", "x5.1", ".5", "6.0",
+    "5.99999999999", "5.2147483648", "0x5.1", "5e0.1", "5.1.2", "5,1", "4.2", "3.0", "\r5.1",
+    "5.\t1", "0005.0001", "5..1", "+ 5.1", "1.0"]
+
+
+def legacy_names(out, path, data, tag):
+    lines, starts = split_lines(data)
+    for li, line in enumerate(lines):
+        m = (re.match(rb"^(SCALARS) (\S+) ", line)
+             or re.match(rb"^()([A-Za-z_][^ ]*) \d+ \d+ \w+$", line))
+        if not m or line.startswith(b"FIELD "):
+            continue
+        s, e = starts[li] + m.start(2), starts[li] + m.end(2)
+        name = m.group(2)
+        for k, edit in enumerate(LEGACY_NAME_EDITS):
+            for place, renamed in enumerate([name + edit.encode(), name[:1] + edit.encode()
+                                             + name[1:]]):
+                write(out, tag, f"n{li}-{k}-{place}", data[:s] + renamed + data[e:], ".vtk")
+
+
+def legacy_version(out, path, data, tag):
+    first = data.split(b"\n", 1)[0]
+    if not first.startswith(b"# vtk DataFile Version "):
+        return
+    for k, version in enumerate(LEGACY_VERSIONS):
+        line = b"# vtk DataFile Version " + version.encode("latin1")
+        write(out, tag, f"v{k}", line + data[len(first):], ".vtk")
+
 
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
@@ -501,7 +543,8 @@ def main():
               "gt-in-tags": gt_in_tags, "unicode-space": unicode_space,
               "references": references, "unknown-attributes": unknown_attributes,
               "base64-padding": base64_padding,
-              "information": information}
+              "information": information, "legacy-names": legacy_names,
+              "legacy-version": legacy_version}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -293,13 +293,13 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // Where vtkio's parser stops, the file without its METADATA
             // blocks, which psi-render does not use and VTK reads past
             // lines of that vtkio does not know (`metadata_blocks`).
-            let vtk = Vtk::parse_legacy_be(data).or_else(|e| {
+            let vtk = parse_legacy(data).or_else(|e| {
                 let blocks = legacy_layout::metadata_blocks(data);
                 if blocks.is_empty() {
                     return Err(e);
                 }
                 let kept = legacy_layout::without(data, &blocks);
-                Vtk::parse_legacy_be(kept.as_slice()).map_err(|_| e)
+                parse_legacy(kept.as_slice()).map_err(|_| e)
             });
             let vtk = vtk.map_err(|e| {
                 legacy_types::unsupported_type(data)
@@ -361,6 +361,14 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             "the file is malformed or truncated (its data do not match its header)".into(),
         )),
     }
+}
+
+/// vtkio's parse of a legacy file, its version line written as vtkio reads
+/// one where VTK reads it and vtkio would not
+/// ([`legacy_layout::vtkio_version_line`]).
+fn parse_legacy(data: &[u8]) -> Result<Vtk, vtkio::Error> {
+    let versioned = legacy_layout::vtkio_version_line(data);
+    Vtk::parse_legacy_be(versioned.as_deref().unwrap_or(data))
 }
 
 type Parts = (Vec<V3>, Vec<[u32; 4]>, Vec<f64>);

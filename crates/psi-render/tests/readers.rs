@@ -3804,3 +3804,44 @@ fn legacy_component_names_that_vtk_and_vtkio_end_apart_are_refused() {
         }
     }
 }
+
+#[test]
+fn legacy_version_lines_vtk_reads_are_read_whatever_vtkio_parses() {
+    // Session 25: VTK reads the version with `sscanf("%d.%d")` (0.0 where
+    // it reads none), vtkio 0.7 as `u32.u32` or not at all. The walk reads
+    // the cells' layout by VTK's version, and vtkio is handed the version
+    // line as VTK reads it: 258 probe files VTK read had been refused for
+    // vtkio's "Parse error".
+    for (name, versions) in [
+        (
+            "tiny-ascii.vtk",
+            &[
+                ("+5.1", true),
+                ("\t5.1", true),
+                ("5.1x", true),
+                ("05.1", true),
+                ("5", false),
+                ("2147483653.1", false),
+            ][..],
+        ),
+        (
+            "two-arrays-v42-ascii.vtk",
+            &[("4.2x", true), ("2", true), ("-5.1", true), ("5.0", false)][..],
+        ),
+    ] {
+        let file = std::fs::read(seed("vtk", name)).unwrap();
+        let reference = mesh::from_bytes(&file, true, "density").unwrap();
+        let line = String::from_utf8_lossy(&file[..file.iter().position(|&b| b == b'\n').unwrap()])
+            .into_owned();
+        for &(version, reads) in versions {
+            let edited = replaced(&file, &line, &format!("# vtk DataFile Version {version}"));
+            match mesh::from_bytes(&edited, true, "density") {
+                Ok(m) => assert!(
+                    reads && m.scalars == reference.scalars,
+                    "{name} {version:?}"
+                ),
+                Err(e) => assert!(!reads, "{name} {version:?}: {e}"),
+            }
+        }
+    }
+}

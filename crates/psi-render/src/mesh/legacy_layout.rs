@@ -1211,17 +1211,41 @@ pub(super) fn decimal(word: &[u8], bytes: usize) -> bool {
 /// had taken `2147483653.1` as a version 5 file and read its cells, where
 /// VTK read version 0 and refused them, and refused `+5.1` and `\v5.1`).
 fn header_major(rest: &[u8]) -> i32 {
+    header_version(rest).map_or(0, |(major, _)| major)
+}
+
+/// The major and minor version `sscanf(rest, "%d.%d")` reads, if it reads
+/// both (see [`header_major`]).
+fn header_version(rest: &[u8]) -> Option<(i32, i32)> {
     let int = |t: &[u8]| -> Option<(i32, usize)> {
         let skip = t.iter().position(|&b| !is_space(b)).unwrap_or(t.len());
         let digits = stream_digits(&t[skip..]);
         let v = i32::try_from(integer(digits)?).ok()?;
         Some((v, skip + digits.len()))
     };
-    let version = int(rest).and_then(|(major, end)| {
-        let minor = rest[end..].strip_prefix(b".")?;
-        int(minor).map(|_| major)
-    });
-    version.unwrap_or(0)
+    let (major, end) = int(rest)?;
+    let minor = rest[end..].strip_prefix(b".")?;
+    int(minor).map(|(minor, _)| (major, minor))
+}
+
+/// `bytes` with its version line written as vtkio 0.7 parses one, where
+/// VTK reads it and vtkio does not (`+5.1`, `\v5.1`, `5.1x`, `5`: session
+/// 25, 258 of 1,482 `fuzz/vtk_edits.py legacy-version` files VTK read had
+/// been refused for vtkio's "Parse error"). vtkio does not use the
+/// version; the walk reads the original line as VTK does. The version is
+/// written as VTK reads it, 0.0 where VTK reads none, and a negative
+/// number (VTK's `-5.1`, read as a version before 5) as 0.
+pub(crate) fn vtkio_version_line(bytes: &[u8]) -> Option<Vec<u8>> {
+    const PREFIX: &[u8] = b"# vtk DataFile Version";
+    let end = memchr::memchr(b'\n', bytes).unwrap_or(bytes.len());
+    let rest = bytes[..end].strip_prefix(PREFIX)?;
+    let (major, minor) = header_version(rest).unwrap_or((0, 0));
+    let line = format!(" {}.{}", major.max(0), minor.max(0));
+    let trimmed = rest.strip_suffix(b"\r").unwrap_or(rest);
+    if trimmed.trim_ascii_end() == line.as_bytes() {
+        return None;
+    }
+    Some([PREFIX, line.as_bytes(), &bytes[end..]].concat())
 }
 
 #[cfg(test)]
