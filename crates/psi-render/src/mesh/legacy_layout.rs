@@ -34,8 +34,10 @@
 //!
 //! After each array a `METADATA` block may follow (VTK 8+ writes one), on
 //! the next line or right after the last value: it ends at an empty line,
-//! and its `INFORMATION` keys are read by their counts as VTK reads them
-//! ([`Walker::metadata`]).
+//! and its `INFORMATION` keys are read by their counts, and each by the
+//! type VTK reads it as (`legacy_keys.rs`, VTK 9.7.2's 157 keys), as VTK
+//! reads them ([`Walker::metadata`]). The version line VTK reads with
+//! `sscanf("%d.%d")` ([`header_major`]).
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
 pub(super) fn is_space(b: u8) -> bool {
@@ -825,8 +827,8 @@ impl<'a> Walker<'a> {
     }
 
     /// One key of an `INFORMATION` block, read as `vtkDataReader::
-    /// ReadInformation` reads it (session 25, from its source, and 258
-    /// probe files against VTK 9.7.2):
+    /// ReadInformation` reads it (finding 100, session 25, from its source
+    /// and `fuzz/vtk_edits.py information` against VTK 9.7.2):
     /// - empty lines before it are skipped;
     /// - a line that does not start with `NAME ` takes the key's place
     ///   ("Ignoring line in INFORMATION block"), as does a `NAME` line
@@ -841,8 +843,8 @@ impl<'a> Walker<'a> {
     /// keys' types, and took any other key's one-line `DATA` as fine: VTK's
     /// `INPUT_REQUIRED_DATA_TYPE`, a string vector, with `DATA vtkDataSet`
     /// fails VTK's stream, and VTK read no arrays after it, where psi-render
-    /// read the scalar after (2 files, a DIFF); and an empty line between
-    /// keys was refused, which VTK reads (24 files).
+    /// read the scalar after (2 files, a DIFF); of `DATA 0` VTK crashes (16
+    /// files); and an empty line between keys was refused, which VTK reads.
     ///
     /// What VTK reads across lines (a count and values on lines of their
     /// own) or of a word's first bytes (`1.5x`) the walk refuses, as it
@@ -1207,9 +1209,10 @@ pub(super) fn decimal(word: &[u8], bytes: usize) -> bool {
 /// 0.0. Each number is what a C integer read takes ([`stream_digits`]:
 /// white space skipped, a sign, digits), and must lie in `int`'s range:
 /// VTK 9.7.2 read `+5.1`, `\v5.1` and `5. 1` as 5 and `5`, `5.`,
-/// `5 .1`, `2147483648.1` and `5.99999999999` as 0 (session 25: the walk
-/// had taken `2147483653.1` as a version 5 file and read its cells, where
-/// VTK read version 0 and refused them, and refused `+5.1` and `\v5.1`).
+/// `5 .1`, `2147483648.1` and `5.99999999999` as 0 (finding 99, session
+/// 25: the walk had taken `2147483653.1` as a version 5 file and read its
+/// cells, where VTK read version 0 and refused them, and refused `+5.1`
+/// and `\v5.1`).
 fn header_major(rest: &[u8]) -> i32 {
     header_version(rest).map_or(0, |(major, _)| major)
 }
