@@ -20,6 +20,7 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py information OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py legacy-names OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py legacy-version OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py component-names OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -84,6 +85,9 @@ Session 25's, from reading `vtkDataReader::ReadInformation`:
   first version.
 - `legacy-version`: the version line's number given 39 other forms (a
   sign, white space, overflow, one number, `5.`, `5 .1`, …).
+- `component-names`: a `COMPONENT_NAMES` list of 0 to 4 names (empty ones
+  among them, a `%` form, one of 300 bytes) put first in every `METADATA`
+  block, followed by the block's end or by an `INFORMATION 0` line.
 
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
@@ -533,6 +537,20 @@ def legacy_version(out, path, data, tag):
         line = b"# vtk DataFile Version " + version.encode("latin1")
         write(out, tag, f"v{k}", line + data[len(first):], ".vtk")
 
+COMPONENT_NAME_LISTS = [[], ["x"], ["x", ""], ["", "x"], ["x", "y", "z"], ["x", "", "z"],
+                        ["", "", ""], ["x", "y", ""], ["x", "y", "z", "w"], ["%zz"],
+                        ["a" * 300], ["x", "y", "z", ""]]
+
+
+def component_names(out, path, data, tag):
+    for m in re.finditer(rb"\nMETADATA\n", data):
+        at = m.end()
+        for i, names in enumerate(COMPONENT_NAME_LISTS):
+            listed = b"COMPONENT_NAMES\n" + b"".join(n.encode() + b"\n" for n in names)
+            for j, after in enumerate([b"", b"INFORMATION 0\n"]):
+                write(out, tag, f"c{m.start()}-{i}-{j}", data[:at] + listed + after + data[at:],
+                      ".vtk")
+
 
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
@@ -544,7 +562,7 @@ def main():
               "references": references, "unknown-attributes": unknown_attributes,
               "base64-padding": base64_padding,
               "information": information, "legacy-names": legacy_names,
-              "legacy-version": legacy_version}
+              "legacy-version": legacy_version, "component-names": component_names}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

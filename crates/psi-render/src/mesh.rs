@@ -290,22 +290,32 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             };
             let cut = (!foreign.is_empty()).then(|| legacy_layout::without(data, &foreign));
             let data = cut.as_deref().unwrap_or(data);
-            // Where vtkio's parser stops, the file without its METADATA
-            // blocks, which psi-render does not use and VTK reads past
-            // lines of that vtkio does not know (`metadata_blocks`).
-            let vtk = parse_legacy(data).or_else(|e| {
+            // The walk of the file as VTK reads it: its verdict, once vtkio
+            // has read the file, and whether vtkio would end a METADATA
+            // block elsewhere than VTK (`check`).
+            let walked = legacy_layout::check(&bytes, scalar);
+            let without_blocks = || {
                 let blocks = legacy_layout::metadata_blocks(data);
-                if blocks.is_empty() {
-                    return Err(e);
-                }
-                let kept = legacy_layout::without(data, &blocks);
-                parse_legacy(kept.as_slice()).map_err(|_| e)
-            });
+                (!blocks.is_empty()).then(|| legacy_layout::without(data, &blocks))
+            };
+            // Where vtkio's parser stops, or would end a block elsewhere,
+            // the file without its METADATA blocks, which psi-render does
+            // not use and VTK reads past lines of that vtkio does not know
+            // (`metadata_blocks`).
+            let vtk = if walked == Ok(true) {
+                let kept = without_blocks();
+                parse_legacy(kept.as_deref().unwrap_or(data))
+            } else {
+                parse_legacy(data).or_else(|e| match without_blocks() {
+                    Some(kept) => parse_legacy(kept.as_slice()).map_err(|_| e),
+                    None => Err(e),
+                })
+            };
             let vtk = vtk.map_err(|e| {
                 legacy_types::unsupported_type(data)
                     // Where VTK's own reading fails, that (with its line)
                     // says more than vtkio's parser error.
-                    .or_else(|| legacy_layout::check(&bytes, scalar).err())
+                    .or_else(|| walked.clone().err())
                     // VTK reads a grid without cells; vtkio does not. (Only
                     // the message depends on this search.)
                     .or_else(|| {
@@ -326,7 +336,7 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                     })
             })?;
             // vtkio read it; VTK must read it the same way.
-            legacy_layout::check(&bytes, scalar)?;
+            walked?;
             let notes = ReadNotes {
                 unsigned_short: aliased.is_some_and(|a| {
                     a.unsigned_short

@@ -1705,7 +1705,7 @@ fn an_information_key_the_file_ends_in_reads_as_vtk_reads_it() {
         ),
         (
             format!("METADATA\nINFORMATION 1\n{key}{more}"),
-            "whose DATA line does not hold",
+            "without its DATA line",
         ),
     ] {
         let err = mesh::from_bytes(format!("{base}{end}").as_bytes(), true, "density").unwrap_err();
@@ -3676,7 +3676,9 @@ fn legacy_information_keys_are_read_by_the_types_vtk_reads_them_as() {
         (1, key("X LOCATION Y", "DATA abc def"), true),
         (1, key(TYPES, "DATA 2\nvtkDataSet\nvtkPolyData"), true),
         (1, key(TYPES, "DATA vtkDataSet"), false),
-        (1, key(TYPES, "DATA 2\n\nvtkPolyData"), false),
+        // An empty value VTK reads as one; vtkio is handed the file
+        // without its blocks.
+        (1, key(TYPES, "DATA 2\n\nvtkPolyData"), true),
         (1, key(EXTENT, "DATA 6 0 1 0 1 0 1"), true),
         (1, format!("{}CELLS_X\n", key(EXTENT, "DATA 0")), false),
         (
@@ -3779,21 +3781,26 @@ fn legacy_array_names_are_decoded_byte_for_byte_as_vtk_decodes_them() {
 }
 
 #[test]
-fn legacy_component_names_that_vtk_and_vtkio_end_apart_are_refused() {
+fn legacy_component_names_are_read_where_vtk_ends_their_block() {
     // Finding 98 (session 25): VTK reads every component name with
     // `ReadLine`, an empty one too, and vtkio ends the METADATA block at
     // the first empty line. Of `x`, an empty name and a FIELD, VTK took the
     // FIELD's line for the third name and lost its arrays; psi-render read
-    // the density from it.
+    // the density from it. Such files are handed to vtkio without their
+    // blocks, where VTK ends them: the FIELD is lost as VTK loses it, and
+    // VTK's own files (an unnamed component, then INFORMATION) read.
     let ascii = std::fs::read(seed("vtk", "tiny-ascii.vtk")).unwrap();
     let reference = mesh::from_bytes(&ascii, true, "density").unwrap();
     let vectors = format!("VECTORS v float\n{}\n", ["1"; 24].join(" "));
+    let range = "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0 1\n\n";
     for (names, reads) in [
         ("x\ny\nz\n\n", true),
         // VTK writes an empty name for a component without one.
         ("x\ny\n\n\n", true),
+        (&format!("first\n\n\n{range}"), true),
+        ("x\n\nz\n\n", true),
+        // VTK reads the FIELD's line as a name, or as the block's.
         ("x\n\n", false),
-        ("x\n\nz\n\n", false),
         ("x\ny\n\n", false),
     ] {
         let block = format!("{vectors}METADATA\nCOMPONENT_NAMES\n{names}FIELD FieldData 1");

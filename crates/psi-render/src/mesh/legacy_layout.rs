@@ -99,8 +99,16 @@ fn kind(word: &[u8]) -> Result<Kind, String> {
 /// Check that `bytes`, a legacy VTK file, is laid out as VTK reads it,
 /// and that point array `scalar` is not a bit array (VTK reads its values
 /// as 0 and 1, vtkio an ASCII file's numbers as written).
-pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<(), String> {
-    Walker::new(bytes, scalar).walk()
+///
+/// `Ok(true)` where a `METADATA` block holds an empty line before its end
+/// as VTK reads it (an empty component name or string, empty lines before
+/// a key): vtkio's parser ends the block at that line, and reads the lines
+/// VTK takes for the block's as sections, so the file is handed to vtkio
+/// without its blocks ([`metadata_blocks`]).
+pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<bool, String> {
+    let mut w = Walker::new(bytes, scalar);
+    w.walk()?;
+    Ok(w.divergent)
 }
 
 /// The byte ranges of the attribute sections VTK reads and vtkio 0.7 cannot:
@@ -156,6 +164,8 @@ struct Walker<'a> {
     foreign: Vec<std::ops::Range<usize>>,
     /// See [`metadata_blocks`].
     metadata: Vec<std::ops::Range<usize>>,
+    /// See [`check`].
+    divergent: bool,
 }
 
 /// The type `vtkDataReader::ReadInformation` reads a key it finds as
@@ -224,6 +234,7 @@ impl<'a> Walker<'a> {
             scalar,
             foreign: Vec::new(),
             metadata: Vec::new(),
+            divergent: false,
         }
     }
 
@@ -774,8 +785,10 @@ impl<'a> Walker<'a> {
                 // took the FIELD's line for a name and lost its arrays, and
                 // psi-render read them (2 of 5 probe files; a third lost
                 // the FIELD to vtkio and was refused saying the file had no
-                // such array). So after an empty name only empty lines may
-                // follow, up to VTK's end of the block.
+                // such array). Where a line follows an empty name before
+                // VTK's end of the block, the file is handed to vtkio
+                // without its blocks (VTK's own files, with empty names
+                // last and then an INFORMATION line, are so too).
                 let (mut unnamed, mut late) = (false, false);
                 for _ in 0..components {
                     let name = self
@@ -787,11 +800,11 @@ impl<'a> Walker<'a> {
                     unnamed |= empty;
                 }
                 if late || (unnamed && !self.next_line_empty()) {
-                    return Err(self.at(
+                    self.diverge(
                         "a line after an empty COMPONENT_NAMES name and before the METADATA \
                          block's end: VTK reads it as the block's, vtkio as the file's next \
                          section",
-                    ));
+                    )?;
                 }
             } else if let Some(n) = lower.strip_prefix(b"information") {
                 // `sscanf(line, "information %d", &numKeys)`: any white
@@ -878,14 +891,16 @@ impl<'a> Walker<'a> {
             .strip_prefix(b"NAME ")
             .and_then(name_and_location)
             .map(|(name, location)| key_type(name, location));
+        if skipped && key.is_none() {
+            // VTK takes a line after the block's empty line for the key,
+            // and reads on past it as the block's.
+            return Err(self.at(
+                "INFORMATION declares more keys than its block holds: VTK reads a line \
+                 after the block's empty line as a key",
+            ));
+        }
         let ty = match key {
             Some(Some(ty)) if ty != KeyType::NotRead => ty,
-            None if skipped => {
-                return Err(self.at(
-                    "INFORMATION declares more keys than its block holds: VTK reads a line \
-                     after the block's empty line as a key",
-                ))
-            }
             // VTK reads nothing more of the key.
             _ => return Ok(false),
         };
@@ -909,7 +924,13 @@ impl<'a> Walker<'a> {
         // vtkio's block ends at it (2 probe files, a string key without its
         // DATA line: VTK read the next section as the block's and lost the
         // cells, psi-render read them).
-        if data.first().is_none_or(|&b| b == 0) && !self.at_end() {
+        let data_empty = data.first().is_none_or(|&b| b == 0);
+        if data_empty && ty == KeyType::String {
+            self.diverge(
+                "a string INFORMATION key whose DATA line is empty, which VTK reads \
+                          as its data and vtkio as the METADATA block's end",
+            )?;
+        } else if data_empty && !self.at_end() {
             return Err(self.at(
                 "an INFORMATION key without its DATA line: VTK reads the block's empty line \
                  or the lines after it as the key's data",
@@ -966,7 +987,10 @@ impl<'a> Walker<'a> {
                         Some(value) if value.first().is_some_and(|&b| b != 0) => {
                             fine &= value.len() <= MAX_WORD;
                         }
-                        Some(_) => fine = false,
+                        Some(_) => self.diverge(
+                            "an empty line among a string vector INFORMATION key's values, \
+                             which VTK reads as a value and vtkio as the METADATA block's end",
+                        )?,
                         None => {
                             fine &= self.at_end();
                             break;
@@ -991,6 +1015,22 @@ impl<'a> Walker<'a> {
                  number from a word's first bytes, or stop reading the file)",
             ))
         }
+    }
+
+    /// A `METADATA` block that vtkio would end elsewhere than VTK (see
+    /// [`check`]): in an ASCII file its blocks are cut before vtkio reads
+    /// it; in a binary one, where VTK's block reads on into binary values
+    /// line by line, it is refused (`fuzz/vtk_edits.py information`: 26
+    /// binary files psi-render read so had other cells than VTK).
+    fn diverge(&mut self, what: &str) -> Result<(), String> {
+        if self.at_end() {
+            return Ok(()); // no section follows for the two to read apart
+        }
+        if self.binary {
+            return Err(self.at(what));
+        }
+        self.divergent = true;
+        Ok(())
     }
 
     /// Whether the next line is empty (a `\r` at most), or there is none.
@@ -1258,11 +1298,11 @@ mod tests {
     const HEAD: &str = "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n";
 
     fn check_d(bytes: &[u8]) -> Result<(), String> {
-        check(bytes, "d")
+        check(bytes, "d").map(|_| ())
     }
 
     fn ascii(body: &str) -> Result<(), String> {
-        check(format!("{HEAD}{body}").as_bytes(), "d")
+        check(format!("{HEAD}{body}").as_bytes(), "d").map(|_| ())
     }
 
     #[test]
@@ -1430,7 +1470,7 @@ mod tests {
             ),
             (
                 "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\n".to_string(),
-                "does not hold the values",
+                "without its DATA line",
             ),
         ] {
             let e = ascii(&block(&information)).unwrap_err();
@@ -1508,7 +1548,7 @@ mod seeds {
                 continue;
             }
             match super::check(&std::fs::read(&path).unwrap(), "density") {
-                Ok(()) => passed += 1,
+                Ok(_) => passed += 1,
                 Err(e) => assert!(
                     e.contains("binary string arrays") || e.contains("\"variant\""),
                     "{name}: {e}"
