@@ -1020,8 +1020,8 @@ impl<'a> Walker<'a> {
     /// A `METADATA` block that vtkio would end elsewhere than VTK (see
     /// [`check`]): in an ASCII file its blocks are cut before vtkio reads
     /// it; in a binary one, where VTK's block reads on into binary values
-    /// line by line, it is refused (`fuzz/vtk_edits.py information`: 26
-    /// binary files psi-render read so had other cells than VTK).
+    /// line by line, it is refused (`fuzz/vtk_edits.py information`: 34
+    /// binary files so read had other cells than VTK, or none VTK read).
     fn diverge(&mut self, what: &str) -> Result<(), String> {
         if self.at_end() {
             return Ok(()); // no section follows for the two to read apart
