@@ -404,8 +404,8 @@ struct ReadNotes {
 /// two, "%x")` reads, which is 0 where the first is no hexadecimal digit
 /// and the first digit's value where only the second is none (`%4g` is
 /// 4); a `%` in the last two bytes is dropped (`density%4` is `density4`);
-/// and the name ends at the first byte 0 (`density%zz`, `density%` and
-/// `dens%00ity` are all `density`, `dens`). psi-render had kept a `%`
+/// and the name ends at the first byte 0 (`density%zz` and `density%`
+/// are `density`, `dens%00ity` is `dens`). psi-render had kept a `%`
 /// without two hexadecimal digits, so of `SCALARS density` and a later
 /// `FIELD` array `density%zz` it read the first, where VTK's second
 /// replaced it (12 of 12 such files read other values than VTK).
@@ -641,14 +641,15 @@ fn find_scalar(
         }
     };
     if notes.legacy {
-        let names = data.point.iter().flat_map(|attr| match attr {
-            Attribute::DataArray(d) => vec![&d.name],
-            Attribute::Field { data_array, .. } => data_array.iter().map(|f| &f.name).collect(),
-        });
-        if let Some(n) = names
-            .into_iter()
-            .find(|n| decode_legacy_name(n.as_bytes()).is_none())
-        {
+        let unreadable = data
+            .point
+            .iter()
+            .flat_map(|attr| match attr {
+                Attribute::DataArray(d) => vec![&d.name],
+                Attribute::Field { data_array, .. } => data_array.iter().map(|f| &f.name).collect(),
+            })
+            .find(|n| decode_legacy_name(n.as_bytes()).is_none());
+        if let Some(n) = unreadable {
             return Err(format!(
                 "point array name \"{n}\" is of 1 or 2 bytes and holds a %: VTK's decoding \
                  of it reads past the name's end, so the name VTK gives the array is not the \
