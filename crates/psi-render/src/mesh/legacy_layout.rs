@@ -44,6 +44,12 @@ pub(super) fn is_space(b: u8) -> bool {
     matches!(b, b' ' | b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
 }
 
+/// Whether a line VTK read is empty to it: `strlen(line) == 0`, so empty
+/// or starting with a NUL byte.
+fn c_empty(line: &[u8]) -> bool {
+    line.first().is_none_or(|&b| b == 0)
+}
+
 /// The longest word VTK's `ReadString` reads in one piece.
 const MAX_WORD: usize = 255;
 
@@ -763,7 +769,7 @@ impl<'a> Walker<'a> {
             // or starting with a NUL byte, as binary values after a block
             // without its blank line do (libFuzzer, session 9: VTK then met
             // "METADATA" as a keyword and read no more arrays).
-            if line.first().is_none_or(|&b| b == 0) {
+            if c_empty(line) {
                 if line.is_empty() {
                     let kept = usize::from(glued && self.b[self.pos - 1] == b'\n');
                     self.metadata.push(block..self.pos - kept);
@@ -795,7 +801,7 @@ impl<'a> Walker<'a> {
                         .line()
                         .map(trimmed)
                         .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
-                    let empty = name.first().is_none_or(|&b| b == 0);
+                    let empty = c_empty(name);
                     late |= unnamed && !empty;
                     unnamed |= empty;
                 }
@@ -877,7 +883,7 @@ impl<'a> Walker<'a> {
                      the file's end)",
                 ));
             };
-            if line.first().is_some_and(|&b| b != 0) {
+            if !c_empty(line) {
                 break line;
             }
             skipped = true;
@@ -924,7 +930,7 @@ impl<'a> Walker<'a> {
         // vtkio's block ends at it (2 probe files, a string key without its
         // DATA line: VTK read the next section as the block's and lost the
         // cells, psi-render read them).
-        let data_empty = data.first().is_none_or(|&b| b == 0);
+        let data_empty = c_empty(data);
         if data_empty && ty == KeyType::String {
             self.diverge(
                 "a string INFORMATION key whose DATA line is empty, which VTK reads \
@@ -984,7 +990,7 @@ impl<'a> Walker<'a> {
                         // reads the lines after it as sections; VTK reads
                         // them as values (2 probe files: VTK lost the
                         // arrays after the block, psi-render read them).
-                        Some(value) if value.first().is_some_and(|&b| b != 0) => {
+                        Some(value) if !c_empty(value) => {
                             fine &= value.len() <= MAX_WORD;
                         }
                         Some(_) => self.diverge(
