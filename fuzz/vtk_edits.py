@@ -89,6 +89,17 @@ Session 25's, from reading `vtkDataReader::ReadInformation`:
   among them, a `%` form, one of 300 bytes) put first in every `METADATA`
   block, followed by the block's end or by an `INFORMATION 0` line.
 
+Session 26's, from modelling VTK's stream (`cpp_istream.rs`):
+
+- `information-stream`: as `information`, with 44 `DATA` forms that a
+  line-by-line reading gets wrong and C++'s `>>` reads its own way: values
+  on the lines after `DATA`, after empty lines, from a word's first bytes
+  (`1.5x`, `1e+x`, `0x10`), a `DATAX` word, a word that is not `DATA`,
+  lines of 300 bytes, NUL bytes, `\r`, `\v` and `\f`, `DATA 0` and what
+  follows it, string vectors of lines empty and long, and numbers at their
+  types' limits, in 6 places (the five, and with its block's empty line
+  dropped).
+
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
 """
@@ -504,6 +515,40 @@ def information(out, path, data, tag):
                         b"INFORMATION 2\n" + key]):
                     write(out, tag, f"i{m.start()}-k{i}-d{j}-p{k}", head + body + tail, ".vtk")
 
+INFORMATION_STREAM_DATA = [
+    "DATA\n1", "DATA\n\n1", "DATA\n\n\n2 0\n1", "DATA 2\n0\n\n1", "DATA 2 0\n1x",
+    "DATA 1e", "DATA 1e+x", "DATA 1e5.5", "DATA 0x10", "DATA .5", "DATA +.5e-3", "DATA 1,5",
+    "DATA -", "DATA 1e999", "DATA 1e-320", "DATAX\n1", "DATA1", "WORD 1", "WORD\n1",
+    "DATA 9223372036854775807", "DATA -9223372036854775809", "DATA 18446744073709551615",
+    "DATA -1x", "DATA 2 0 1" + " " * 300, "DATA " + "1" * 300, "DATA " + "x" * 300,
+    "DATA 1\r", "DATA\r\n1\r", "DATA\x0b1", "DATA\x0c2\x0c0\x0c1", "DATA\x001",
+    "DATA 1\x00x", "DATA 0\n", "DATA 0 x", "DATA 0\n\nx", "DATA 2\nline\n\n",
+    "DATA 2\n\nline", "DATA 2\n" + "l" * 300 + "\nx", "DATA -1\nx", "DATA 1x\nv",
+    "DATA 3\na\nb", "DATA 2 0 1\n\n\nNAME GUI_HIDE LOCATION vtkAbstractArray\nDATA 1",
+    "DATA 2 0 1 NAME", "DATA " + "2" * 40]
+
+
+def information_stream(out, path, data, tag):
+    blocks = list(re.finditer(rb"\nMETADATA\nINFORMATION (\d+)\n", data))
+    for b in {blocks[0].start(), blocks[-1].start()} if blocks else []:
+        m = next(x for x in blocks if x.start() == b)
+        end = data.index(b"\n\n", m.end() - 1)
+        head = data[:m.start()] + b"\nMETADATA\n"
+        tail = data[end + 1:]
+        l2 = b"NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0 1\n"
+        for i, name in enumerate(INFORMATION_KEYS):
+            for j, d in enumerate(INFORMATION_STREAM_DATA):
+                key = f"NAME {name}\n{d}\n".encode("latin-1")
+                for k, (body, rest) in enumerate([
+                        (b"INFORMATION 1\n" + key, tail),
+                        (b"INFORMATION 1\n\n" + key, tail),
+                        (b"INFORMATION 2\n" + key + l2, tail),
+                        (b"INFORMATION 1\n" + key + b"COMPONENT_X\n", tail),
+                        (b"INFORMATION 2\n" + key, tail),
+                        (b"INFORMATION 1\n" + key, tail[1:])]):
+                    write(out, tag, f"s{m.start()}-k{i}-d{j}-p{k}", head + body + rest, ".vtk")
+
+
 LEGACY_NAME_EDITS = ["%zz", "%", "%4", "%g1", "%1g", "%00", "%2", "%%", "%%41", "%0A", "%7",
                      "%-1", "%+1", "%4g", "%20", "%e9", "%zzx"]
 LEGACY_VERSIONS = [
@@ -562,6 +607,7 @@ def main():
               "references": references, "unknown-attributes": unknown_attributes,
               "base64-padding": base64_padding,
               "information": information, "legacy-names": legacy_names,
+              "information-stream": information_stream,
               "legacy-version": legacy_version, "component-names": component_names}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)

@@ -7,6 +7,7 @@
 //! message naming the cell; tetrahedralize first.
 
 mod appended_stop;
+mod cpp_istream;
 mod legacy_keys;
 mod legacy_layout;
 mod legacy_types;
@@ -302,8 +303,9 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // the file without its METADATA blocks, which psi-render does
             // not use and VTK reads past lines of that vtkio does not know
             // (`metadata_blocks`).
-            let vtk = if walked == Ok(true) {
-                let kept = without_blocks();
+            let divergent = walked.as_ref().ok().and_then(Option::as_deref);
+            let kept = divergent.and_then(|_| without_blocks());
+            let vtk = if divergent.is_some() {
                 parse_legacy(kept.as_deref().unwrap_or(data))
             } else {
                 parse_legacy(data).or_else(|e| match without_blocks() {
@@ -316,6 +318,25 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
                     // Where VTK's own reading fails, that (with its line)
                     // says more than vtkio's parser error.
                     .or_else(|| walked.clone().err())
+                    // VTK's blocks took lines vtkio would read as sections,
+                    // or left it lines vtkio would read as the block's.
+                    .or_else(|| {
+                        let read = kept.as_deref().unwrap_or(data);
+                        let how = "VTK reads an array's keys across lines and past empty \
+                                   ones, where vtkio ends the block at its first empty line";
+                        divergent.map(|at| match memchr::memmem::find(read, b"\nCELLS ") {
+                            None => format!(
+                                "the mesh has no cells as VTK reads the file: its METADATA \
+                                 block at {at} reads on over the CELLS section ({how})"
+                            ),
+                            Some(_) => format!(
+                                "VTK ends the METADATA block at {at} elsewhere than vtkio \
+                                 ({how}), and the file as VTK reads it past its blocks is not \
+                                 one vtkio 0.7 parses ({e}); VTK's own reader may read the \
+                                 file, and a copy VTK or ParaView writes reads in both"
+                            ),
+                        })
+                    })
                     // VTK reads a grid without cells; vtkio does not. (Only
                     // the message depends on this search.)
                     .or_else(|| {

@@ -509,12 +509,15 @@ fn legacy_files_vtkio_cannot_parse_say_whose_parser_stopped() {
             .contains("cell 10 is a degenerate tetrahedron"),
         "{err}"
     );
+    // The second's METADATA block VTK reads on past an empty component
+    // name, over a POINTS and a CELLS line; without the blocks as VTK
+    // reads them vtkio still stops (said so since session 26).
     let bytes = std::fs::read(dir.join("fuzzed-vtkio-parse-error-digit.vtk")).unwrap();
     let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
     assert!(
         err.to_string().contains(
-            "its parser (vtkio 0.7) stops at a token it does not expect (Parse error: \
-             Digit); VTK's own reader may read the file"
+            "is not one vtkio 0.7 parses (Parse error: Digit); VTK's own reader may read \
+             the file"
         ),
         "{err}"
     );
@@ -1697,20 +1700,31 @@ fn an_information_key_the_file_ends_in_reads_as_vtk_reads_it() {
             (&plain.points, &plain.tets, &plain.scalars)
         );
     }
+    // A key without its DATA line, then more of the file: VTK's `ReadString`
+    // takes `SCALARS` for the key's `DATA` word, which it is not, and its
+    // block reads on over the array (read the same without it, as VTK
+    // reads it: finding 101, session 26; refused before).
     let more = "\nSCALARS pressure float 1\nLOOKUP_TABLE default\n1 2 3 4\n";
-    for (end, want) in [
-        (
-            format!("METADATA\nINFORMATION 2\n{key}DATA 2 0.1 0.4\n"),
-            "more keys than its block holds",
-        ),
-        (
-            format!("METADATA\nINFORMATION 1\n{key}{more}"),
-            "without its DATA line",
-        ),
-    ] {
-        let err = mesh::from_bytes(format!("{base}{end}").as_bytes(), true, "density").unwrap_err();
-        assert!(err.to_string().contains(want), "{end}: {err}");
-    }
+    let m = mesh::from_bytes(
+        format!("{base}METADATA\nINFORMATION 1\n{key}{more}").as_bytes(),
+        true,
+        "density",
+    )
+    .unwrap();
+    assert_eq!(m.scalars, plain.scalars);
+    let err = mesh::from_bytes(
+        format!("{base}METADATA\nINFORMATION 1\n{key}{more}").as_bytes(),
+        true,
+        "pressure",
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("pressure"), "{err}");
+    let end = format!("METADATA\nINFORMATION 2\n{key}DATA 2 0.1 0.4\n");
+    let err = mesh::from_bytes(format!("{base}{end}").as_bytes(), true, "density").unwrap_err();
+    assert!(
+        err.to_string().contains("more keys than its block holds"),
+        "{end}: {err}"
+    );
 }
 
 #[test]
@@ -2291,16 +2305,19 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
     // read other values or nothing (session 8).
     for (target, name, needle) in [
         // INFORMATION 0 → 1: VTK took the next section for a key and read
-        // other densities.
+        // other densities (its block then reads on over the FIELD's last
+        // array, to the file's end).
         (
             "vtk",
             "mutant-information-count-1-f64-m3.vtk",
-            "INFORMATION declares more keys than its block holds",
+            "the file ends inside a FIELD array header",
         ),
+        // DATA 2 → 3: VTK read the next section's first word as the third
+        // value, and its stream failed there.
         (
             "vtk",
             "mutant-information-data-count-1-i32-m2.vtk",
-            "DATA line does not hold the values VTK reads",
+            "VTK reads no more of the file",
         ),
         // VTK reads a Bit array's bits, 0 and 1, as coordinates.
         ("vtu", "mutant-points-bit-1-i8-m2.vtu", "has type Bit"),
@@ -2333,10 +2350,12 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
         ),
         // `long` → `bit`: VTK reads the densities as 0 and 1.
         ("vtk", "mutant-bit-scalar-1-long-m19.vtk", "is a bit array"),
+        // `DATA 2` without its values: VTK read the FIELD's keyword after
+        // the block as the first, and its stream failed there.
         (
             "vtk",
             "mutant-information-vector-empty-1-f32-m19.vtk",
-            "DATA line does not hold the values VTK reads",
+            "VTK reads no more of the file",
         ),
         (
             "vtu",
@@ -2444,7 +2463,7 @@ fn structure_aware_mutants_vtk_reads_otherwise_or_not_at_all_are_refused() {
         (
             "vtk",
             "mutant-information-int-overflow-meta-v42-asc-m63.vtk",
-            "an INFORMATION key whose DATA line does not hold the values VTK reads",
+            "VTK reads no more of the file",
         ),
         // A blank line between SCALARS and LOOKUP_TABLE in a binary file:
         // VTK skips it; vtkio read the densities a byte out of place.

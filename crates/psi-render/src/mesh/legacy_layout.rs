@@ -36,8 +36,11 @@
 //! the next line or right after the last value: it ends at an empty line,
 //! and its `INFORMATION` keys are read by their counts, and each by the
 //! type VTK reads it as (`legacy_keys.rs`, VTK 9.7.2's 157 keys), as VTK
-//! reads them ([`Walker::metadata`]). The version line VTK reads with
-//! `sscanf("%d.%d")` ([`header_major`]).
+//! reads them ([`Walker::metadata`]), through a model of its stream
+//! (`cpp_istream.rs`). The version line VTK reads with `sscanf("%d.%d")`
+//! ([`header_major`]).
+
+use super::cpp_istream::{Istream, Number};
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
 pub(super) fn is_space(b: u8) -> bool {
@@ -106,12 +109,15 @@ fn kind(word: &[u8]) -> Result<Kind, String> {
 /// and that point array `scalar` is not a bit array (VTK reads its values
 /// as 0 and 1, vtkio an ASCII file's numbers as written).
 ///
-/// `Ok(true)` where a `METADATA` block holds an empty line before its end
-/// as VTK reads it (an empty component name or string, empty lines before
-/// a key): vtkio's parser ends the block at that line, and reads the lines
-/// VTK takes for the block's as sections, so the file is handed to vtkio
-/// without its blocks ([`metadata_blocks`]).
-pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<bool, String> {
+/// `Ok(Some(place))` where VTK ends a `METADATA` block (the first such
+/// at `place`, "line N" or "byte N") at another line than vtkio's parser,
+/// which ends it at its first empty line: where an empty component name
+/// or string, or empty lines before a key or among its values, lie inside
+/// the block as VTK reads it, or a vector's `DATA 0` ends it early. vtkio
+/// would read lines VTK takes for the block's as sections, or the other
+/// way round, so the file is handed to vtkio without its blocks
+/// ([`metadata_blocks`]).
+pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<Option<String>, String> {
     let mut w = Walker::new(bytes, scalar);
     w.walk()?;
     Ok(w.divergent)
@@ -171,7 +177,7 @@ struct Walker<'a> {
     /// See [`metadata_blocks`].
     metadata: Vec<std::ops::Range<usize>>,
     /// See [`check`].
-    divergent: bool,
+    divergent: Option<String>,
 }
 
 /// The type `vtkDataReader::ReadInformation` reads a key it finds as
@@ -224,6 +230,38 @@ fn name_and_location(rest: &[u8]) -> Option<(&[u8], &[u8])> {
     Some((&rest[s..e], &after[ls..le]))
 }
 
+/// What VTK reads a number key's value, or a vector key's values, into.
+fn element(ty: KeyType) -> Number {
+    match ty {
+        KeyType::Double | KeyType::DoubleVector => Number::Double,
+        KeyType::IdType => Number::LONG_LONG,
+        KeyType::UnsignedLong => Number::UNSIGNED_LONG,
+        _ => Number::INT,
+    }
+}
+
+/// The white space vtkio 0.7's parser skips before a section
+/// (`multispace0`).
+fn vtkio_space(c: &u8) -> bool {
+    matches!(c, b' ' | b'\t' | b'\r' | b'\n')
+}
+
+/// Where vtkio 0.7's parser ends a `METADATA` block whose first line after
+/// the keyword's starts at `body` (`parser::meta`): after its first empty
+/// line (`\n` or `\r\n`), or at the file's end.
+fn vtkio_block_end(b: &[u8], mut at: usize) -> usize {
+    while let Some(rest) = b.get(at..).filter(|r| !r.is_empty()) {
+        if rest[0] == b'\n' {
+            return at + 1;
+        }
+        if rest.starts_with(b"\r\n") {
+            return at + 2;
+        }
+        at += memchr::memchr(b'\n', rest).map_or(rest.len(), |n| n + 1);
+    }
+    b.len()
+}
+
 /// Which attribute section is being walked.
 #[derive(Clone, Copy, PartialEq)]
 enum Section {
@@ -240,7 +278,7 @@ impl<'a> Walker<'a> {
             scalar,
             foreign: Vec::new(),
             metadata: Vec::new(),
-            divergent: false,
+            divergent: None,
         }
     }
 
@@ -762,19 +800,19 @@ impl<'a> Walker<'a> {
         self.line(); // METADATA
         let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
         let block = at;
-        while let Some(line) = self.line().map(trimmed) {
-            // VTK reads the block's lines into a 256-byte buffer
-            // (`getline`, which fails on a longer one and leaves the stream
-            // failed) and ends the block at one whose `strlen` is 0: empty,
-            // or starting with a NUL byte, as binary values after a block
-            // without its blank line do (libFuzzer, session 9: VTK then met
-            // "METADATA" as a keyword and read no more arrays).
+        let body = self.pos;
+        // Where VTK's block ends: after the line that ends it, or at the
+        // file's end, where VTK reads no more of the file.
+        let end = loop {
+            let Some(line) = self.line().map(trimmed) else {
+                break self.b.len();
+            };
+            // VTK ends the block at a line whose `strlen` is 0: empty, or
+            // starting with a NUL byte, as binary values after a block
+            // without its blank line do (libFuzzer, session 9: VTK then
+            // met "METADATA" as a keyword and read no more arrays).
             if c_empty(line) {
-                if line.is_empty() {
-                    let kept = usize::from(glued && self.b[self.pos - 1] == b'\n');
-                    self.metadata.push(block..self.pos - kept);
-                }
-                return Ok(());
+                break self.pos;
             }
             if line.len() > 255 {
                 return Err(
@@ -791,26 +829,10 @@ impl<'a> Walker<'a> {
                 // took the FIELD's line for a name and lost its arrays, and
                 // psi-render read them (2 of 5 probe files; a third lost
                 // the FIELD to vtkio and was refused saying the file had no
-                // such array). Where a line follows an empty name before
-                // VTK's end of the block, the file is handed to vtkio
-                // without its blocks (VTK's own files, with empty names
-                // last and then an INFORMATION line, are so too).
-                let (mut unnamed, mut late) = (false, false);
+                // such array). Such blocks are the two ends compared below.
                 for _ in 0..components {
-                    let name = self
-                        .line()
-                        .map(trimmed)
+                    self.line()
                         .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
-                    let empty = c_empty(name);
-                    late |= unnamed && !empty;
-                    unnamed |= empty;
-                }
-                if late || (unnamed && !self.next_line_empty()) {
-                    self.diverge(
-                        "a line after an empty COMPONENT_NAMES name and before the METADATA \
-                         block's end: VTK reads it as the block's, vtkio as the file's next \
-                         section",
-                    )?;
                 }
             } else if let Some(n) = lower.strip_prefix(b"information") {
                 // `sscanf(line, "information %d", &numKeys)`: any white
@@ -830,220 +852,164 @@ impl<'a> Walker<'a> {
                 } else {
                     0
                 };
-                for k in 1..=keys.max(0) {
-                    // After the last key, a vector's `DATA 0` ends the block.
-                    if self.information_key()? && k == keys && !self.next_line_empty() {
+                if !self.information(keys)? {
+                    // VTK's stream failed after the last key: VTK reads no
+                    // more of the file. What follows the failed value's
+                    // line and vtkio's end of the block it loses (session
+                    // 26: of a key's `DATA 2`, an empty line and a FIELD,
+                    // VTK read `FIELD` for a value and no FIELD arrays),
+                    // unless that is white space.
+                    let rest = &self.b[self.pos..];
+                    let line_end = memchr::memchr(b'\n', rest).map_or(rest.len(), |n| n + 1);
+                    let from = (self.pos + line_end).max(vtkio_block_end(self.b, body));
+                    if !self.b[from..].iter().all(vtkio_space) {
                         return Err(self.at(
-                            "the last INFORMATION key is a vector's DATA 0, which ends VTK's \
-                             METADATA block: VTK reads the lines after it as sections",
+                            "an INFORMATION key's value VTK's stream fails on, after which \
+                             VTK reads no more of the file",
                         ));
                     }
+                    break self.b.len();
                 }
             }
+        };
+        // vtkio 0.7 ends the block at its first empty line (`\n` or
+        // `\r\n`), and reads what follows as sections, after white space.
+        // Where VTK's end is elsewhere, with more than white space between
+        // the two, the file is handed to vtkio without its blocks. (Session
+        // 25 refused such binary files, whose blocks VTK reads on into
+        // binary values line by line: 34 of them read so had other cells
+        // than VTK. Read through the stream's model, 0 of the 13,392 binary
+        // probe files of session 26 psi-render reads differ from VTK.)
+        let io_end = vtkio_block_end(self.b, body);
+        let between = &self.b[end.min(io_end)..end.max(io_end)];
+        if !between.iter().all(vtkio_space) && self.divergent.is_none() {
+            self.divergent = Some(self.place(block));
         }
-        self.metadata.push(block..self.pos);
+        let kept = usize::from(glued && end > body && self.b[end - 1] == b'\n');
+        self.metadata.push(block..end - kept);
+        self.pos = end;
         Ok(())
     }
 
-    /// One key of an `INFORMATION` block, read as `vtkDataReader::
-    /// ReadInformation` reads it (finding 100, session 25, from its source
-    /// and `fuzz/vtk_edits.py information` against VTK 9.7.2):
-    /// - empty lines before it are skipped;
+    /// The `INFORMATION` block's `keys` keys, read as `vtkDataReader::
+    /// ReadInformation` reads them, through its stream ([`Istream`]):
+    /// - empty lines before a key are skipped;
     /// - a line that does not start with `NAME ` takes the key's place
     ///   ("Ignoring line in INFORMATION block"), as does a `NAME` line
     ///   without `LOCATION`, a key VTK does not find by its name and
-    ///   location ([`key_type`]), and one of a type VTK does not read: VTK
-    ///   reads no `DATA` line for them, which the block then holds as a line
-    ///   of its own;
-    /// - a key it finds it reads by its type: a number, a count and that
-    ///   many numbers, a line `DATA word`, or a count and that many lines.
+    ///   location ([`key_type`]), and one of a type VTK does not read;
+    /// - a key it finds it reads by its type: a word that starts with
+    ///   `DATA` and a number, read as `>>` reads them (across lines, past
+    ///   empty ones, and of a word's first bytes: `1.5x` is the `int` 1),
+    ///   then the rest of the line; a count and that many numbers; a line
+    ///   (a string's); a count, the rest of its line and that many lines.
     ///
-    /// Before, the walk read every key as `NAME` and `DATA` lines of six
-    /// keys' types, and took any other key's one-line `DATA` as fine: VTK's
-    /// `INPUT_REQUIRED_DATA_TYPE`, a string vector, with `DATA vtkDataSet`
-    /// fails VTK's stream, and VTK read no arrays after it, where psi-render
-    /// read the scalar after (2 files, a DIFF); of `DATA 0` VTK crashes (16
-    /// files); and an empty line between keys was refused, which VTK reads.
+    /// `false` where VTK's stream has failed after the last key (a number
+    /// it does not read, or the file's end): VTK reads no more of the file.
     ///
-    /// What VTK reads across lines (a count and values on lines of their
-    /// own) or of a word's first bytes (`1.5x`) the walk refuses, as it
-    /// does a line VTK ignores found after an empty one: that line is one
-    /// after the block's end to vtkio. `true` for a vector's `DATA 0`,
-    /// after which VTK does not read the line's end: the next key it reads
-    /// after skipping that empty rest, but after the last key the block
-    /// loop meets it and ends the block (finding 96, session 24).
-    fn information_key(&mut self) -> Result<bool, String> {
-        let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
-        let mut skipped = false;
-        let line = loop {
-            let Some(line) = self.line().map(trimmed) else {
-                // "Unexpected EOF while parsing INFORMATION section."
-                return Err(self.at(
-                    "INFORMATION declares more keys than its block holds (VTK reports \
-                     the file's end)",
-                ));
-            };
-            if !c_empty(line) {
-                break line;
-            }
-            skipped = true;
-        };
-        if line.len() > MAX_WORD {
-            return Err(
-                self.at("a METADATA line of more than 255 bytes (VTK's reading fails on it)")
-            );
-        }
-        let key = line
-            .strip_prefix(b"NAME ")
-            .and_then(name_and_location)
-            .map(|(name, location)| key_type(name, location));
-        if skipped && key.is_none() {
-            // VTK takes a line after the block's empty line for the key,
-            // and reads on past it as the block's.
-            return Err(self.at(
-                "INFORMATION declares more keys than its block holds: VTK reads a line \
-                 after the block's empty line as a key",
-            ));
-        }
-        let ty = match key {
-            Some(Some(ty)) if ty != KeyType::NotRead => ty,
-            // VTK reads nothing more of the key.
-            _ => return Ok(false),
-        };
-        let data = self.line().map(trimmed).unwrap_or_default();
-        let words: Vec<&[u8]> = data
-            .split(|&b| is_space(b))
-            .filter(|w| !w.is_empty())
-            .collect();
-        let int =
-            |w: &[u8], min: i128, max: i128| integer(w).is_some_and(|v| (min..=max).contains(&v));
-        let i32_ = |w: &[u8]| int(w, i32::MIN.into(), i32::MAX.into());
-        let count = |w: &[u8]| int(w, 0, i32::MAX.into());
-        let number = |w: &[u8]| match ty {
-            KeyType::Double | KeyType::DoubleVector => decimal(w, 8),
-            KeyType::IdType => int(w, i64::MIN.into(), i64::MAX.into()),
-            KeyType::UnsignedLong => int(w, 0, u64::MAX.into()),
-            _ => i32_(w),
-        };
-        // The key's data on an empty line: VTK reads that line (a string
-        // key's) or the lines after it (a number's) as the data, where
-        // vtkio's block ends at it (2 probe files, a string key without its
-        // DATA line: VTK read the next section as the block's and lost the
-        // cells, psi-render read them).
-        let data_empty = c_empty(data);
-        if data_empty && ty == KeyType::String {
-            self.diverge(
-                "a string INFORMATION key whose DATA line is empty, which VTK reads \
-                          as its data and vtkio as the METADATA block's end",
-            )?;
-        } else if data_empty && !self.at_end() {
-            return Err(self.at(
-                "an INFORMATION key without its DATA line: VTK reads the block's empty line \
-                 or the lines after it as the key's data",
-            ));
-        }
-        let tag = words.first().is_some_and(|w| w.starts_with(b"DATA"));
-        let mut fine = tag && data.len() <= MAX_WORD;
-        let mut empty_rest = false;
-        match ty {
-            KeyType::Double | KeyType::IdType | KeyType::Integer | KeyType::UnsignedLong => {
-                fine &= words.get(1).is_some_and(|&v| number(v));
-            }
-            KeyType::DoubleVector | KeyType::IntegerVector => {
-                if tag
-                    && words
-                        .get(1)
-                        .and_then(|&n| integer(n))
-                        .is_some_and(|n| n < 0)
-                {
-                    // `std::vector::reserve` of a negative `int` throws:
-                    // VTK 9.7.2 reported an error on 4 of 4 probe files,
-                    // at the file's end too.
+    /// Finding 100 (session 25) read keys by their types; this reading of
+    /// their values through the stream is finding 101 (session 26): the
+    /// walk had refused every key whose values were not on its `DATA` line
+    /// as whole words (VTK read 113 of 600 sampled refused files).
+    fn information(&mut self, keys: i32) -> Result<bool, String> {
+        let mut s = Istream::new(self.b, self.pos);
+        for _ in 0..keys.max(0) {
+            let line = loop {
+                let Some(line) = s.read_line() else {
+                    self.pos = s.pos;
+                    // "Unexpected EOF while parsing INFORMATION section."
                     return Err(self.at(
-                        "an INFORMATION vector key of a negative count, on which VTK's \
-                         reading fails",
+                        "INFORMATION declares more keys than its block holds (VTK reports \
+                         the file's end)",
+                    ));
+                };
+                if !c_empty(line) {
+                    break line;
+                }
+                if s.stuck() {
+                    self.pos = s.pos;
+                    return Err(self.at(
+                        "an INFORMATION key's value VTK's stream fails on, before another \
+                         key: VTK's reader then reads empty lines forever and never returns",
                     ));
                 }
-                let n = words.get(1).filter(|&&n| count(n)).and_then(|n| integer(n));
-                let n = n.map_or(usize::MAX, |n| n as usize);
-                fine &= words.len() >= n.saturating_add(2)
-                    && words[2..n + 2].iter().all(|&v| number(v))
-                    && (n > 0 || words.len() == 2);
-                empty_rest = n == 0;
-            }
-            // `sscanf(line, "DATA %s")`: whatever the line, VTK has read it.
-            KeyType::String => fine = data.len() <= MAX_WORD,
-            KeyType::StringVector => {
-                let n = words.get(1).filter(|&&n| i32_(n)).and_then(|n| integer(n));
-                if tag && n == Some(0) {
-                    // `info->Set(svKey, nullptr, 0)` takes the null pointer
-                    // for a string: VTK 9.7.2 crashed on 16 of 16 probe
-                    // files, psi-render had read them.
-                    return Err(
-                        self.at("a string vector INFORMATION key of DATA 0, on which VTK crashes")
-                    );
-                }
-                fine &= n.is_some();
-                for _ in 0..n.unwrap_or(0).max(0) {
-                    match self.line().map(trimmed) {
-                        // An empty value line ends the block to vtkio, which
-                        // reads the lines after it as sections; VTK reads
-                        // them as values (2 probe files: VTK lost the
-                        // arrays after the block, psi-render read them).
-                        Some(value) if !c_empty(value) => {
-                            fine &= value.len() <= MAX_WORD;
-                        }
-                        Some(_) => self.diverge(
-                            "an empty line among a string vector INFORMATION key's values, \
-                             which VTK reads as a value and vtkio as the METADATA block's end",
-                        )?,
-                        None => {
-                            fine &= self.at_end();
-                            break;
-                        }
+            };
+            let key = line
+                .strip_prefix(b"NAME ")
+                .and_then(name_and_location)
+                .and_then(|(name, location)| key_type(name, location));
+            let Some(ty) = key else { continue };
+            // `ReadString`, which must start with `DATA`, and `Read` of a
+            // number or count.
+            let tag = |s: &mut Istream| s.read_string().is_some_and(|w| w.starts_with(b"DATA"));
+            match ty {
+                KeyType::Double | KeyType::IdType | KeyType::Integer | KeyType::UnsignedLong => {
+                    if tag(&mut s) && s.read_number(element(ty)) {
+                        s.read_line(); // "Pop off the trailing newline"
                     }
                 }
+                KeyType::DoubleVector | KeyType::IntegerVector | KeyType::StringVector => {
+                    let Some(n) = (if tag(&mut s) { s.read_int() } else { None }) else {
+                        continue;
+                    };
+                    if n < 0 && ty != KeyType::StringVector {
+                        // `std::vector::reserve` of a negative `int` throws:
+                        // VTK 9.7.2 reported an error on 4 of 4 probe files,
+                        // at the file's end too.
+                        self.pos = s.pos;
+                        return Err(self.at(
+                            "an INFORMATION vector key of a negative count, on which VTK's \
+                             reading fails",
+                        ));
+                    }
+                    if n > (self.b.len() - s.pos) as i128 && ty != KeyType::StringVector {
+                        // VTK reserves the count's values before it reads
+                        // them (up to 16 GiB, which may fail).
+                        self.pos = s.pos;
+                        return Err(self.at(
+                            "an INFORMATION vector key of a count larger than the rest of the \
+                             file could hold (VTK reserves memory for that many values first)",
+                        ));
+                    }
+                    if ty == KeyType::StringVector {
+                        s.read_line();
+                        if n == 0 {
+                            // `info->Set(svKey, nullptr, 0)` takes the null
+                            // pointer for a string: VTK 9.7.2 crashed on 16
+                            // of 16 probe files, psi-render had read them.
+                            self.pos = s.pos;
+                            return Err(self.at(
+                                "a string vector INFORMATION key of DATA 0, on which VTK crashes",
+                            ));
+                        }
+                        for _ in 0..n {
+                            if s.read_line().is_none() {
+                                break;
+                            }
+                        }
+                    } else if n > 0 {
+                        // A vector's `DATA 0` leaves the rest of its line to
+                        // the next read (finding 96, session 24: after the
+                        // last key, the block's loop reads it, and an empty
+                        // one ends the block).
+                        for _ in 0..n {
+                            if !s.read_number(element(ty)) {
+                                break;
+                            }
+                        }
+                        s.read_line();
+                    }
+                }
+                // `ReadLine`, then `sscanf(line, "DATA %s")`: whatever the
+                // line, VTK has read it.
+                KeyType::String => {
+                    s.read_line();
+                }
+                KeyType::NotRead => {}
             }
-            KeyType::NotRead => {}
         }
-        // A key whose DATA line is missing or short where the file ends:
-        // VTK reads what came before, with no error (fuzz/corpus/vtk/
-        // 1ed4a92f: `NAME L 0`, an empty line and the end; VTK 9.7.2,
-        // session 14, also without the empty line, and with one value of
-        // two). A block that ends before its last key's NAME line VTK
-        // reports ("Unexpected EOF while parsing INFORMATION section").
-        if fine || self.at_end() {
-            Ok(fine && empty_rest)
-        } else {
-            Err(self.at(
-                "an INFORMATION key whose DATA line does not hold the values VTK reads of \
-                 it as psi-render reads them (VTK may read the next lines as its values, a \
-                 number from a word's first bytes, or stop reading the file)",
-            ))
-        }
-    }
-
-    /// A `METADATA` block that vtkio would end elsewhere than VTK (see
-    /// [`check`]): in an ASCII file its blocks are cut before vtkio reads
-    /// it; in a binary one, where VTK's block reads on into binary values
-    /// line by line, it is refused (`fuzz/vtk_edits.py information`: 34
-    /// binary files so read had other cells than VTK, or none VTK read).
-    fn diverge(&mut self, what: &str) -> Result<(), String> {
-        if self.at_end() {
-            return Ok(()); // no section follows for the two to read apart
-        }
-        if self.binary {
-            return Err(self.at(what));
-        }
-        self.divergent = true;
-        Ok(())
-    }
-
-    /// Whether the next line is empty (a `\r` at most), or there is none.
-    fn next_line_empty(&self) -> bool {
-        let next = self.b.get(self.pos..).unwrap_or_default();
-        let next = &next[..memchr::memchr(b'\n', next).unwrap_or(next.len())];
-        next.strip_suffix(b"\r").unwrap_or(next).is_empty()
+        self.pos = s.pos;
+        Ok(!s.fail)
     }
 
     /// The rest of the current line, without its `\n`.
@@ -1118,21 +1084,22 @@ impl<'a> Walker<'a> {
             .ok_or_else(|| self.unexpected(word, what))
     }
 
-    /// `message`, placed in the file.
-    /// Whether only white space is left of the file.
-    fn at_end(&self) -> bool {
-        self.b
-            .get(self.pos..)
-            .is_none_or(|rest| rest.iter().all(u8::is_ascii_whitespace))
+    /// Where byte `pos` is: its line in an ASCII file, else the byte.
+    fn place(&self, pos: usize) -> String {
+        let pos = pos.min(self.b.len());
+        if self.binary {
+            format!("byte {pos}")
+        } else {
+            format!(
+                "line {}",
+                1 + memchr::memchr_iter(b'\n', &self.b[..pos]).count()
+            )
+        }
     }
 
+    /// `message`, placed in the file.
     fn at(&self, message: &str) -> String {
-        let line = 1 + memchr::memchr_iter(b'\n', &self.b[..self.pos.min(self.b.len())]).count();
-        if self.binary {
-            format!("{message} (byte {})", self.pos)
-        } else {
-            format!("{message} (line {line})")
-        }
+        format!("{message} ({})", self.place(self.pos))
     }
 
     fn unexpected(&self, word: &[u8], expected: &str) -> String {
@@ -1456,32 +1423,82 @@ mod tests {
 
     #[test]
     fn metadata_blocks_are_read_as_vtk_reads_them() {
-        let block = |information: &str| {
+        let file = |binary: bool, information: &str| {
+            let (kind, point, value) = if binary {
+                (
+                    "BINARY",
+                    "POINTS 1 float\n\0\0\0\0\0\0\0\0\0\0\0\0\n",
+                    "\0\0\0\u{1}",
+                )
+            } else {
+                ("ASCII", "POINTS 1 float\n0 0 0\n", "1")
+            };
             format!(
-                "POINTS 1 float\n0 0 0\nMETADATA\n{information}\n\nPOINT_DATA 1\n\
-                 SCALARS d float\nLOOKUP_TABLE default\n1\n"
+                "# vtk DataFile Version 4.2\nt\n{kind}\nDATASET UNSTRUCTURED_GRID\n{point}\
+                 METADATA\n{information}\n\nPOINT_DATA 1\nFIELD f 1\nd 1 1 int\n{value}\n"
             )
         };
+        let walk = |binary: bool, information: &str| {
+            check(file(binary, information).as_bytes(), "d").map(|at| at.is_some())
+        };
         let key = "NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0.5 1.5";
-        ascii(&block(&format!("INFORMATION 1\n{key}"))).unwrap();
-        ascii(&block(&format!(
-            "INFORMATION 2\n{key}\nNAME U LOCATION vtkDataArray\nDATA m"
-        )))
-        .unwrap();
+        let int = "NAME ABORTED LOCATION vtkAlgorithm\nDATA";
+        // Read as vtkio reads them: the block ends at its first empty line.
+        for information in [
+            format!("INFORMATION 1\n{key}"),
+            format!("INFORMATION 2\n{key}\nNAME U LOCATION vtkDataArray\nDATA m"),
+            // Values on the lines after `DATA`, and of a word's first bytes.
+            "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA\n2\n0.5\n1.5x".into(),
+            format!("INFORMATION 1\n{int} 1.5x"),
+            format!("INFORMATION 1\n{int}X\n7"),
+            // A word that is not `DATA` ends the key, and the block reads on.
+            "INFORMATION 1\nNAME ABORTED LOCATION vtkAlgorithm\nWORD 7".into(),
+            // A vector's `DATA 0` ends VTK's block at the rest of its line.
+            "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 0".into(),
+        ] {
+            assert_eq!(walk(false, &information), Ok(false), "{information:?}");
+            assert_eq!(walk(true, &information), Ok(false), "{information:?}");
+        }
+        // Ended elsewhere by VTK: a second key read from the lines after the
+        // empty one, a key's data after an empty line. (The file is then
+        // handed to vtkio without its blocks, in either encoding.)
+        for information in [
+            format!("INFORMATION 2\n{key}"),
+            "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\n".into(),
+            format!("INFORMATION 1\n{int}\n\n7"),
+        ] {
+            assert_eq!(walk(false, &information), Ok(true), "{information:?}");
+            assert_eq!(walk(true, &information), Ok(true), "{information:?}");
+        }
         for (information, needle) in [
-            (format!("INFORMATION 2\n{key}"), "declares more keys"),
+            (format!("INFORMATION 2\n{int} x\n{int} 1"), "never returns"),
             (
                 format!("INFORMATION 1\n{}", key.replace("DATA 2", "DATA 3")),
-                "does not hold the values",
+                "reads no more of the file",
             ),
             (
-                "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\n".to_string(),
-                "without its DATA line",
+                "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 0\nx".into(),
+                "where a section keyword belongs",
+            ),
+            (
+                format!("INFORMATION 1\n{}", key.replace("DATA 2", "DATA 99")),
+                "larger than",
+            ),
+            (
+                format!("INFORMATION 1\n{}", key.replace("DATA 2", "DATA -1")),
+                "negative",
             ),
         ] {
-            let e = ascii(&block(&information)).unwrap_err();
+            let e = walk(false, &information).unwrap_err();
             assert!(e.contains(needle), "{information:?}: {e}");
         }
+        let e = check(
+            b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+            POINTS 1 float\n0 0 0\nMETADATA\nINFORMATION 2\n",
+            "d",
+        )
+        .unwrap_err();
+        assert!(e.contains("more keys than its block holds"), "{e}");
     }
 
     #[test]
