@@ -797,14 +797,17 @@ impl<'a> Walker<'a> {
         // with, when it is cut from the file: the value stays apart from
         // the next line.)
         let glued = at > 0 && self.b[at - 1] != b'\n';
-        self.line(); // METADATA
-        let trimmed = |l: &'a [u8]| l.strip_suffix(b"\r").unwrap_or(l);
+        // VTK reads the block's lines with `ReadLine`, which keeps 255
+        // bytes of a longer line and skips the rest, and the keys' values
+        // with `>>`, through one stream ([`Istream`]).
+        let mut s = Istream::new(self.b, self.pos);
+        s.read_line(); // METADATA
         let block = at;
-        let body = self.pos;
+        let body = s.pos;
         // Where VTK's block ends: after the line that ends it, or at the
         // file's end, where VTK reads no more of the file.
         let end = loop {
-            let Some(line) = self.line().map(trimmed) else {
+            let Some(line) = s.read_line() else {
                 break self.b.len();
             };
             // VTK ends the block at a line whose `strlen` is 0: empty, or
@@ -812,12 +815,7 @@ impl<'a> Walker<'a> {
             // without its blank line do (libFuzzer, session 9: VTK then
             // met "METADATA" as a keyword and read no more arrays).
             if c_empty(line) {
-                break self.pos;
-            }
-            if line.len() > 255 {
-                return Err(
-                    self.at("a METADATA line of more than 255 bytes (VTK's reading fails on it)")
-                );
+                break s.pos;
             }
             let lower = line.to_ascii_lowercase();
             if lower.starts_with(b"component_names") {
@@ -831,8 +829,10 @@ impl<'a> Walker<'a> {
                 // the FIELD to vtkio and was refused saying the file had no
                 // such array). Such blocks are the two ends compared below.
                 for _ in 0..components {
-                    self.line()
-                        .ok_or_else(|| self.at("the file ends inside COMPONENT_NAMES"))?;
+                    if s.read_line().is_none() {
+                        self.pos = s.pos;
+                        return Err(self.at("the file ends inside COMPONENT_NAMES"));
+                    }
                 }
             } else if let Some(n) = lower.strip_prefix(b"information") {
                 // `sscanf(line, "information %d", &numKeys)`: any white
@@ -845,6 +845,7 @@ impl<'a> Walker<'a> {
                 // word whole and read 0 keys of `2\t3`, where VTK read 2 and
                 // no cells.)
                 let number = stream_digits(n);
+                self.pos = s.pos;
                 let keys = if number.iter().any(u8::is_ascii_digit) {
                     integer(number)
                         .and_then(|k| i32::try_from(k).ok())
@@ -852,17 +853,19 @@ impl<'a> Walker<'a> {
                 } else {
                     0
                 };
-                if !self.information(keys)? {
+                self.information(&mut s, keys)?;
+                if s.fail {
                     // VTK's stream failed after the last key: VTK reads no
                     // more of the file. What follows the failed value's
                     // line and vtkio's end of the block it loses (session
                     // 26: of a key's `DATA 2`, an empty line and a FIELD,
                     // VTK read `FIELD` for a value and no FIELD arrays),
                     // unless that is white space.
-                    let rest = &self.b[self.pos..];
+                    let rest = &self.b[s.pos..];
                     let line_end = memchr::memchr(b'\n', rest).map_or(rest.len(), |n| n + 1);
-                    let from = (self.pos + line_end).max(vtkio_block_end(self.b, body));
+                    let from = (s.pos + line_end).max(vtkio_block_end(self.b, body));
                     if !self.b[from..].iter().all(vtkio_space) {
+                        self.pos = s.pos;
                         return Err(self.at(
                             "an INFORMATION key's value VTK's stream fails on, after which \
                              VTK reads no more of the file",
@@ -904,15 +907,15 @@ impl<'a> Walker<'a> {
     ///   then the rest of the line; a count and that many numbers; a line
     ///   (a string's); a count, the rest of its line and that many lines.
     ///
-    /// `false` where VTK's stream has failed after the last key (a number
-    /// it does not read, or the file's end): VTK reads no more of the file.
+    /// Where VTK's stream has failed after the last key (a number it does
+    /// not read, or the file's end), `s.fail` is left set: VTK reads no
+    /// more of the file.
     ///
     /// Finding 100 (session 25) read keys by their types; this reading of
     /// their values through the stream is finding 101 (session 26): the
     /// walk had refused every key whose values were not on its `DATA` line
     /// as whole words (VTK read 113 of 600 sampled refused files).
-    fn information(&mut self, keys: i32) -> Result<bool, String> {
-        let mut s = Istream::new(self.b, self.pos);
+    fn information(&mut self, s: &mut Istream<'a>, keys: i32) -> Result<(), String> {
         for _ in 0..keys.max(0) {
             let line = loop {
                 let Some(line) = s.read_line() else {
@@ -944,12 +947,12 @@ impl<'a> Walker<'a> {
             let tag = |s: &mut Istream| s.read_string().is_some_and(|w| w.starts_with(b"DATA"));
             match ty {
                 KeyType::Double | KeyType::IdType | KeyType::Integer | KeyType::UnsignedLong => {
-                    if tag(&mut s) && s.read_number(element(ty)) {
+                    if tag(s) && s.read_number(element(ty)) {
                         s.read_line(); // "Pop off the trailing newline"
                     }
                 }
                 KeyType::DoubleVector | KeyType::IntegerVector | KeyType::StringVector => {
-                    let Some(n) = (if tag(&mut s) { s.read_int() } else { None }) else {
+                    let Some(n) = (if tag(s) { s.read_int() } else { None }) else {
                         continue;
                     };
                     if n < 0 && ty != KeyType::StringVector {
@@ -1009,7 +1012,7 @@ impl<'a> Walker<'a> {
             }
         }
         self.pos = s.pos;
-        Ok(!s.fail)
+        Ok(())
     }
 
     /// The rest of the current line, without its `\n`.
@@ -1453,6 +1456,9 @@ mod tests {
             format!("INFORMATION 1\n{int}X\n7"),
             // A word that is not `DATA` ends the key, and the block reads on.
             "INFORMATION 1\nNAME ABORTED LOCATION vtkAlgorithm\nWORD 7".into(),
+            // A line of more than 255 bytes, of which `ReadLine` keeps 255
+            // (VTK 9.7.2 read 9 of 9 such probe files; refused before).
+            format!("INFORMATION 1\nNAME X LOCATION Y\nDATA {}", "1".repeat(300)),
             // A vector's `DATA 0` ends VTK's block at the rest of its line.
             "INFORMATION 1\nNAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 0".into(),
         ] {
