@@ -495,25 +495,31 @@ INFORMATION_DATA = [
     "DATA 1 2"]
 
 
-def information(out, path, data, tag):
+L2_KEY = b"NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0 1\n"
+
+
+def information_blocks(data):
+    """The first and last `INFORMATION` block of `data`: each one's offset,
+    the file before its keys and the file after them."""
     blocks = list(re.finditer(rb"\nMETADATA\nINFORMATION (\d+)\n", data))
-    for b in {blocks[0].start(), blocks[-1].start()} if blocks else []:
-        m = next(x for x in blocks if x.start() == b)
+    for m in {blocks[0].start(): blocks[0], blocks[-1].start(): blocks[-1]}.values() if blocks else []:
         # The block's keys run to its empty line.
         end = data.index(b"\n\n", m.end() - 1)
-        head = data[:m.start()] + b"\nMETADATA\n"
-        tail = data[end + 1:]
-        l2 = b"NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0 1\n"
+        yield m.start(), data[:m.start()] + b"\nMETADATA\n", data[end + 1:]
+
+
+def information(out, path, data, tag):
+    for at, head, tail in information_blocks(data):
         for i, name in enumerate(INFORMATION_KEYS):
             for j, d in enumerate(INFORMATION_DATA):
                 key = f"NAME {name}\n{d}\n".encode() if d else f"NAME {name}\n".encode()
                 for k, body in enumerate([
                         b"INFORMATION 1\n" + key,
                         b"INFORMATION 1\n\n" + key,
-                        b"INFORMATION 2\n" + key + l2,
+                        b"INFORMATION 2\n" + key + L2_KEY,
                         b"INFORMATION 1\n" + key + b"COMPONENT_X\n",
                         b"INFORMATION 2\n" + key]):
-                    write(out, tag, f"i{m.start()}-k{i}-d{j}-p{k}", head + body + tail, ".vtk")
+                    write(out, tag, f"i{at}-k{i}-d{j}-p{k}", head + body + tail, ".vtk")
 
 INFORMATION_STREAM_DATA = [
     "DATA\n1", "DATA\n\n1", "DATA\n\n\n2 0\n1", "DATA 2\n0\n\n1", "DATA 2 0\n1x",
@@ -529,24 +535,18 @@ INFORMATION_STREAM_DATA = [
 
 
 def information_stream(out, path, data, tag):
-    blocks = list(re.finditer(rb"\nMETADATA\nINFORMATION (\d+)\n", data))
-    for b in {blocks[0].start(), blocks[-1].start()} if blocks else []:
-        m = next(x for x in blocks if x.start() == b)
-        end = data.index(b"\n\n", m.end() - 1)
-        head = data[:m.start()] + b"\nMETADATA\n"
-        tail = data[end + 1:]
-        l2 = b"NAME L2_NORM_RANGE LOCATION vtkDataArray\nDATA 2 0 1\n"
+    for at, head, tail in information_blocks(data):
         for i, name in enumerate(INFORMATION_KEYS):
             for j, d in enumerate(INFORMATION_STREAM_DATA):
                 key = f"NAME {name}\n{d}\n".encode("latin-1")
                 for k, (body, rest) in enumerate([
                         (b"INFORMATION 1\n" + key, tail),
                         (b"INFORMATION 1\n\n" + key, tail),
-                        (b"INFORMATION 2\n" + key + l2, tail),
+                        (b"INFORMATION 2\n" + key + L2_KEY, tail),
                         (b"INFORMATION 1\n" + key + b"COMPONENT_X\n", tail),
                         (b"INFORMATION 2\n" + key, tail),
                         (b"INFORMATION 1\n" + key, tail[1:])]):
-                    write(out, tag, f"s{m.start()}-k{i}-d{j}-p{k}", head + body + rest, ".vtk")
+                    write(out, tag, f"s{at}-k{i}-d{j}-p{k}", head + body + rest, ".vtk")
 
 
 LEGACY_NAME_EDITS = ["%zz", "%", "%4", "%g1", "%1g", "%00", "%2", "%%", "%%41", "%0A", "%7",
