@@ -881,7 +881,7 @@ impl<'a> Walker<'a> {
         // the two, the file is handed to vtkio without its blocks. (Session
         // 25 refused such binary files, whose blocks VTK reads on into
         // binary values line by line: 34 of them read so had other cells
-        // than VTK. Read through the stream's model, 0 of the 13,392 binary
+        // than VTK. Read through the stream's model, 0 of the 14,567 binary
         // probe files of session 26 psi-render reads differ from VTK.)
         let io_end = vtkio_block_end(self.b, body);
         let between = &self.b[end.min(io_end)..end.max(io_end)];
