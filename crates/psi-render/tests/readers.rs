@@ -1705,19 +1705,10 @@ fn an_information_key_the_file_ends_in_reads_as_vtk_reads_it() {
     // block reads on over the array (read the same without it, as VTK
     // reads it: finding 101, session 26; refused before).
     let more = "\nSCALARS pressure float 1\nLOOKUP_TABLE default\n1 2 3 4\n";
-    let m = mesh::from_bytes(
-        format!("{base}METADATA\nINFORMATION 1\n{key}{more}").as_bytes(),
-        true,
-        "density",
-    )
-    .unwrap();
+    let file = format!("{base}METADATA\nINFORMATION 1\n{key}{more}");
+    let m = mesh::from_bytes(file.as_bytes(), true, "density").unwrap();
     assert_eq!(m.scalars, plain.scalars);
-    let err = mesh::from_bytes(
-        format!("{base}METADATA\nINFORMATION 1\n{key}{more}").as_bytes(),
-        true,
-        "pressure",
-    )
-    .unwrap_err();
+    let err = mesh::from_bytes(file.as_bytes(), true, "pressure").unwrap_err();
     assert!(err.to_string().contains("pressure"), "{err}");
     let end = format!("METADATA\nINFORMATION 2\n{key}DATA 2 0.1 0.4\n");
     let err = mesh::from_bytes(format!("{base}{end}").as_bytes(), true, "density").unwrap_err();

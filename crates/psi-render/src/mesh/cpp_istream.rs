@@ -20,7 +20,7 @@ pub(super) struct Istream<'a> {
     /// `failbit`: set by a read that took nothing, or no number.
     pub(super) fail: bool,
     /// `eofbit`: set by a read that met the end of `b`.
-    pub(super) eof: bool,
+    eof: bool,
 }
 
 /// What `>>` reads a number into.

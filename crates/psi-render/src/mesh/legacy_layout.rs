@@ -804,6 +804,9 @@ impl<'a> Walker<'a> {
         s.read_line(); // METADATA
         let block = at;
         let body = s.pos;
+        // vtkio 0.7 ends the block at its first empty line (`\n` or
+        // `\r\n`), and reads what follows as sections, after white space.
+        let io_end = vtkio_block_end(self.b, body);
         // Where VTK's block ends: after the line that ends it, or at the
         // file's end, where VTK reads no more of the file.
         let end = loop {
@@ -830,8 +833,7 @@ impl<'a> Walker<'a> {
                 // such array). Such blocks are the two ends compared below.
                 for _ in 0..components {
                     if s.read_line().is_none() {
-                        self.pos = s.pos;
-                        return Err(self.at("the file ends inside COMPONENT_NAMES"));
+                        return Err(self.at_pos(s.pos, "the file ends inside COMPONENT_NAMES"));
                     }
                 }
             } else if let Some(n) = lower.strip_prefix(b"information") {
@@ -845,11 +847,12 @@ impl<'a> Walker<'a> {
                 // word whole and read 0 keys of `2\t3`, where VTK read 2 and
                 // no cells.)
                 let number = stream_digits(n);
-                self.pos = s.pos;
                 let keys = if number.iter().any(u8::is_ascii_digit) {
                     integer(number)
                         .and_then(|k| i32::try_from(k).ok())
-                        .ok_or_else(|| self.at("an INFORMATION count out of int's range"))?
+                        .ok_or_else(|| {
+                            self.at_pos(s.pos, "an INFORMATION count out of int's range")
+                        })?
                 } else {
                     0
                 };
@@ -863,10 +866,10 @@ impl<'a> Walker<'a> {
                     // unless that is white space.
                     let rest = &self.b[s.pos..];
                     let line_end = memchr::memchr(b'\n', rest).map_or(rest.len(), |n| n + 1);
-                    let from = (s.pos + line_end).max(vtkio_block_end(self.b, body));
+                    let from = (s.pos + line_end).max(io_end);
                     if !self.b[from..].iter().all(vtkio_space) {
-                        self.pos = s.pos;
-                        return Err(self.at(
+                        return Err(self.at_pos(
+                            s.pos,
                             "an INFORMATION key's value VTK's stream fails on, after which \
                              VTK reads no more of the file",
                         ));
@@ -875,15 +878,13 @@ impl<'a> Walker<'a> {
                 }
             }
         };
-        // vtkio 0.7 ends the block at its first empty line (`\n` or
-        // `\r\n`), and reads what follows as sections, after white space.
-        // Where VTK's end is elsewhere, with more than white space between
-        // the two, the file is handed to vtkio without its blocks. (Session
-        // 25 refused such binary files, whose blocks VTK reads on into
-        // binary values line by line: 34 of them read so had other cells
-        // than VTK. Read through the stream's model, 0 of the 14,567 binary
-        // probe files of session 26 psi-render reads differ from VTK.)
-        let io_end = vtkio_block_end(self.b, body);
+        // Where VTK's end is elsewhere than vtkio's, with more than white
+        // space between the two, the file is handed to vtkio without its
+        // blocks. (Session 25 refused such binary files, whose blocks VTK
+        // reads on into binary values line by line: 34 of them read so had
+        // other cells than VTK. Read through the stream's model, 0 of the
+        // 14,567 binary probe files of session 26 psi-render reads differ
+        // from VTK.)
         let between = &self.b[end.min(io_end)..end.max(io_end)];
         if !between.iter().all(vtkio_space) && self.divergent.is_none() {
             self.divergent = Some(self.place(block));
@@ -916,12 +917,15 @@ impl<'a> Walker<'a> {
     /// walk had refused every key whose values were not on its `DATA` line
     /// as whole words (VTK read 113 of 600 sampled refused files).
     fn information(&mut self, s: &mut Istream<'a>, keys: i32) -> Result<(), String> {
+        // `ReadString`, which must start with `DATA`, before `Read` of a
+        // number or count.
+        let tag = |s: &mut Istream| s.read_string().is_some_and(|w| w.starts_with(b"DATA"));
         for _ in 0..keys.max(0) {
             let line = loop {
                 let Some(line) = s.read_line() else {
-                    self.pos = s.pos;
                     // "Unexpected EOF while parsing INFORMATION section."
-                    return Err(self.at(
+                    return Err(self.at_pos(
+                        s.pos,
                         "INFORMATION declares more keys than its block holds (VTK reports \
                          the file's end)",
                     ));
@@ -930,8 +934,8 @@ impl<'a> Walker<'a> {
                     break line;
                 }
                 if s.stuck() {
-                    self.pos = s.pos;
-                    return Err(self.at(
+                    return Err(self.at_pos(
+                        s.pos,
                         "an INFORMATION key's value VTK's stream fails on, before another \
                          key: VTK's reader then reads empty lines forever and never returns",
                     ));
@@ -942,9 +946,6 @@ impl<'a> Walker<'a> {
                 .and_then(name_and_location)
                 .and_then(|(name, location)| key_type(name, location));
             let Some(ty) = key else { continue };
-            // `ReadString`, which must start with `DATA`, and `Read` of a
-            // number or count.
-            let tag = |s: &mut Istream| s.read_string().is_some_and(|w| w.starts_with(b"DATA"));
             match ty {
                 KeyType::Double | KeyType::IdType | KeyType::Integer | KeyType::UnsignedLong => {
                     if tag(s) && s.read_number(element(ty)) {
@@ -959,8 +960,8 @@ impl<'a> Walker<'a> {
                         // `std::vector::reserve` of a negative `int` throws:
                         // VTK 9.7.2 reported an error on 4 of 4 probe files,
                         // at the file's end too.
-                        self.pos = s.pos;
-                        return Err(self.at(
+                        return Err(self.at_pos(
+                            s.pos,
                             "an INFORMATION vector key of a negative count, on which VTK's \
                              reading fails",
                         ));
@@ -968,8 +969,8 @@ impl<'a> Walker<'a> {
                     if n > (self.b.len() - s.pos) as i128 && ty != KeyType::StringVector {
                         // VTK reserves the count's values before it reads
                         // them (up to 16 GiB, which may fail).
-                        self.pos = s.pos;
-                        return Err(self.at(
+                        return Err(self.at_pos(
+                            s.pos,
                             "an INFORMATION vector key of a count larger than the rest of the \
                              file could hold (VTK reserves memory for that many values first)",
                         ));
@@ -980,8 +981,8 @@ impl<'a> Walker<'a> {
                             // `info->Set(svKey, nullptr, 0)` takes the null
                             // pointer for a string: VTK 9.7.2 crashed on 16
                             // of 16 probe files, psi-render had read them.
-                            self.pos = s.pos;
-                            return Err(self.at(
+                            return Err(self.at_pos(
+                                s.pos,
                                 "a string vector INFORMATION key of DATA 0, on which VTK crashes",
                             ));
                         }
@@ -991,10 +992,10 @@ impl<'a> Walker<'a> {
                             }
                         }
                     } else if n > 0 {
-                        // A vector's `DATA 0` leaves the rest of its line to
-                        // the next read (finding 96, session 24: after the
-                        // last key, the block's loop reads it, and an empty
-                        // one ends the block).
+                        // (Of a vector's `DATA 0` VTK reads no more: the
+                        // rest of its line is left to the next read; after
+                        // the last key the block's loop reads it, and an
+                        // empty one ends the block: finding 96, session 24.)
                         for _ in 0..n {
                             if !s.read_number(element(ty)) {
                                 break;
@@ -1011,7 +1012,6 @@ impl<'a> Walker<'a> {
                 KeyType::NotRead => {}
             }
         }
-        self.pos = s.pos;
         Ok(())
     }
 
@@ -1102,7 +1102,12 @@ impl<'a> Walker<'a> {
 
     /// `message`, placed in the file.
     fn at(&self, message: &str) -> String {
-        format!("{message} ({})", self.place(self.pos))
+        self.at_pos(self.pos, message)
+    }
+
+    /// `message`, placed at byte `pos` of the file.
+    fn at_pos(&self, pos: usize, message: &str) -> String {
+        format!("{message} ({})", self.place(pos))
     }
 
     fn unexpected(&self, word: &[u8], expected: &str) -> String {
