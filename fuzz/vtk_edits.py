@@ -21,6 +21,8 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py legacy-names OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py legacy-version OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py component-names OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py binary-block-end OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py string-arrays OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -597,6 +599,124 @@ def component_names(out, path, data, tag):
                       ".vtk")
 
 
+# A binary file's `METADATA` block ended by its empty line, without it, or
+# by a line that is empty to one reader only (VTK's `strlen` of a line from
+# `getline`, so a NUL or a dropped last `\r`; vtkio's `\n` or `\r\n`).
+BLOCK_ENDS = [b"\n", b"", b"\0\n", b"\r\n", b" \n", b"\0", b"\r\r\n", b"\0x\n"]
+# Bytes put into binary values: line ends, and lines empty to one reader.
+VALUE_BYTES = [b"\n", b"\n\n", b"\n\0", b"\n\r\n", b"\0\n", b"\r\n\r\n", b"\n \n",
+               b"\n\x0c\n"]
+# Bytes that end the values before a block, which VTK's search for the
+# block pops or does not.
+VALUE_ENDS = [b"\n", b"\r", b"\n\n", b" ", b"\r\n", b"\0"]
+
+
+def binary_values(data, start):
+    """The first binary values at or after `start`: from the first line
+    holding a byte that is not printable ASCII to the next line that looks
+    like a section's (a word of three letters or more)."""
+    for m in re.finditer(rb"[^\n]*\n", data[start:]):
+        if re.search(rb"[^\x20-\x7e\n]", m.group()):
+            at = start + m.start()
+            end = re.compile(rb"\n[A-Za-z_]{3,}[ \n]").search(data, at + 1)
+            return at, end.start() if end else len(data)
+    return None
+
+
+def binary_block_end(out, path, data, tag):
+    if data.split(b"\n", 3)[2:3] != [b"BINARY"]:
+        return
+    for m in re.finditer(rb"\nMETADATA\n", data):
+        # The block's keys run to its empty line.
+        end = data.find(b"\n\n", m.end() - 1)
+        if end < 0:
+            continue
+        head, tail = data[:end + 1], data[end + 2:]
+        values = binary_values(tail, 0)
+        for i, ending in enumerate(BLOCK_ENDS):
+            write(out, tag, f"e{m.start()}-{i}", head + ending + tail, ".vtk")
+            if values is None:
+                continue
+            at, stop = values
+            n = stop - at
+            for k in sorted({0, 1, 2, 3, n // 2, n - 2, n - 1}):
+                for j, put in enumerate(VALUE_BYTES):
+                    if 0 <= k and k + len(put) <= n:
+                        v = tail[:at + k] + put + tail[at + k + len(put):]
+                        write(out, tag, f"e{m.start()}-{i}-v{k}-{j}", head + ending + v, ".vtk")
+        # The values before the block ending in white space or a NUL.
+        for k in range(1, 4):
+            for j, put in enumerate(VALUE_ENDS):
+                at = m.start() - (k - 1) - len(put)
+                if at > 0:
+                    write(out, tag, f"b{m.start()}-{k}-{j}",
+                          data[:at] + put + data[at + len(put):], ".vtk")
+
+
+# String arrays as VTK's writer writes them (`vtkDataWriter::WriteArray`):
+# in binary files each string's length in 1, 2, 4 or 8 big-endian bytes,
+# the top two bits of the first saying which, then its bytes; in ASCII
+# files one line each, white space and other bytes %-encoded.
+def string_length(n):
+    if n < 1 << 6:
+        return bytes([0xC0 | n])
+    if n < 1 << 14:
+        return (0x8000 | n).to_bytes(2, "big")
+    if n < 1 << 30:
+        return (0x4000_0000 | n).to_bytes(4, "big")
+    return n.to_bytes(8, "big")
+
+
+STRING_LISTS = [["a"], ["", ""], ["a b", "c"], ["x" * 63], ["x" * 64], ["x" * 300],
+                ["line\nbreak"], ["METADATA"], ["%zz"], ["", "", ""], ["\r", "\0"],
+                ["POINT_DATA 8"]]
+# Lengths VTK reads its own way: not the shortest form, too long, huge.
+STRING_BYTES = [b"\x80\x03abc", b"\x40\x00\x00\x03abc", b"\x00" * 7 + b"\x03abc",
+                b"\xc5ab", b"\x00\xff" + b"\x00" * 6 + b"ab", b"\x3fab", b"\xffab"]
+STRING_AFTER = [b"", b"METADATA\nINFORMATION 0\n\n",
+                b"METADATA\nCOMPONENT_NAMES\nname\n\n"]
+
+
+def string_array(binary, name, ty, strings, raw=None, after=b""):
+    values = raw if raw is not None else (
+        b"".join(string_length(len(x.encode("latin-1"))) + x.encode("latin-1") for x in strings)
+        if binary else b"".join(x.encode("latin-1") + b"\n" for x in strings))
+    count = len(strings) if raw is None else 1
+    head = b"%s 1 %d %s\n" % (name, count, ty)
+    return head + values + (b"\n" if binary else b"") + after
+
+
+def string_arrays(out, path, data, tag):
+    binary = data.split(b"\n", 3)[2:3] == [b"BINARY"]
+    dummy = b"dummy 1 1 float\n" + (b"?\x00\x00\x00\n" if binary else b"0.5\n")
+    arrays = []
+    for i, strings in enumerate(STRING_LISTS):
+        arrays.append((f"l{i}", string_array(binary, b"names", b"string", strings)))
+    if binary:
+        for i, raw in enumerate(STRING_BYTES):
+            arrays.append((f"b{i}", string_array(binary, b"names", b"string", [], raw)))
+    for i, ty in enumerate([b"utf8_string", b"String", b"STRING", b"stringX"]):
+        arrays.append((f"t{i}", string_array(binary, b"names", ty, ["a", "b"])))
+    for i, after in enumerate(STRING_AFTER[1:]):
+        arrays.append((f"m{i}", string_array(binary, b"names", b"string", ["a"], after=after)))
+    arrays.append(("s", string_array(binary, b"density", b"string", ["a"])))
+    places = []
+    for m in re.finditer(rb"\n(DATASET UNSTRUCTURED_GRID|POINT_DATA \d+|CELL_DATA \d+)\n", data):
+        places.append((m.end(), None))
+    for m in re.finditer(rb"\nFIELD (\S+) (\d+)\n", data):
+        places.append((m.end(), m))
+    for k, (at, field) in enumerate(places):
+        for a, array in arrays:
+            if field is None:
+                for j, body in enumerate([array, array + dummy, dummy + array]):
+                    new = b"FIELD extra %d\n" % (1 + (j > 0)) + body
+                    write(out, tag, f"f{k}-{a}-{j}", data[:at] + new + data[at:], ".vtk")
+            else:
+                n = int(field.group(2)) + 1
+                head = data[:field.start()] + b"\nFIELD %s %d\n" % (field.group(1), n)
+                write(out, tag, f"f{k}-{a}", head + array + data[at:], ".vtk")
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
@@ -608,7 +728,8 @@ def main():
               "base64-padding": base64_padding,
               "information": information, "legacy-names": legacy_names,
               "information-stream": information_stream,
-              "legacy-version": legacy_version, "component-names": component_names}
+              "legacy-version": legacy_version, "component-names": component_names,
+              "binary-block-end": binary_block_end, "string-arrays": string_arrays}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

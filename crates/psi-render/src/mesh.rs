@@ -278,8 +278,8 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             // Walked for them only if one may be there (a second walk of a
             // large ASCII file costs a fifth of its reading).
             // (As VTK writes them, and in lower case.)
-            let keywords: [&[u8]; 6] = [
-                b"_IDS", b"_ids", b"_FLAGS", b"_flags", b"ENSORS6", b"ensors6",
+            let keywords: [&[u8]; 8] = [
+                b"_IDS", b"_ids", b"_FLAGS", b"_flags", b"ENSORS6", b"ensors6", b"tring", b"TRING",
             ];
             let maybe = keywords
                 .iter()
@@ -289,7 +289,9 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             } else {
                 Vec::new()
             };
-            let cut = (!foreign.is_empty()).then(|| legacy_layout::without(data, &foreign));
+            let cut = (!foreign.is_empty()).then(|| {
+                legacy_layout::spliced(data, foreign.iter().map(|(r, with)| (r, &with[..])))
+            });
             let data = cut.as_deref().unwrap_or(data);
             // The walk of the file as VTK reads it: its verdict, once vtkio
             // has read the file, and whether vtkio would end a METADATA
@@ -1074,7 +1076,7 @@ fn check_utf8(xml: &[u8]) -> Result<(), String> {
 /// A legacy file without the data set's own field data, or `None` if it has
 /// none or it does not parse (then vtkio gets the file as it is and reports
 /// what is wrong); an error for an array it cannot skip (a binary file's
-/// `string`, `bit` or `vtkIdType` array), which vtkio could not read either.
+/// `variant` array), which vtkio could not read either.
 ///
 /// VTK writes a data set's field data (ParaView: its time value) between the
 /// `DATASET` line and `POINTS`, where vtkio 0.7's legacy parser requires
@@ -1086,16 +1088,18 @@ fn check_utf8(xml: &[u8]) -> Result<(), String> {
 /// line. psi-render needs none of it.
 pub(crate) fn strip_legacy_field_data(bytes: &[u8]) -> Result<Option<Vec<u8>>, String> {
     let mut unskippable = None;
-    match strip_field(bytes, &mut unskippable) {
-        Some(stripped) => Ok(Some(stripped)),
-        None => match unskippable {
-            Some(ty) => Err(format!(
-                "its data set's field data (before POINTS) has a binary {ty} array, \
-                 which the VTK reader used here (vtkio 0.7) cannot read; save the file \
-                 without field data, or as ASCII"
-            )),
-            None => Ok(None),
-        },
+    // VTK reads any number of FIELD sections there, each in turn.
+    let mut stripped: Option<Vec<u8>> = None;
+    while let Some(less) = strip_field(stripped.as_deref().unwrap_or(bytes), &mut unskippable) {
+        stripped = Some(less);
+    }
+    match unskippable {
+        Some(ty) => Err(format!(
+            "its data set's field data (before POINTS) has a binary {ty} array, \
+             which the VTK reader used here (vtkio 0.7) cannot read; save the file \
+             without field data, or as ASCII"
+        )),
+        None => Ok(stripped),
     }
 }
 
@@ -1144,22 +1148,36 @@ fn strip_field(bytes: &[u8], unskippable: &mut Option<String>) -> Option<Vec<u8>
         let number = |w: &[u8]| std::str::from_utf8(w).ok()?.parse::<usize>().ok();
         let values = number(components)?.checked_mul(number(tuples)?)?;
         if binary {
-            let size: usize = match &ty.to_ascii_lowercase()[..] {
-                b"unsigned_char" | b"char" | b"signed_char" => 1,
-                b"unsigned_short" | b"short" => 2,
-                b"unsigned_int" | b"int" | b"float" => 4,
-                b"unsigned_long" | b"long" | b"double" | b"vtktypeint64" | b"vtktypeuint64" => 8,
+            let size = |bytes: usize| values.checked_mul(bytes);
+            let len = match &ty.to_ascii_lowercase()[..] {
+                b"bit" => Some(values.div_ceil(8)),
+                b"unsigned_char" | b"char" | b"signed_char" => size(1),
+                b"unsigned_short" | b"short" => size(2),
+                // VTK writes vtkIdType as 32-bit integers.
+                b"unsigned_int" | b"int" | b"float" | b"vtkidtype" => size(4),
+                b"unsigned_long" | b"long" | b"double" | b"vtktypeint64" | b"vtktypeuint64" => {
+                    size(8)
+                }
+                b"string" | b"utf8_string" => {
+                    legacy_layout::binary_strings_len(bytes.get(pos..)?, values)
+                }
                 _ => {
-                    // bit, string, vtkIdType: not skipped
+                    // variant: not skipped
                     *unskippable = Some(String::from_utf8_lossy(ty).into_owned());
                     return None;
                 }
             };
-            pos = pos.checked_add(values.checked_mul(size)?)?;
-            if bytes.get(pos) != Some(&b'\n') {
-                return None;
+            pos = pos.checked_add(len?)?;
+            // VTK's writer ends the values with a line end; its reader
+            // reads on from the next word without one.
+            if bytes.get(pos) == Some(&b'\n') {
+                pos += 1;
             }
-            pos += 1;
+        } else if matches!(&ty.to_ascii_lowercase()[..], b"string" | b"utf8_string") {
+            // One line a string, of any length, empty ones too.
+            for _ in 0..values {
+                pos = next_line(bytes, pos)?.1;
+            }
         } else {
             for _ in 0..values {
                 while bytes.get(pos)?.is_ascii_whitespace() {

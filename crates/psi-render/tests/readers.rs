@@ -104,12 +104,6 @@ fn vtk_files_that_are_not_point_data_tetrahedra_are_refused_with_what_they_hold(
     for enc in ["ascii", "binary"] {
         refused("vtk", &format!("field-{enc}.vtk"), "no point data");
     }
-    // Binary string arrays in the data set's field data cannot be skipped.
-    refused(
-        "vtk",
-        "field-data-strings-binary.vtk",
-        "field data (before POINTS) has a binary string array",
-    );
 }
 
 #[test]
@@ -798,18 +792,65 @@ fn legacy_array_types_vtkio_has_no_name_for_are_read() {
     // parser failed on them with "Parse error: Tag", wherever they were.
     let want: Vec<f64> = (0..8).map(|i| f64::from(65535 - 5000 * i)).collect();
     every_encoding_reads("wide-types", &want);
-    // A string array cannot be: named in the message.
     let text =
         String::from_utf8(std::fs::read(seed("vtk", "two-arrays-ascii.vtk")).unwrap()).unwrap();
     assert!(text.contains("pressure 1 8 float"));
-    let file = text.replacen("pressure 1 8 float", "pressure 1 8 string", 1);
+    // A variant array vtkio cannot read: named in the message.
+    let file = text.replacen("pressure 1 8 float", "pressure 1 8 variant", 1);
     let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
-    let want = "its array \"pressure\" has type string, which the legacy VTK reader";
+    let want = "its array \"pressure\" has type variant, which the legacy VTK reader";
     assert!(err.to_string().contains(want), "{err}");
     // Other parse errors keep vtkio's message.
     let file = text.replacen("pressure 1 8 float", "pressure 1 8 quaternion", 1);
     let err = mesh::from_bytes(file.as_bytes(), true, "density").unwrap_err();
     assert!(!err.to_string().contains("has type"), "{err}");
+}
+
+#[test]
+fn legacy_string_arrays_are_read_past_as_vtk_reads_them() {
+    // Session 27: vtkio 0.7 reads no string array, so files with one were
+    // refused, in the data set's field data where binary, in point and cell
+    // data in either encoding; VTK 9.7.2 reads them. They are now walked as
+    // VTK reads them and cut from what vtkio is handed.
+    let want = load("vtk", "two-arrays-ascii.vtk").unwrap();
+    for enc in ["ascii", "binary"] {
+        let name = format!("field-data-strings-{enc}.vtk");
+        let got = load("vtk", &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            (got.points, got.tets, got.scalars),
+            (want.points.clone(), want.tets.clone(), want.scalars.clone()),
+            "{name}"
+        );
+    }
+    let text =
+        String::from_utf8(std::fs::read(seed("vtk", "two-arrays-ascii.vtk")).unwrap()).unwrap();
+    let read = |file: &str| mesh::from_bytes(file.as_bytes(), true, "density");
+    // Alone in a FIELD (an empty string among them), and before a numeric
+    // array (a string that reads as a section's line).
+    for strings in [
+        "FIELD s 1\nnames 1 3 string\na%20b\n\nc\n",
+        "FIELD s 2\nnames 1 1 string\nPOINT_DATA 8\nq 1 1 float\n0.5\n",
+    ] {
+        for section in ["CELL_DATA 5\n", "POINT_DATA 8\n"] {
+            let file = text.replacen(section, &format!("{section}{strings}"), 1);
+            let got = read(&file).unwrap_or_else(|e| panic!("{strings:?} in {section}: {e}"));
+            assert_eq!(got.scalars, want.scalars, "{strings:?} in {section}");
+        }
+    }
+    // One of the scalar's name is refused: VTK keeps the last array of a
+    // name it reads.
+    let file = text.replacen(
+        "pressure 1 8 float",
+        "density 1 1 string\nx\npressure 1 8 float",
+        1,
+    );
+    let file = file.replacen("FIELD FieldData 2", "FIELD FieldData 3", 1);
+    let err = read(&file).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("a point-data string array is named \"density\""),
+        "{err}"
+    );
 }
 
 #[test]

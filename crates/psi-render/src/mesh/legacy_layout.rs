@@ -66,8 +66,8 @@ enum Kind {
     Int { bytes: usize, min: i128, max: i128 },
     /// A float of `bytes` bytes (4 or 8).
     Float { bytes: usize },
-    /// Strings: in ASCII files one line each, after the header's line (in
-    /// binary files length-prefixed, which psi-render does not read).
+    /// Strings: in ASCII files one line each, after the header's line; in
+    /// binary files length-prefixed ([`binary_strings_len`]).
     Text,
 }
 
@@ -123,18 +123,56 @@ pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<Option<String>, String
     Ok(w.divergent)
 }
 
-/// The byte ranges of the attribute sections VTK reads and vtkio 0.7 cannot:
-/// `GLOBAL_IDS`, `PEDIGREE_IDS` and `EDGE_FLAGS`, at which vtkio stops
-/// reading without a word (so every array after one was missing: VTK's own
-/// files with cell global ids had no point data), and `TENSORS6`, which it
-/// fails on. Each range runs from the keyword to the end of the array's
-/// values and `METADATA` block; psi-render reads none of them, and cuts
-/// them from what it hands vtkio. (Found writing VTK's attribute kinds with
-/// VTK, session 9.) What VTK would refuse is left to [`check`].
-pub(crate) fn foreign_sections(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
+/// The edits that make a file VTK reads one vtkio 0.7 parses, each a byte
+/// range and what replaces it (in order, as the walk gives them): the
+/// attribute sections vtkio cannot read cut, `GLOBAL_IDS`, `PEDIGREE_IDS`
+/// and `EDGE_FLAGS`, at which vtkio stops reading without a word (so every
+/// array after one was missing: VTK's own files with cell global ids had
+/// no point data), and `TENSORS6`, which it fails on; and a `FIELD`'s
+/// string arrays (`string`, `utf8_string`), which vtkio fails on, cut with
+/// the `FIELD`'s count lowered by as many (or the whole `FIELD` where it
+/// holds nothing else). Each cut runs from the keyword or array name to the
+/// end of the array's values and `METADATA` block; psi-render reads none of
+/// them. (Sections found writing VTK's attribute kinds with VTK, session 9;
+/// string arrays session 27.) What VTK would refuse is left to [`check`].
+pub(crate) fn foreign_sections(bytes: &[u8]) -> Vec<(std::ops::Range<usize>, Vec<u8>)> {
     let mut w = Walker::new(bytes, "");
     let _ = w.walk();
     w.foreign
+}
+
+/// The bytes `n` strings of a binary array take, as
+/// `vtkDataReader::ReadArray` reads them: each a big-endian length and its
+/// bytes, the length's size in its first byte's top two bits (`11`: 1 byte,
+/// the other 6 bits the length; `10`: 2 bytes, 14 bits; `01`: 4 bytes, 30
+/// bits; `00`: 8 bytes, all 64), as `vtkDataWriter` writes them. `None`
+/// where the file `b` ends first: VTK then reads the rest as empty or
+/// partial strings, silently, or for a length past what the machine holds
+/// throws (`std::vector<char>(length)`).
+pub(crate) fn binary_strings_len(b: &[u8], n: usize) -> Option<usize> {
+    let mut at = 0usize;
+    for _ in 0..n {
+        let first = *b.get(at)?;
+        let (head, len) = match first >> 6 {
+            3 => (1, u64::from(first & 0x3f)),
+            2 => (
+                2,
+                u64::from(u16::from_be_bytes(*b.get(at..)?.first_chunk()?) & 0x3fff),
+            ),
+            1 => (
+                4,
+                u64::from(u32::from_be_bytes(*b.get(at..)?.first_chunk()?) & 0x3fff_ffff),
+            ),
+            _ => (8, u64::from_be_bytes(*b.get(at..)?.first_chunk()?)),
+        };
+        at = at
+            .checked_add(head)?
+            .checked_add(usize::try_from(len).ok()?)?;
+        if at > b.len() {
+            return None;
+        }
+    }
+    Some(at)
 }
 
 /// The byte ranges of the `METADATA` blocks VTK reads, each from its
@@ -155,11 +193,22 @@ pub(crate) fn metadata_blocks(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
 /// `bytes` without the byte ranges `cut` (in order, as the walk gives
 /// them; a range that is not past the last one is skipped).
 pub(crate) fn without(bytes: &[u8], cut: &[std::ops::Range<usize>]) -> Vec<u8> {
+    spliced(bytes, cut.iter().map(|r| (r, &[][..])))
+}
+
+/// `bytes` with each byte range of `edits` replaced by its bytes (in
+/// order, as the walk gives them; a range that is not past the last one is
+/// skipped).
+pub(crate) fn spliced<'e>(
+    bytes: &[u8],
+    edits: impl IntoIterator<Item = (&'e std::ops::Range<usize>, &'e [u8])>,
+) -> Vec<u8> {
     let mut kept = Vec::with_capacity(bytes.len());
     let mut at = 0;
-    for r in cut {
+    for (r, with) in edits {
         if let Some(part) = bytes.get(at..r.start) {
             kept.extend_from_slice(part);
+            kept.extend_from_slice(with);
             at = r.end;
         }
     }
@@ -173,7 +222,7 @@ struct Walker<'a> {
     binary: bool,
     scalar: &'a str,
     /// See [`foreign_sections`].
-    foreign: Vec<std::ops::Range<usize>>,
+    foreign: Vec<(std::ops::Range<usize>, Vec<u8>)>,
     /// See [`metadata_blocks`].
     metadata: Vec<std::ops::Range<usize>>,
     /// See [`check`].
@@ -308,7 +357,7 @@ impl<'a> Walker<'a> {
         // `vtkUnstructuredGridReader::ReadMeshSimple`.
         while let Some(word) = self.word() {
             match &word.to_ascii_lowercase()[..] {
-                b"field" => self.field(false)?,
+                b"field" => self.field(false, self.pos - word.len())?,
                 b"points" => {
                     let n = self.count("POINTS")?;
                     let ty = self.header_word("POINTS")?;
@@ -454,7 +503,7 @@ impl<'a> Walker<'a> {
                         .ok_or_else(|| self.at("too many values"))?;
                     self.values(ty, values)?;
                 }
-                b"field" => self.field(section == Section::Point)?,
+                b"field" => self.field(section == Section::Point, start)?,
                 // `ReadPointData` goes on into cell data and `ReadCellData`
                 // into point data; neither knows its own keyword again
                 // ("Unsupported cell attribute type: cell_data", after which
@@ -471,7 +520,7 @@ impl<'a> Walker<'a> {
                 _ => return Err(self.unexpected(word, "an attribute keyword")),
             }
             if foreign {
-                self.foreign.push(start..self.pos);
+                self.foreign.push((start..self.pos, Vec::new()));
             }
         }
         Ok(())
@@ -516,14 +565,23 @@ impl<'a> Walker<'a> {
 
     /// `FIELD name arrays`, then per array `name components tuples type`
     /// and its values, or `NULL_ARRAY`.
-    fn field(&mut self, point_data: bool) -> Result<(), String> {
+    ///
+    /// String arrays vtkio 0.7 fails on (in either encoding), so they are
+    /// cut from what it is handed ([`foreign_sections`]): the `FIELD`'s
+    /// count word (at `start`, its keyword) lowered by as many, or the
+    /// whole `FIELD` where it holds nothing else.
+    fn field(&mut self, point_data: bool, start: usize) -> Result<(), String> {
         self.header_word("FIELD")?;
         let arrays = self.count("FIELD")?;
+        let count = self.word_start(self.pos)..self.pos;
+        let edits = self.foreign.len();
+        let mut strings = 0;
         for _ in 0..arrays {
             let name = self.header_word("FIELD array")?;
             if name == b"NULL_ARRAY" {
                 continue;
             }
+            let from = self.line_start(self.pos - name.len());
             let components = self.count("FIELD array")?;
             let tuples = self.count("FIELD array")?;
             let ty = self.header_word("FIELD array")?;
@@ -542,20 +600,83 @@ impl<'a> Walker<'a> {
                 )));
             }
             self.array(ty, tuples, components)?;
+            if kind(ty) == Ok(Kind::Text) {
+                let to = self.line_end(self.pos);
+                self.foreign.push((from..to, Vec::new()));
+                strings += 1;
+            }
+        }
+        if strings > 0 {
+            if strings == arrays {
+                let to = self.line_end(self.pos);
+                self.foreign.truncate(edits);
+                self.foreign.push((self.line_start(start)..to, Vec::new()));
+            } else {
+                let left = (arrays - strings).to_string().into_bytes();
+                self.foreign.insert(edits, (count, left));
+            }
         }
         Ok(())
     }
 
-    /// Refuse the scalar as a bit array (found by fuzz/vtk_mutants.py).
+    /// Where the word that ends at `end` starts.
+    fn word_start(&self, end: usize) -> usize {
+        let before = &self.b[..end];
+        before
+            .iter()
+            .rposition(|&c| is_space(c))
+            .map_or(0, |p| p + 1)
+    }
+
+    /// The start of the line of `at`, where only spaces and tabs lie
+    /// before it on its line; else `at`.
+    fn line_start(&self, at: usize) -> usize {
+        let blank = self.b[..at]
+            .iter()
+            .rev()
+            .take_while(|&&c| matches!(c, b' ' | b'\t'));
+        let from = at - blank.count();
+        if from == 0 || self.b[from - 1] == b'\n' {
+            from
+        } else {
+            at
+        }
+    }
+
+    /// After `at` and the spaces, tabs and carriage returns that follow
+    /// it, and the line end after them if there is one.
+    fn line_end(&self, at: usize) -> usize {
+        let blank = self.b[at..]
+            .iter()
+            .take_while(|&&c| matches!(c, b' ' | b'\t' | b'\r'));
+        let to = at + blank.count();
+        if self.b.get(to) == Some(&b'\n') {
+            to + 1
+        } else {
+            to
+        }
+    }
+
+    /// Refuse the scalar as a bit or string array (found by
+    /// fuzz/vtk_mutants.py; strings: VTK's `vtkFieldData::AddArray`
+    /// replaces an array of the same name, so a string array of the
+    /// scalar's name after a numeric one leaves VTK no numeric scalar).
     fn not_bit_scalar(&self, point_data: bool, name: &[u8], ty: &[u8]) -> Result<(), String> {
-        let named = super::legacy_name_is(name, self.scalar);
-        if point_data && named && ty.eq_ignore_ascii_case(b"bit") {
-            return Err(format!(
+        if !point_data || !super::legacy_name_is(name, self.scalar) {
+            return Ok(());
+        }
+        match kind(ty) {
+            Ok(Kind::Bit) => Err(format!(
                 "point array \"{}\" is a bit array; psi-render needs a numeric scalar",
                 self.scalar
-            ));
+            )),
+            Ok(Kind::Text) => Err(format!(
+                "a point-data string array is named \"{}\": psi-render needs a numeric \
+                 scalar, and VTK's reader keeps the last array of a name it reads",
+                self.scalar
+            )),
+            _ => Ok(()),
         }
-        Ok(())
     }
 
     /// Version 5 cells: `OFFSETS type` and `CONNECTIVITY type` arrays
@@ -643,10 +764,9 @@ impl<'a> Walker<'a> {
         if values == 0 {
             return Ok(()); // VTK reads nothing, not even the line's end
         }
-        if kind == Kind::Text {
-            if self.binary {
-                return Err(self.at("binary string arrays are not read by psi-render"));
-            }
+        if kind == Kind::Text && !self.binary {
+            // `my_getline` for the rest of the header's line, then one
+            // line per string, of any length.
             for _ in 0..=values {
                 self.line()
                     .ok_or_else(|| self.at("the file ends inside a string array"))?;
@@ -703,7 +823,7 @@ impl<'a> Walker<'a> {
             let len = match kind {
                 Kind::Bit => Some(values.div_ceil(8)),
                 Kind::Int { bytes, .. } | Kind::Float { bytes } => values.checked_mul(bytes),
-                Kind::Text => None,
+                Kind::Text => binary_strings_len(&self.b[self.pos..], values),
             };
             let end = len
                 .and_then(|l| self.pos.checked_add(l))
@@ -1552,6 +1672,68 @@ mod tests {
     }
 
     #[test]
+    fn binary_strings_are_measured_as_vtk_reads_them() {
+        use super::binary_strings_len as len;
+        // VTK's writer: under 64 bytes one byte 0b11xxxxxx, then 2, 4 and 8
+        // bytes; any of the four is read whatever the length.
+        assert_eq!(len(b"\xc2ab\xc0\xc1c", 3), Some(6));
+        assert_eq!(len(b"\x80\x03abc", 1), Some(5));
+        assert_eq!(len(b"\x40\x00\x00\x03abc", 1), Some(7));
+        assert_eq!(len(b"\x00\x00\x00\x00\x00\x00\x00\x03abc", 1), Some(11));
+        let mut long = vec![0x80 | 1, 44];
+        long.extend_from_slice(&[b'x'; 300]);
+        assert_eq!(len(&long, 1), Some(302));
+        assert_eq!(len(b"", 0), Some(0));
+        // The file ends first: in the length, in the string, or a length of
+        // 2^62 (VTK would allocate it).
+        for short in [&b""[..], b"\x80", b"\x40\x00\x00", b"\xc5ab", b"\x3f\xff"] {
+            assert_eq!(len(short, 1), None, "{short:?}");
+        }
+        assert_eq!(len(b"\xc0", 2), None);
+        assert_eq!(
+            len(&[0x3f, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, b'a'], 1),
+            None
+        );
+    }
+
+    #[test]
+    fn a_fields_string_arrays_are_cut_for_vtkio() {
+        let cut = |body: &str| {
+            let file = format!("{HEAD}POINTS 0 float\nPOINT_DATA 0\n{body}");
+            let edits = super::foreign_sections(file.as_bytes());
+            let out = super::spliced(file.as_bytes(), edits.iter().map(|(r, w)| (r, &w[..])));
+            String::from_utf8(out).unwrap()
+        };
+        let kept = format!("{HEAD}POINTS 0 float\nPOINT_DATA 0\n");
+        // Alone, the whole FIELD; among others, the array and one of the
+        // count; its METADATA block with it.
+        assert_eq!(
+            cut("FIELD f 1\ns 1 2 string\na b\n\nMETADATA\nINFORMATION 0\n\n"),
+            kept
+        );
+        assert_eq!(
+            cut("FIELD f 3\nd 1 1 float\n0.5\ns 1 1 utf8_string\nx\ne 1 1 int\n3\n"),
+            format!("{kept}FIELD f 2\nd 1 1 float\n0.5\ne 1 1 int\n3\n")
+        );
+        assert_eq!(
+            cut("FIELD f 2\ns 1 1 String\nx\nd 1 1 float\n0.5\n"),
+            format!("{kept}FIELD f 1\nd 1 1 float\n0.5\n")
+        );
+        // A string array of the scalar's name is refused.
+        let e = ascii("POINTS 0 float\nPOINT_DATA 0\nFIELD f 1\nd 1 1 string\nx\n").unwrap_err();
+        assert!(e.contains("string array is named \"d\""), "{e}");
+        // A binary one that the file ends inside.
+        let mut file = HEAD.replace("ASCII", "BINARY").into_bytes();
+        file.extend_from_slice(
+            b"POINTS 0 float\nPOINT_DATA 0\nFIELD f 1\ns 1 2 string\n\xc1a\xc3b",
+        );
+        let e = check_d(&file).unwrap_err();
+        assert!(e.contains("ends inside an array's values"), "{e}");
+        file.extend_from_slice(b"cd\n");
+        check_d(&file).unwrap();
+    }
+
+    #[test]
     fn long_words_and_arbitrary_bytes_are_refused_not_panicked_on() {
         let long = "x".repeat(300);
         let e = ascii(&format!(
@@ -1583,10 +1765,7 @@ mod seeds {
             }
             match super::check(&std::fs::read(&path).unwrap(), "density") {
                 Ok(_) => passed += 1,
-                Err(e) => assert!(
-                    e.contains("binary string arrays") || e.contains("\"variant\""),
-                    "{name}: {e}"
-                ),
+                Err(e) => assert!(e.contains("\"variant\""), "{name}: {e}"),
             }
         }
         assert!(passed > 20, "{passed}");

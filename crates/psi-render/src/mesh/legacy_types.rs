@@ -21,8 +21,10 @@ const ALIASES: [(&str, &str, &str); 4] = [
     ("unsigned_short", "unsigned_int", "short"),
 ];
 
-/// Types neither vtkio nor a rename can read.
-const UNREADABLE: [&str; 3] = ["string", "utf8_string", "variant"];
+/// Types neither vtkio nor a rename can read. (String arrays vtkio cannot
+/// read either; the walk cuts those VTK reads from what vtkio is handed,
+/// and says why where VTK would not read one, `legacy_layout`.)
+const UNREADABLE: [&str; 1] = ["variant"];
 
 /// A legacy file with its array types renamed for vtkio.
 pub(crate) struct Aliased {
