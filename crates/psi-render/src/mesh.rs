@@ -271,27 +271,9 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             };
             Ok((vtk, notes))
         } else {
-            let stripped = strip_legacy_field_data(&bytes)?;
-            let data = stripped.as_deref().unwrap_or(&bytes);
-            let aliased = legacy_types::alias_types(data);
-            let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
-            // Walked for them only if one may be there (a second walk of a
-            // large ASCII file costs a fifth of its reading).
-            // (As VTK writes them, and in lower case.)
-            let keywords: [&[u8]; 8] = [
-                b"_IDS", b"_ids", b"_FLAGS", b"_flags", b"ENSORS6", b"ensors6", b"tring", b"TRING",
-            ];
-            let maybe = keywords
-                .iter()
-                .any(|k| memchr::memmem::find(data, k).is_some());
-            let foreign = if maybe {
-                legacy_layout::foreign_sections(data)
-            } else {
-                Vec::new()
-            };
-            let cut = (!foreign.is_empty()).then(|| {
-                legacy_layout::spliced(data, foreign.iter().map(|(r, with)| (r, &with[..])))
-            });
+            let aliased = legacy_types::alias_types(&bytes);
+            let data = aliased.as_ref().map_or(&bytes[..], |a| a.bytes.as_slice());
+            let cut = legacy_for_vtkio(data);
             let data = cut.as_deref().unwrap_or(data);
             // The walk of the file as VTK reads it: its verdict, once vtkio
             // has read the file, and whether vtkio would end a METADATA
@@ -1073,161 +1055,55 @@ fn check_utf8(xml: &[u8]) -> Result<(), String> {
     }
 }
 
-/// A legacy file without the data set's own field data, or `None` if it has
-/// none or it does not parse (then vtkio gets the file as it is and reports
-/// what is wrong); an error for an array it cannot skip (a binary file's
-/// `variant` array), which vtkio could not read either.
-///
-/// VTK writes a data set's field data (ParaView: its time value) between the
-/// `DATASET` line and `POINTS`, where vtkio 0.7's legacy parser requires
-/// `POINTS` and gives up. Layout (VTK's file-format guide, "Dataset
-/// attribute format"): `FIELD name n`, then per array a line `name
-/// components tuples type` (or `NULL_ARRAY`) and its values: whitespace
-/// separated in ASCII files, big-endian and followed by a newline in binary
-/// ones; after an array, an optional `METADATA` block that ends at an empty
-/// line. psi-render needs none of it.
-pub(crate) fn strip_legacy_field_data(bytes: &[u8]) -> Result<Option<Vec<u8>>, String> {
-    let mut unskippable = None;
-    // VTK reads any number of FIELD sections there, each in turn.
-    let mut stripped: Option<Vec<u8>> = None;
-    while let Some(less) = strip_field(stripped.as_deref().unwrap_or(bytes), &mut unskippable) {
-        stripped = Some(less);
-    }
-    match unskippable {
-        Some(ty) => Err(format!(
-            "its data set's field data (before POINTS) has a binary {ty} array, \
-             which the VTK reader used here (vtkio 0.7) cannot read; save the file \
-             without field data, or as ASCII"
-        )),
-        None => Ok(stripped),
-    }
-}
-
-fn strip_field(bytes: &[u8], unskippable: &mut Option<String>) -> Option<Vec<u8>> {
-    let mut pos = 0;
-    let mut lines = 0;
-    let mut binary = false;
-    // The header: version, title, ASCII/BINARY; then the DATASET line.
-    while lines < 4 {
-        let (line, next) = next_line(bytes, pos)?;
-        let line = line.trim_ascii();
-        if lines == 2 {
-            binary = line.eq_ignore_ascii_case(b"BINARY");
-        }
-        if lines == 3 && !line.is_empty() && !line.starts_with(b"DATASET") {
-            return None;
-        }
-        if lines < 3 || !line.is_empty() {
-            lines += 1;
-        }
-        pos = next;
-    }
-    let start = skip_blank_lines(bytes, pos);
-    let (line, mut pos) = next_line(bytes, start)?;
-    let mut words = line
-        .split(u8::is_ascii_whitespace)
-        .filter(|w| !w.is_empty());
-    if !words.next()?.eq_ignore_ascii_case(b"FIELD") {
+/// A legacy file as vtkio 0.7 parses it, or `None` where it is one
+/// already: without what VTK reads and vtkio does not, which psi-render
+/// does not use ([`legacy_layout::foreign_sections`]): the data set's own
+/// field data (VTK, and ParaView for its time value, write it between the
+/// `DATASET` line and `POINTS`, where vtkio's parser requires `POINTS`),
+/// the attribute sections vtkio stops at, and string arrays. The walk that
+/// finds them runs only where one may be there: a second walk of a large
+/// ASCII file costs a fifth of its reading.
+fn legacy_for_vtkio(data: &[u8]) -> Option<Vec<u8>> {
+    // (As VTK writes them, and in lower case.)
+    let keywords: [&[u8]; 8] = [
+        b"_IDS", b"_ids", b"_FLAGS", b"_flags", b"ENSORS6", b"ensors6", b"tring", b"TRING",
+    ];
+    let maybe = dataset_field(data) || keywords.iter().any(|k| find(data, k).is_some());
+    if !maybe {
         return None;
     }
-    let arrays: u32 = std::str::from_utf8(words.nth(1)?).ok()?.parse().ok()?;
-    for _ in 0..arrays {
-        pos = skip_blank_lines(bytes, pos);
-        let (line, after) = next_line(bytes, pos)?;
-        pos = after;
-        let words: Vec<&[u8]> = line
-            .split(u8::is_ascii_whitespace)
-            .filter(|w| !w.is_empty())
-            .collect();
-        if words.first() == Some(&&b"NULL_ARRAY"[..]) {
-            continue;
-        }
-        let [_, components, tuples, ty] = words[..] else {
-            return None;
-        };
-        let number = |w: &[u8]| std::str::from_utf8(w).ok()?.parse::<usize>().ok();
-        let values = number(components)?.checked_mul(number(tuples)?)?;
-        if binary {
-            let size = |bytes: usize| values.checked_mul(bytes);
-            let len = match &ty.to_ascii_lowercase()[..] {
-                b"bit" => Some(values.div_ceil(8)),
-                b"unsigned_char" | b"char" | b"signed_char" => size(1),
-                b"unsigned_short" | b"short" => size(2),
-                // VTK writes vtkIdType as 32-bit integers.
-                b"unsigned_int" | b"int" | b"float" | b"vtkidtype" => size(4),
-                b"unsigned_long" | b"long" | b"double" | b"vtktypeint64" | b"vtktypeuint64" => {
-                    size(8)
-                }
-                b"string" | b"utf8_string" => {
-                    legacy_layout::binary_strings_len(bytes.get(pos..)?, values)
-                }
-                _ => {
-                    // variant: not skipped
-                    *unskippable = Some(String::from_utf8_lossy(ty).into_owned());
-                    return None;
-                }
-            };
-            pos = pos.checked_add(len?)?;
-            // VTK's writer ends the values with a line end; its reader
-            // reads on from the next word without one.
-            if bytes.get(pos) == Some(&b'\n') {
-                pos += 1;
-            }
-        } else if matches!(&ty.to_ascii_lowercase()[..], b"string" | b"utf8_string") {
-            // One line a string, of any length, empty ones too.
-            for _ in 0..values {
-                pos = next_line(bytes, pos)?.1;
-            }
-        } else {
-            for _ in 0..values {
-                while bytes.get(pos)?.is_ascii_whitespace() {
-                    pos += 1;
-                }
-                while bytes.get(pos).is_some_and(|b| !b.is_ascii_whitespace()) {
-                    pos += 1;
-                }
-            }
-            pos = next_line(bytes, pos)?.1;
-        }
-        let after = skip_blank_lines(bytes, pos);
-        if next_line(bytes, after)?.0.trim_ascii() == b"METADATA" {
-            pos = after;
-            loop {
-                let (line, next) = next_line(bytes, pos)?;
-                pos = next;
-                if line.trim_ascii().is_empty() {
-                    break;
-                }
-            }
-        }
-    }
-    let end = skip_blank_lines(bytes, pos);
-    let mut out = Vec::with_capacity(bytes.len() - (end - start));
-    out.extend_from_slice(&bytes[..start]);
-    out.extend_from_slice(&bytes[end..]);
-    Some(out)
+    let foreign = legacy_layout::foreign_sections(data);
+    (!foreign.is_empty())
+        .then(|| legacy_layout::spliced(data, foreign.iter().map(|(r, with)| (r, &with[..]))))
 }
 
-/// The line starting at `pos` (without its `\n`) and where the next begins.
-fn next_line(bytes: &[u8], pos: usize) -> Option<(&[u8], usize)> {
-    let rest = bytes.get(pos..)?;
-    if rest.is_empty() {
-        return None;
-    }
-    Some(match rest.iter().position(|&b| b == b'\n') {
-        Some(n) => (&rest[..n], pos + n + 1),
-        None => (rest, bytes.len()),
-    })
-}
-
-fn skip_blank_lines(bytes: &[u8], mut pos: usize) -> usize {
-    while let Some((line, next)) = next_line(bytes, pos) {
-        if !line.trim_ascii().is_empty() {
-            break;
+/// Whether a legacy file's data set starts with field data: after its
+/// version, title and file type lines, the words `DATASET` and a type,
+/// then the word `FIELD` (in any case, as VTK compares them).
+fn dataset_field(data: &[u8]) -> bool {
+    let mut at = 0;
+    for _ in 0..3 {
+        match memchr::memchr(b'\n', &data[at..]) {
+            Some(n) => at += n + 1,
+            None => return false,
         }
-        pos = next;
     }
-    pos
+    let mut word = || {
+        let start = at
+            + data[at..]
+                .iter()
+                .take_while(|c| c.is_ascii_whitespace())
+                .count();
+        at = start
+            + data[start..]
+                .iter()
+                .take_while(|c| !c.is_ascii_whitespace())
+                .count();
+        &data[start..at]
+    };
+    let dataset = word().eq_ignore_ascii_case(b"DATASET");
+    let ty = word();
+    dataset && !ty.is_empty() && word().eq_ignore_ascii_case(b"FIELD")
 }
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
@@ -1527,14 +1403,14 @@ mod tests {
                 true,
             ),
         ] {
-            let stripped = super::strip_legacy_field_data(file).unwrap().unwrap();
+            let stripped = super::legacy_for_vtkio(file).unwrap();
             let field = super::find(file, b"FIELD").unwrap();
             let points = super::find(file, b"POINTS").unwrap();
             assert_eq!(&stripped[..field], &file[..field]);
             assert_eq!(&stripped[field..], &file[points..], "binary: {binary}");
             for n in 0..file.len() {
                 let cut = &file[..n];
-                let _ = super::strip_legacy_field_data(cut);
+                let _ = super::legacy_for_vtkio(cut);
                 if n < points {
                     assert!(
                         super::from_bytes(cut, true, "density").is_err(),

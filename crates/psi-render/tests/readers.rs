@@ -503,18 +503,16 @@ fn legacy_files_vtkio_cannot_parse_say_whose_parser_stopped() {
             .contains("cell 10 is a degenerate tetrahedron"),
         "{err}"
     );
-    // The second's METADATA block VTK reads on past an empty component
-    // name, over a POINTS and a CELLS line; without the blocks as VTK
-    // reads them vtkio still stops (said so since session 26).
+    // The second's METADATA block, in the data set's field data, VTK
+    // reads on past an empty component name, over a POINTS and a CELLS
+    // line. Refused until session 27, saying vtkio stopped; since the
+    // field data are cut where VTK ends them (the walk's), it reads as
+    // VTK 9.7.2 reads it.
     let bytes = std::fs::read(dir.join("fuzzed-vtkio-parse-error-digit.vtk")).unwrap();
-    let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
-    assert!(
-        err.to_string().contains(
-            "is not one vtkio 0.7 parses (Parse error: Digit); VTK's own reader may read \
-             the file"
-        ),
-        "{err}"
-    );
+    let m = mesh::from_bytes(&bytes, true, "density").unwrap();
+    assert_eq!((m.points.len(), m.tets.len()), (8, 5));
+    let want: Vec<f64> = (1..=8).map(|i| f64::from(0.1f32 * i as f32)).collect();
+    assert_eq!(m.scalars, want);
 }
 
 #[test]

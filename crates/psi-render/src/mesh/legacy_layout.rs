@@ -357,7 +357,7 @@ impl<'a> Walker<'a> {
         // `vtkUnstructuredGridReader::ReadMeshSimple`.
         while let Some(word) = self.word() {
             match &word.to_ascii_lowercase()[..] {
-                b"field" => self.field(false, self.pos - word.len())?,
+                b"field" => self.field(None, self.pos - word.len())?,
                 b"points" => {
                     let n = self.count("POINTS")?;
                     let ty = self.header_word("POINTS")?;
@@ -503,7 +503,7 @@ impl<'a> Walker<'a> {
                         .ok_or_else(|| self.at("too many values"))?;
                     self.values(ty, values)?;
                 }
-                b"field" => self.field(section == Section::Point, start)?,
+                b"field" => self.field(Some(section), start)?,
                 // `ReadPointData` goes on into cell data and `ReadCellData`
                 // into point data; neither knows its own keyword again
                 // ("Unsupported cell attribute type: cell_data", after which
@@ -566,11 +566,14 @@ impl<'a> Walker<'a> {
     /// `FIELD name arrays`, then per array `name components tuples type`
     /// and its values, or `NULL_ARRAY`.
     ///
-    /// String arrays vtkio 0.7 fails on (in either encoding), so they are
-    /// cut from what it is handed ([`foreign_sections`]): the `FIELD`'s
-    /// count word (at `start`, its keyword) lowered by as many, or the
-    /// whole `FIELD` where it holds nothing else.
-    fn field(&mut self, point_data: bool, start: usize) -> Result<(), String> {
+    /// Cut from what vtkio 0.7 is handed ([`foreign_sections`]): the data
+    /// set's field data (`section` `None`) whole, with the blank lines after
+    /// it; in point and cell data the string arrays vtkio fails on (in
+    /// either encoding), the `FIELD`'s count word (after `start`, its
+    /// keyword) lowered by as many, or the whole `FIELD` where it holds
+    /// nothing else.
+    fn field(&mut self, section: Option<Section>, start: usize) -> Result<(), String> {
+        let point_data = section == Some(Section::Point);
         self.header_word("FIELD")?;
         let arrays = self.count("FIELD")?;
         let count = self.word_start(self.pos)..self.pos;
@@ -606,15 +609,22 @@ impl<'a> Walker<'a> {
                 strings += 1;
             }
         }
-        if strings > 0 {
-            if strings == arrays {
-                let to = self.line_end(self.pos);
-                self.foreign.truncate(edits);
-                self.foreign.push((self.line_start(start)..to, Vec::new()));
-            } else {
-                let left = (arrays - strings).to_string().into_bytes();
-                self.foreign.insert(edits, (count, left));
+        if section.is_none() || (strings > 0 && strings == arrays) {
+            let mut to = self.line_end(self.pos);
+            if section.is_none() {
+                // And the blank lines after it, as before `POINTS`.
+                while let Some(n) = (self.b[to..].iter())
+                    .position(|&c| !is_space(c) || c == b'\n')
+                    .filter(|&n| self.b[to + n] == b'\n')
+                {
+                    to += n + 1;
+                }
             }
+            self.foreign.truncate(edits);
+            self.foreign.push((self.line_start(start)..to, Vec::new()));
+        } else if strings > 0 {
+            let left = (arrays - strings).to_string().into_bytes();
+            self.foreign.insert(edits, (count, left));
         }
         Ok(())
     }
