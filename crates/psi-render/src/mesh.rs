@@ -271,14 +271,18 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             };
             Ok((vtk, notes))
         } else {
-            let aliased = legacy_types::alias_types(&bytes);
-            let data = aliased.as_ref().map_or(&bytes[..], |a| a.bytes.as_slice());
-            let cut = legacy_for_vtkio(data);
-            let data = cut.as_deref().unwrap_or(data);
             // The walk of the file as VTK reads it: its verdict, once vtkio
             // has read the file, and whether vtkio would end a METADATA
-            // block elsewhere than VTK (`check`).
-            let walked = legacy_layout::check(&bytes, scalar);
+            // block elsewhere than VTK (`check`); and the copy vtkio is
+            // handed, without what VTK reads and vtkio does not (`walk`),
+            // its array types renamed to vtkio's (`alias_types`).
+            let (walked, foreign) = legacy_layout::walk(&bytes, scalar);
+            let cut = (!foreign.is_empty()).then(|| {
+                legacy_layout::spliced(&bytes, foreign.iter().map(|(r, with)| (r, &with[..])))
+            });
+            let data = cut.as_deref().unwrap_or(&bytes);
+            let aliased = legacy_types::alias_types(data);
+            let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
             let without_blocks = || {
                 let blocks = legacy_layout::metadata_blocks(data);
                 (!blocks.is_empty()).then(|| legacy_layout::without(data, &blocks))
@@ -1055,57 +1059,6 @@ fn check_utf8(xml: &[u8]) -> Result<(), String> {
     }
 }
 
-/// A legacy file as vtkio 0.7 parses it, or `None` where it is one
-/// already: without what VTK reads and vtkio does not, which psi-render
-/// does not use ([`legacy_layout::foreign_sections`]): the data set's own
-/// field data (VTK, and ParaView for its time value, write it between the
-/// `DATASET` line and `POINTS`, where vtkio's parser requires `POINTS`),
-/// the attribute sections vtkio stops at, and string arrays. The walk that
-/// finds them runs only where one may be there: a second walk of a large
-/// ASCII file costs a fifth of its reading.
-fn legacy_for_vtkio(data: &[u8]) -> Option<Vec<u8>> {
-    // (As VTK writes them, and in lower case.)
-    let keywords: [&[u8]; 8] = [
-        b"_IDS", b"_ids", b"_FLAGS", b"_flags", b"ENSORS6", b"ensors6", b"tring", b"TRING",
-    ];
-    let maybe = dataset_field(data) || keywords.iter().any(|k| find(data, k).is_some());
-    if !maybe {
-        return None;
-    }
-    let foreign = legacy_layout::foreign_sections(data);
-    (!foreign.is_empty())
-        .then(|| legacy_layout::spliced(data, foreign.iter().map(|(r, with)| (r, &with[..]))))
-}
-
-/// Whether a legacy file's data set starts with field data: after its
-/// version, title and file type lines, the words `DATASET` and a type,
-/// then the word `FIELD` (in any case, as VTK compares them).
-fn dataset_field(data: &[u8]) -> bool {
-    let mut at = 0;
-    for _ in 0..3 {
-        match memchr::memchr(b'\n', &data[at..]) {
-            Some(n) => at += n + 1,
-            None => return false,
-        }
-    }
-    let mut word = || {
-        let start = at
-            + data[at..]
-                .iter()
-                .take_while(|c| c.is_ascii_whitespace())
-                .count();
-        at = start
-            + data[start..]
-                .iter()
-                .take_while(|c| !c.is_ascii_whitespace())
-                .count();
-        &data[start..at]
-    };
-    let dataset = word().eq_ignore_ascii_case(b"DATASET");
-    let ty = word();
-    dataset && !ty.is_empty() && word().eq_ignore_ascii_case(b"FIELD")
-}
-
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
     memchr::memmem::find(hay, needle)
 }
@@ -1391,6 +1344,11 @@ mod tests {
     /// The field-data skip on VTK-written files, ASCII and binary: it
     /// removes exactly the FIELD block, and on every cut of them it neither
     /// panics nor turns a file cut before POINTS into a mesh.
+    fn vtkio_copy(file: &[u8]) -> Vec<u8> {
+        let edits = super::legacy_layout::walk(file, "density").1;
+        super::legacy_layout::spliced(file, edits.iter().map(|(r, with)| (r, &with[..])))
+    }
+
     #[test]
     fn field_data_is_skipped_exactly_and_cuts_still_fail() {
         for (file, binary) in [
@@ -1403,14 +1361,14 @@ mod tests {
                 true,
             ),
         ] {
-            let stripped = super::legacy_for_vtkio(file).unwrap();
+            let stripped = vtkio_copy(file);
             let field = super::find(file, b"FIELD").unwrap();
             let points = super::find(file, b"POINTS").unwrap();
             assert_eq!(&stripped[..field], &file[..field]);
             assert_eq!(&stripped[field..], &file[points..], "binary: {binary}");
             for n in 0..file.len() {
                 let cut = &file[..n];
-                let _ = super::legacy_for_vtkio(cut);
+                let _ = vtkio_copy(cut);
                 if n < points {
                     assert!(
                         super::from_bytes(cut, true, "density").is_err(),

@@ -105,9 +105,10 @@ fn kind(word: &[u8]) -> Result<Kind, String> {
     })
 }
 
-/// Check that `bytes`, a legacy VTK file, is laid out as VTK reads it,
-/// and that point array `scalar` is not a bit array (VTK reads its values
-/// as 0 and 1, vtkio an ASCII file's numbers as written).
+/// Walk `bytes`, a legacy VTK file, as VTK reads it. The verdict: that it
+/// is laid out as VTK reads it, and that point array `scalar` is not a bit
+/// array (VTK reads its values as 0 and 1, vtkio an ASCII file's numbers as
+/// written) or a string array.
 ///
 /// `Ok(Some(place))` where VTK ends a `METADATA` block (the first such
 /// at `place`, "line N" or "byte N") at another line than vtkio's parser,
@@ -117,29 +118,39 @@ fn kind(word: &[u8]) -> Result<Kind, String> {
 /// would read lines VTK takes for the block's as sections, or the other
 /// way round, so the file is handed to vtkio without its blocks
 /// ([`metadata_blocks`]).
-pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<Option<String>, String> {
+///
+/// With that verdict, the edits that make the file one vtkio 0.7
+/// parses, each a byte range and what replaces it (in order, as the walk
+/// gives them; those found before the walk's error, if it has one). They
+/// cut what VTK reads and vtkio does not, which psi-render does not use:
+/// - the data set's own field data (VTK, and ParaView for its time value,
+///   write it between the `DATASET` line and `POINTS`, where vtkio's
+///   parser requires `POINTS`), cut where VTK ends it;
+/// - the attribute sections `GLOBAL_IDS`, `PEDIGREE_IDS` and `EDGE_FLAGS`,
+///   at which vtkio stops reading without a word (so every array after one
+///   was missing: VTK's own files with cell global ids had no point data),
+///   and `TENSORS6`, which it fails on (found writing VTK's attribute kinds
+///   with VTK, session 9);
+/// - a `FIELD`'s string arrays (`string`, `utf8_string`), which vtkio fails
+///   on, with the `FIELD`'s count lowered by as many, or the whole `FIELD`
+///   where it holds nothing else (session 27).
+///
+/// Each cut runs from the keyword or array name to the end of the array's
+/// values and `METADATA` block.
+pub(crate) fn walk(bytes: &[u8], scalar: &str) -> (Result<Option<String>, String>, Edits) {
     let mut w = Walker::new(bytes, scalar);
-    w.walk()?;
-    Ok(w.divergent)
+    let verdict = w.walk().map(|()| w.divergent.take());
+    (verdict, w.foreign)
 }
 
-/// The edits that make a file VTK reads one vtkio 0.7 parses, each a byte
-/// range and what replaces it (in order, as the walk gives them): the
-/// attribute sections vtkio cannot read cut, `GLOBAL_IDS`, `PEDIGREE_IDS`
-/// and `EDGE_FLAGS`, at which vtkio stops reading without a word (so every
-/// array after one was missing: VTK's own files with cell global ids had
-/// no point data), and `TENSORS6`, which it fails on; and a `FIELD`'s
-/// string arrays (`string`, `utf8_string`), which vtkio fails on, cut with
-/// the `FIELD`'s count lowered by as many (or the whole `FIELD` where it
-/// holds nothing else). Each cut runs from the keyword or array name to the
-/// end of the array's values and `METADATA` block; psi-render reads none of
-/// them. (Sections found writing VTK's attribute kinds with VTK, session 9;
-/// string arrays session 27.) What VTK would refuse is left to [`check`].
-pub(crate) fn foreign_sections(bytes: &[u8]) -> Vec<(std::ops::Range<usize>, Vec<u8>)> {
-    let mut w = Walker::new(bytes, "");
-    let _ = w.walk();
-    w.foreign
+/// [`walk`]'s verdict alone.
+#[cfg(test)]
+pub(crate) fn check(bytes: &[u8], scalar: &str) -> Result<Option<String>, String> {
+    walk(bytes, scalar).0
 }
+
+/// Byte ranges of a file and what replaces each.
+pub(crate) type Edits = Vec<(std::ops::Range<usize>, Vec<u8>)>;
 
 /// The bytes `n` strings of a binary array take, as
 /// `vtkDataReader::ReadArray` reads them: each a big-endian length and its
@@ -221,11 +232,11 @@ struct Walker<'a> {
     pos: usize,
     binary: bool,
     scalar: &'a str,
-    /// See [`foreign_sections`].
-    foreign: Vec<(std::ops::Range<usize>, Vec<u8>)>,
+    /// See [`walk`].
+    foreign: Edits,
     /// See [`metadata_blocks`].
     metadata: Vec<std::ops::Range<usize>>,
-    /// See [`check`].
+    /// See [`walk`].
     divergent: Option<String>,
 }
 
@@ -566,7 +577,7 @@ impl<'a> Walker<'a> {
     /// `FIELD name arrays`, then per array `name components tuples type`
     /// and its values, or `NULL_ARRAY`.
     ///
-    /// Cut from what vtkio 0.7 is handed ([`foreign_sections`]): the data
+    /// Cut from what vtkio 0.7 is handed ([`walk`]): the data
     /// set's field data (`section` `None`) whole, with the blank lines after
     /// it; in point and cell data the string arrays vtkio fails on (in
     /// either encoding), the `FIELD`'s count word (after `start`, its
@@ -1710,7 +1721,7 @@ mod tests {
     fn a_fields_string_arrays_are_cut_for_vtkio() {
         let cut = |body: &str| {
             let file = format!("{HEAD}POINTS 0 float\nPOINT_DATA 0\n{body}");
-            let edits = super::foreign_sections(file.as_bytes());
+            let edits = super::walk(file.as_bytes(), "").1;
             let out = super::spliced(file.as_bytes(), edits.iter().map(|(r, w)| (r, &w[..])));
             String::from_utf8(out).unwrap()
         };
