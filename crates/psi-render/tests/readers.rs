@@ -488,6 +488,31 @@ fn a_scalar_written_as_an_array_element_is_refused_for_what_it_is() {
 }
 
 #[test]
+fn a_field_that_claims_more_arrays_than_the_file_holds_is_refused() {
+    // Session 27 (upstream draft vtk-28): a point-data FIELD of 2 arrays
+    // whose file ends after the first, `density` (0.1 to 0.4). VTK 9.7.2
+    // reads the missing array's header into the previous one's variables,
+    // its values as nothing, and replaces `density` with it: 4 zeros, with
+    // only a warning ("Error reading binary data!").
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let bytes = std::fs::read(dir.join("vtk-field-count-past-end-binary.vtk")).unwrap();
+    let err = mesh::from_bytes(&bytes, true, "density").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("the file ends inside a FIELD array header"),
+        "{err}"
+    );
+    // With the count it holds, the file reads.
+    let field = b"FIELD FieldData 2";
+    let at = bytes.windows(field.len()).position(|w| w == field).unwrap();
+    let mut one = bytes.clone();
+    one[at + field.len() - 1] = b'1';
+    let m = mesh::from_bytes(&one, true, "density").unwrap();
+    let want: Vec<f64> = [0.1f32, 0.2, 0.3, 0.4].map(f64::from).to_vec();
+    assert_eq!(m.scalars, want);
+}
+
+#[test]
 fn legacy_files_vtkio_cannot_parse_say_whose_parser_stopped() {
     // Two fuzzed files (vtk_mutants, session 11) VTK 9.7.2 reads, whose
     // layout psi-render's own walk accepts, and where vtkio's parser stops
