@@ -600,6 +600,17 @@ impl<'a> Walker<'a> {
             let tuples = self.count("FIELD array")?;
             let ty = self.header_word("FIELD array")?;
             self.not_bit_scalar(point_data, name, ty)?;
+            let text = kind(ty) == Ok(Kind::Text);
+            if text && point_data && super::legacy_name_is(name, self.scalar) {
+                // `vtkFieldData::AddArray` replaces an array of the same
+                // name: of a numeric array and a string one of the
+                // scalar's name, VTK keeps whichever comes last.
+                return Err(format!(
+                    "a point-data string array is named \"{}\": psi-render needs a numeric \
+                     scalar, and VTK's reader keeps the last array of a name it reads",
+                    self.scalar
+                ));
+            }
             if tuples == 0 || components == 0 {
                 // VTK reads no such array, and with it ends its reading of
                 // the attributes, silently: every array after it is gone
@@ -614,7 +625,7 @@ impl<'a> Walker<'a> {
                 )));
             }
             self.array(ty, tuples, components)?;
-            if kind(ty) == Ok(Kind::Text) {
+            if text {
                 let to = self.line_end(self.pos);
                 self.foreign.push((from..to, Vec::new()));
                 strings += 1;
@@ -678,26 +689,16 @@ impl<'a> Walker<'a> {
         }
     }
 
-    /// Refuse the scalar as a bit or string array (found by
-    /// fuzz/vtk_mutants.py; strings: VTK's `vtkFieldData::AddArray`
-    /// replaces an array of the same name, so a string array of the
-    /// scalar's name after a numeric one leaves VTK no numeric scalar).
+    /// Refuse the scalar as a bit array (found by fuzz/vtk_mutants.py).
     fn not_bit_scalar(&self, point_data: bool, name: &[u8], ty: &[u8]) -> Result<(), String> {
-        if !point_data || !super::legacy_name_is(name, self.scalar) {
-            return Ok(());
-        }
-        match kind(ty) {
-            Ok(Kind::Bit) => Err(format!(
+        let named = super::legacy_name_is(name, self.scalar);
+        if point_data && named && ty.eq_ignore_ascii_case(b"bit") {
+            return Err(format!(
                 "point array \"{}\" is a bit array; psi-render needs a numeric scalar",
                 self.scalar
-            )),
-            Ok(Kind::Text) => Err(format!(
-                "a point-data string array is named \"{}\": psi-render needs a numeric \
-                 scalar, and VTK's reader keeps the last array of a name it reads",
-                self.scalar
-            )),
-            _ => Ok(()),
+            ));
         }
+        Ok(())
     }
 
     /// Version 5 cells: `OFFSETS type` and `CONNECTIVITY type` arrays
