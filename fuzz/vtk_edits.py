@@ -102,6 +102,20 @@ Session 26's, from modelling VTK's stream (`cpp_istream.rs`):
   types' limits, in 6 places (the five, and with its block's empty line
   dropped).
 
+Session 27's:
+
+- `binary-block-end`: every `METADATA` block of a binary file ended by
+  its empty line, without it, or by a line empty to one reader only (a
+  NUL, `\r`, a space), and in the binary values after it line ends and
+  such lines at the values' first four bytes, middle and end; and the
+  values before each block ended in white space or a NUL.
+- `string-arrays`: a string array, in 12 lists of strings (empty, 63, 64
+  and 300 bytes long, holding a line break, `METADATA` or a section's
+  line), 7 binary length forms (longer than needed, too long, 2^56), 4
+  type words, with `METADATA` blocks after it, and of the scalar's name,
+  put first into every `FIELD` and as a new `FIELD` (alone, before and
+  after a numeric array) after `DATASET`, `POINT_DATA` and `CELL_DATA`.
+
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
 """
