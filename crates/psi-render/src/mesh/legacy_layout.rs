@@ -1753,6 +1753,20 @@ mod tests {
         assert!(e.contains("ends inside an array's values"), "{e}");
         file.extend_from_slice(b"cd\n");
         check_d(&file).unwrap();
+        // Binary pedigree ids may be strings too (VTK 9.7.2 read such a
+        // file, with and without a METADATA block, as psi-render does).
+        let mut file = HEAD.replace("ASCII", "BINARY").into_bytes();
+        file.extend_from_slice(b"POINTS 1 float\n");
+        file.extend_from_slice(&[0; 12]);
+        file.extend_from_slice(b"\nPOINT_DATA 1\nPEDIGREE_IDS p string\n\xc3c d\n");
+        let (verdict, edits) = super::walk(&file, "d");
+        verdict.unwrap();
+        let kept = super::spliced(&file, edits.iter().map(|(r, w)| (r, &w[..])));
+        assert!(
+            kept.ends_with(b"POINT_DATA 1\n\n"),
+            "{:?}",
+            String::from_utf8_lossy(&kept)
+        );
     }
 
     #[test]
