@@ -111,7 +111,7 @@ Session 27's:
   values before each block ended in white space or a NUL.
 - `string-arrays`: a string array, in 12 lists of strings (empty, 63, 64
   and 300 bytes long, holding a line break, `METADATA` or a section's
-  line), 7 binary length forms (longer than needed, too long, 2^56), 4
+  line), 7 binary length forms (longer than needed, too long, 7e16), 4
   type words, with `METADATA` blocks after it, and of the scalar's name,
   put first into every `FIELD` and as a new `FIELD` (alone, before and
   after a numeric array) after `DATASET`, `POINT_DATA` and `CELL_DATA`.
