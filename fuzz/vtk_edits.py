@@ -625,15 +625,14 @@ VALUE_BYTES = [b"\n", b"\n\n", b"\n\0", b"\n\r\n", b"\0\n", b"\r\n\r\n", b"\n \n
 VALUE_ENDS = [b"\n", b"\r", b"\n\n", b" ", b"\r\n", b"\0"]
 
 
-def binary_values(data, start):
-    """The first binary values at or after `start`: from the first line
-    holding a byte that is not printable ASCII to the next line that looks
-    like a section's (a word of three letters or more)."""
-    for m in re.finditer(rb"[^\n]*\n", data[start:]):
+def binary_values(data):
+    """The first binary values of `data`: from the first line holding a
+    byte that is not printable ASCII to the next line that looks like a
+    section's (a word of three letters or more)."""
+    for m in re.finditer(rb"[^\n]*\n", data):
         if re.search(rb"[^\x20-\x7e\n]", m.group()):
-            at = start + m.start()
-            end = re.compile(rb"\n[A-Za-z_]{3,}[ \n]").search(data, at + 1)
-            return at, end.start() if end else len(data)
+            end = re.compile(rb"\n[A-Za-z_]{3,}[ \n]").search(data, m.start() + 1)
+            return m.start(), end.start() if end else len(data)
     return None
 
 
@@ -646,7 +645,7 @@ def binary_block_end(out, path, data, tag):
         if end < 0:
             continue
         head, tail = data[:end + 1], data[end + 2:]
-        values = binary_values(tail, 0)
+        values = binary_values(tail)
         for i, ending in enumerate(BLOCK_ENDS):
             write(out, tag, f"e{m.start()}-{i}", head + ending + tail, ".vtk")
             if values is None:

@@ -271,15 +271,13 @@ fn parse_at(path: &Path, bytes: Vec<u8>, legacy: bool, scalar: &str) -> Result<T
             };
             Ok((vtk, notes))
         } else {
-            // The walk of the file as VTK reads it: its verdict, once vtkio
-            // has read the file, and whether vtkio would end a METADATA
-            // block elsewhere than VTK (`check`); and the copy vtkio is
-            // handed, without what VTK reads and vtkio does not (`walk`),
-            // its array types renamed to vtkio's (`alias_types`).
+            // The walk of the file as VTK reads it (`walk`): its verdict,
+            // once vtkio has read the file, and whether vtkio would end a
+            // METADATA block elsewhere than VTK; and the copy vtkio is
+            // handed, without what VTK reads and vtkio does not, its array
+            // types renamed to vtkio's (`alias_types`).
             let (walked, foreign) = legacy_layout::walk(&bytes, scalar);
-            let cut = (!foreign.is_empty()).then(|| {
-                legacy_layout::spliced(&bytes, foreign.iter().map(|(r, with)| (r, &with[..])))
-            });
+            let cut = (!foreign.is_empty()).then(|| legacy_layout::spliced(&bytes, &foreign));
             let data = cut.as_deref().unwrap_or(&bytes);
             let aliased = legacy_types::alias_types(data);
             let data = aliased.as_ref().map_or(data, |a| a.bytes.as_slice());
@@ -1346,7 +1344,7 @@ mod tests {
     /// panics nor turns a file cut before POINTS into a mesh.
     fn vtkio_copy(file: &[u8]) -> Vec<u8> {
         let edits = super::legacy_layout::walk(file, "density").1;
-        super::legacy_layout::spliced(file, edits.iter().map(|(r, with)| (r, &with[..])))
+        super::legacy_layout::spliced(file, &edits)
     }
 
     #[test]

@@ -204,13 +204,16 @@ pub(crate) fn metadata_blocks(bytes: &[u8]) -> Vec<std::ops::Range<usize>> {
 /// `bytes` without the byte ranges `cut` (in order, as the walk gives
 /// them; a range that is not past the last one is skipped).
 pub(crate) fn without(bytes: &[u8], cut: &[std::ops::Range<usize>]) -> Vec<u8> {
-    spliced(bytes, cut.iter().map(|r| (r, &[][..])))
+    splice(bytes, cut.iter().map(|r| (r, &[][..])))
 }
 
-/// `bytes` with each byte range of `edits` replaced by its bytes (in
-/// order, as the walk gives them; a range that is not past the last one is
-/// skipped).
-pub(crate) fn spliced<'e>(
+/// `bytes` with [`walk`]'s `edits` made: each byte range replaced by its
+/// bytes (in order; a range that is not past the last one is skipped).
+pub(crate) fn spliced(bytes: &[u8], edits: &Edits) -> Vec<u8> {
+    splice(bytes, edits.iter().map(|(r, with)| (r, &with[..])))
+}
+
+fn splice<'e>(
     bytes: &[u8],
     edits: impl IntoIterator<Item = (&'e std::ops::Range<usize>, &'e [u8])>,
 ) -> Vec<u8> {
@@ -1723,7 +1726,7 @@ mod tests {
         let cut = |body: &str| {
             let file = format!("{HEAD}POINTS 0 float\nPOINT_DATA 0\n{body}");
             let edits = super::walk(file.as_bytes(), "").1;
-            let out = super::spliced(file.as_bytes(), edits.iter().map(|(r, w)| (r, &w[..])));
+            let out = super::spliced(file.as_bytes(), &edits);
             String::from_utf8(out).unwrap()
         };
         let kept = format!("{HEAD}POINTS 0 float\nPOINT_DATA 0\n");
@@ -1761,7 +1764,7 @@ mod tests {
         file.extend_from_slice(b"\nPOINT_DATA 1\nPEDIGREE_IDS p string\n\xc3c d\n");
         let (verdict, edits) = super::walk(&file, "d");
         verdict.unwrap();
-        let kept = super::spliced(&file, edits.iter().map(|(r, w)| (r, &w[..])));
+        let kept = super::spliced(&file, &edits);
         assert!(
             kept.ends_with(b"POINT_DATA 1\n\n"),
             "{:?}",
