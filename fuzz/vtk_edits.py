@@ -23,6 +23,7 @@ makes a few at random, a probe makes all of them.
     python3 fuzz/vtk_edits.py component-names OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py binary-block-end OUT_DIR FILE.vtk...
     python3 fuzz/vtk_edits.py string-arrays OUT_DIR FILE.vtk...
+    python3 fuzz/vtk_edits.py legacy-types OUT_DIR FILE.vtk...
     python3 fuzz/vtk_differential.py [--legacy] --refused --timeout 5 \\
         --dump target/release/examples/mesh_json OUT_DIR
 
@@ -115,6 +116,16 @@ Session 27's:
   type words, with `METADATA` blocks after it, and of the scalar's name,
   put first into every `FIELD` and as a new `FIELD` (alone, before and
   after a numeric array) after `DATASET`, `POINT_DATA` and `CELL_DATA`.
+
+Session 28's:
+
+- `legacy-types`: every array's type word (`POINTS`, `SCALARS`,
+  `VECTORS`, `NORMALS`, `TENSORS`, `TEXTURE_COORDINATES`, `GLOBAL_IDS`,
+  `PEDIGREE_IDS`, `OFFSETS`, `CONNECTIVITY` and a `FIELD`'s arrays)
+  replaced, one at a time, by each of the 18 words VTK's `ReadArray`
+  knows, so that ASCII values are read as another type's text (a
+  fraction as an integer, 300 as a char, 1 as a bit) and binary ones
+  with another size.
 
 Files are named after their source, the edit and a hash of their bytes, so
 two edits that give the same file give one.
@@ -730,6 +741,31 @@ def string_arrays(out, path, data, tag):
                 write(out, tag, f"f{k}-{a}", head + array + data[at:], ".vtk")
 
 
+# The type words `vtkDataReader::ReadArray` compares a header's type with.
+VTK_TYPES = [b"bit", b"char", b"signed_char", b"unsigned_char", b"short", b"unsigned_short",
+             b"vtkIdType", b"int", b"unsigned_int", b"long", b"unsigned_long", b"vtktypeint64",
+             b"vtktypeuint64", b"float", b"double", b"string", b"utf8_string", b"variant"]
+TYPED_LINES = [rb"POINTS \S+ (\S+)", rb"SCALARS \S+ (\S+)( \S+)?",
+               rb"(?:VECTORS|NORMALS|TENSORS|GLOBAL_IDS|PEDIGREE_IDS) \S+ (\S+)",
+               rb"TEXTURE_COORDINATES \S+ \S+ (\S+)", rb"(?:OFFSETS|CONNECTIVITY) (\S+)",
+               rb"[A-Za-z_]\w* \d+ \d+ ([a-z_A-Z]\w*)"]
+
+
+def legacy_types(out, path, data, tag):
+    lines, starts = split_lines(data)
+    for li, line in enumerate(lines):
+        for pattern in TYPED_LINES:
+            m = re.fullmatch(pattern, line.rstrip())
+            if m:
+                break
+        else:
+            continue
+        s, e = starts[li] + m.start(1), starts[li] + m.end(1)
+        for ty in VTK_TYPES:
+            if ty != m.group(1):
+                write(out, tag, f"l{li}-{ty.decode()}", data[:s] + ty + data[e:], ".vtk")
+
+
 def main():
     probes = {"attributes": attributes, "attribute-presence": attribute_presence,
               "base64-space": base64_space,
@@ -742,7 +778,8 @@ def main():
               "information": information, "legacy-names": legacy_names,
               "information-stream": information_stream,
               "legacy-version": legacy_version, "component-names": component_names,
-              "binary-block-end": binary_block_end, "string-arrays": string_arrays}
+              "binary-block-end": binary_block_end, "string-arrays": string_arrays,
+              "legacy-types": legacy_types}
     if len(sys.argv) < 4 or sys.argv[1] not in probes:
         sys.exit(__doc__)
     kind, out, paths = sys.argv[1], sys.argv[2], sys.argv[3:]

@@ -830,6 +830,52 @@ fn legacy_array_types_vtkio_has_no_name_for_are_read() {
 }
 
 #[test]
+fn legacy_points_of_every_integer_type_are_read_as_vtk_reads_them() {
+    // VTK's legacy writer writes a vtkPoints of an integer type with its
+    // type (`POINTS 5 short`; make_vtk_meshes.py integer_points). vtkio 0.7
+    // reads points only as float or double: all 24 were refused until
+    // session 28 (finding 104).
+    let types = [
+        ("char", true),
+        ("signed_char", true),
+        ("unsigned_char", false),
+        ("short", true),
+        ("unsigned_short", false),
+        ("int", true),
+        ("unsigned_int", false),
+        ("long", true),
+        ("unsigned_long", false),
+        ("vtkIdType", true),
+        ("vtktypeint64", true),
+        ("vtktypeuint64", false),
+    ];
+    for (ty, signed) in types {
+        for encoding in ["ascii-5.1", "binary-4.2"] {
+            let name = format!("vtk-points-{ty}-{encoding}.vtk");
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data")
+                .join(&name);
+            let bytes = std::fs::read(path).unwrap();
+            let text = String::from_utf8_lossy(&bytes);
+            assert!(text.contains(&format!("POINTS 5 {ty}\n")), "{name}");
+            let m =
+                mesh::from_bytes(&bytes, true, "density").unwrap_or_else(|e| panic!("{name}: {e}"));
+            let low = if signed { -100.0 } else { 0.0 };
+            let want = [
+                [low, 0.0, 0.0],
+                [120.0, 0.0, 0.0],
+                [0.0, 120.0, 0.0],
+                [0.0, 0.0, 120.0],
+                [120.0, 120.0, 120.0],
+            ];
+            assert_eq!(m.points, want, "{name}");
+            assert_eq!(m.tets, [[0, 1, 2, 3], [1, 2, 3, 4]], "{name}");
+            assert_eq!(m.scalars, [0.0, 0.25, 0.5, 0.75, 1.0], "{name}");
+        }
+    }
+}
+
+#[test]
 fn legacy_string_arrays_are_read_past_as_vtk_reads_them() {
     // Session 27: vtkio 0.7 reads no string array, so files with one were
     // refused, in the data set's field data where binary, in point and cell

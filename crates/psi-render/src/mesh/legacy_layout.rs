@@ -41,6 +41,7 @@
 //! ([`header_major`]).
 
 use super::cpp_istream::{Istream, Number};
+use super::{MAX_CELLS, MAX_POINTS};
 
 /// C's `isspace` in the "C" locale, which `>>` skips.
 pub(super) fn is_space(b: u8) -> bool {
@@ -375,7 +376,7 @@ impl<'a> Walker<'a> {
                 b"points" => {
                     let n = self.count("POINTS")?;
                     let ty = self.header_word("POINTS")?;
-                    self.data_array("POINTS", ty, n, 3)?;
+                    self.retyped_array("POINTS", ty, n, 3)?;
                     points = Some(n);
                 }
                 b"cells" => {
@@ -412,6 +413,7 @@ impl<'a> Walker<'a> {
         let mut n = self.section_count(section, points, cells)?;
         while let Some(word) = self.word() {
             let start = self.pos - word.len();
+            let edits = self.foreign.len();
             let lower = word.to_ascii_lowercase();
             let foreign = matches!(
                 &lower[..],
@@ -534,6 +536,7 @@ impl<'a> Walker<'a> {
                 _ => return Err(self.unexpected(word, "an attribute keyword")),
             }
             if foreign {
+                self.foreign.truncate(edits); // its values' edits, if any
                 self.foreign.push((start..self.pos, Vec::new()));
             }
         }
@@ -712,10 +715,10 @@ impl<'a> Walker<'a> {
         }
         self.keyword("OFFSETS")?;
         let ty = self.header_word("OFFSETS")?;
-        self.array(ty, offsets, 1)?;
+        self.retyped_array("OFFSETS", ty, offsets, 1)?;
         self.keyword("CONNECTIVITY")?;
         let ty = self.header_word("CONNECTIVITY")?;
-        self.array(ty, connectivity, 1)
+        self.retyped_array("CONNECTIVITY", ty, connectivity, 1)
     }
 
     /// Cells before version 5: `size` 32-bit integers, each cell its point
@@ -724,7 +727,7 @@ impl<'a> Walker<'a> {
     fn legacy_cells(&mut self, n: usize, size: usize, major: i32) -> Result<(), String> {
         let int = kind(b"int")?;
         if self.binary {
-            return self.values(int, size);
+            return self.values(int, size).map(drop);
         }
         let mut read = 0usize;
         for _ in 0..n {
@@ -763,7 +766,7 @@ impl<'a> Walker<'a> {
         ty: &[u8],
         tuples: usize,
         components: usize,
-    ) -> Result<(), String> {
+    ) -> Result<std::ops::Range<usize>, String> {
         if kind(ty) == Ok(Kind::Text) {
             return Err(self.at(&format!(
                 "a {what} array of type {}, which VTK does not read as numbers",
@@ -773,30 +776,114 @@ impl<'a> Walker<'a> {
         self.array(ty, tuples, components)
     }
 
+    /// A `POINTS`, `OFFSETS` or `CONNECTIVITY` array, of type `ty` (the
+    /// word just read). vtkio 0.7 reads points only as `float` or `double`
+    /// and cells only as `vtktypeint64`; VTK reads any numeric type, and
+    /// its writer writes a `vtkPoints` of an integer type with that type
+    /// (`POINTS 5 int`, `POINTS 5 unsigned_char`: 48 of 48 such files VTK
+    /// 9.7.2 wrote and read were refused, finding 104, session 28). An
+    /// array of another integer type is handed to vtkio as `double` or
+    /// `vtktypeint64`: its type word replaced and, in a binary file, its
+    /// values rewritten in 8 big-endian bytes each, the value VTK reads
+    /// (an ASCII file's integers vtkio reads as written).
+    fn retyped_array(
+        &mut self,
+        what: &str,
+        ty: &'a [u8],
+        tuples: usize,
+        components: usize,
+    ) -> Result<(), String> {
+        let word = self.pos - ty.len()..self.pos;
+        let edits = self.foreign.len();
+        let points = what == "POINTS";
+        let kind = kind(ty);
+        let values = self.data_array(what, ty, tuples, components)?;
+        match kind {
+            Ok(Kind::Bit) if points => {
+                return Err(self.at("a POINTS array of type bit, which psi-render does not read"));
+            }
+            // VTK 9.7.2 reads these too (9 of 9 probe files), although its
+            // writer writes `vtktypeint64` only.
+            Ok(Kind::Bit | Kind::Float { .. }) if !points => {
+                return Err(self.at(&format!(
+                    "the {what} array has type {}; psi-render reads cells given as integers",
+                    String::from_utf8_lossy(ty)
+                )));
+            }
+            _ => {}
+        }
+        let (to, limit): (&[u8], _) = match what {
+            "POINTS" => (b"double", MAX_POINTS),
+            "OFFSETS" => (b"vtktypeint64", MAX_CELLS + 1),
+            // Four points a tetrahedron; psi-render reads no other cells.
+            _ => (b"vtktypeint64", 4 * MAX_CELLS),
+        };
+        let Ok(Kind::Int { bytes, min, .. }) = kind else {
+            return Ok(()); // points of type float or double
+        };
+        if ty.eq_ignore_ascii_case(to) {
+            return Ok(());
+        }
+        if tuples > limit {
+            return Err(self.at(&format!(
+                "{tuples} {} exceed psi-render's limit of {limit}",
+                if points { "points" } else { "cell numbers" }
+            )));
+        }
+        self.foreign.insert(edits, (word, to.to_vec()));
+        if self.binary {
+            let mut out = Vec::with_capacity(values.len() / bytes * 8);
+            for v in self.b[values.clone()].chunks_exact(bytes) {
+                let mut x = v.iter().fold(0i128, |x, &b| x << 8 | i128::from(b));
+                if min < 0 && v[0] & 0x80 != 0 {
+                    x -= 1 << (8 * bytes); // two's complement
+                }
+                out.extend_from_slice(&if points {
+                    (x as f64).to_be_bytes() // rounded to nearest, as C++ converts
+                } else {
+                    (x as u64).to_be_bytes() // the same bits for an `unsigned_long`
+                });
+            }
+            self.foreign.push((values, out));
+        }
+        Ok(())
+    }
+
     /// An array (`vtkDataReader::ReadArray`): its values, then any
-    /// `METADATA` block.
-    fn array(&mut self, ty: &[u8], tuples: usize, components: usize) -> Result<(), String> {
+    /// `METADATA` block. The values' bytes (see [`Walker::values`]).
+    fn array(
+        &mut self,
+        ty: &[u8],
+        tuples: usize,
+        components: usize,
+    ) -> Result<std::ops::Range<usize>, String> {
         let kind = kind(ty).map_err(|e| self.at(&e))?;
         let values = tuples
             .checked_mul(components)
             .ok_or_else(|| self.at("too many values"))?;
-        self.values(kind, values)?;
-        self.metadata(components)
+        let read = self.values(kind, values)?;
+        self.metadata(components)?;
+        Ok(read)
     }
 
-    /// `values` values of `kind`.
-    fn values(&mut self, kind: Kind, values: usize) -> Result<(), String> {
+    /// `values` values of `kind`, and the bytes they take: in a binary
+    /// file exactly theirs, in an ASCII one from the first value's start to
+    /// the last one's end.
+    fn values(&mut self, kind: Kind, values: usize) -> Result<std::ops::Range<usize>, String> {
         if values == 0 {
-            return Ok(()); // VTK reads nothing, not even the line's end
+            return Ok(self.pos..self.pos); // VTK reads nothing, not even the line's end
         }
         if kind == Kind::Text && !self.binary {
             // `my_getline` for the rest of the header's line, then one
             // line per string, of any length.
-            for _ in 0..=values {
+            self.line()
+                .ok_or_else(|| self.at("the file ends inside a string array"))?;
+            let start = self.pos;
+            for _ in 0..values {
                 self.line()
                     .ok_or_else(|| self.at("the file ends inside a string array"))?;
             }
-            return Ok(());
+            return Ok(start..self.pos);
         }
         if self.binary {
             // The header's line ends at its last word.
@@ -845,6 +932,7 @@ impl<'a> Walker<'a> {
                 ));
             }
             self.pos += 1;
+            let start = self.pos;
             let len = match kind {
                 Kind::Bit => Some(values.div_ceil(8)),
                 Kind::Int { bytes, .. } | Kind::Float { bytes } => values.checked_mul(bytes),
@@ -855,21 +943,25 @@ impl<'a> Walker<'a> {
                 .filter(|&e| e <= self.b.len())
                 .ok_or_else(|| self.at("the file ends inside an array's values"))?;
             self.pos = end;
-            return Ok(());
+            return Ok(start..end);
         }
         let fine = |word: &[u8]| match kind {
             // VTK 9.7.2 crashes on a bit outside a 64-bit integer's range
             // (session 19: 9223372036854775808 and -9223372036854775809 in
             // a field array; 9223372036854775807 it reads).
             Kind::Bit => integer(word).is_some_and(|v| i64::try_from(v).is_ok()),
-            Kind::Int { min, max, .. } => integer(word).is_some_and(|v| (min..=max).contains(&v)),
+            Kind::Int { bytes, min, max } => kept_integer(word, bytes, min, max).is_some(),
             Kind::Float { bytes } => decimal(word, bytes),
             Kind::Text => true,
         };
+        let mut start = self.pos;
         for k in 0..values {
             let mut word = self
                 .word()
                 .ok_or_else(|| self.at("the file ends inside an array's values"))?;
+            if k == 0 {
+                start = self.pos - word.len();
+            }
             // The last value glued to a `METADATA` block (`0.4METADATA`):
             // `>>` reads the number and stops at the `M`, which no number
             // holds, and VTK finds the block there (VTK 9.7.2 read 0.4, or
@@ -895,8 +987,18 @@ impl<'a> Walker<'a> {
             if !fine(word) {
                 return Err(self.unexpected(word, "a number of the array's type"));
             }
+            if let Kind::Int { bytes, min, max } = kind {
+                // Handed to vtkio as the number VTK keeps, where it is
+                // written otherwise: vtkio reads no sign before an unsigned
+                // number, and no number outside the type's range.
+                let kept = kept_integer(word, bytes, min, max).unwrap_or_default();
+                let kept = kept.to_string().into_bytes();
+                if kept != word {
+                    self.foreign.push((self.pos - word.len()..self.pos, kept));
+                }
+            }
         }
-        Ok(())
+        Ok(start..self.pos)
     }
 
     /// After an array, VTK pops blank lines and reads a `METADATA` block
@@ -1302,6 +1404,34 @@ pub(super) fn integer(word: &[u8]) -> Option<i128> {
     Some(if negative { -v } else { v })
 }
 
+/// The integer VTK keeps of `word`, a value of an ASCII array of a type
+/// of `bytes` bytes and the range `min..=max`; `None` where VTK's read
+/// fails (`vtkDataReader::Read`, `>>` into the type, libstdc++'s
+/// `num_get`):
+/// - a byte is read as an `int` and its low 8 bits kept (`Read(char*)`):
+///   VTK's writer writes a `char` array's bytes unsigned, -100 as 156
+///   (finding 105, session 28: such files VTK wrote and read were
+///   refused);
+/// - another signed type fails outside its range;
+/// - an unsigned one takes a `-` too, fails where the digits exceed its
+///   range, and wraps a negative value (`-1` is its largest).
+fn kept_integer(word: &[u8], bytes: usize, min: i128, max: i128) -> Option<i128> {
+    let v = integer(word)?;
+    if bytes == 1 {
+        let v = i32::try_from(v).ok()?;
+        return Some(if min < 0 {
+            i128::from(v as i8)
+        } else {
+            i128::from(v as u8)
+        });
+    }
+    if min < 0 {
+        (min..=max).contains(&v).then_some(v)
+    } else {
+        (v.abs() <= max).then(|| v.rem_euclid(max + 1))
+    }
+}
+
 /// Whether `word` is `[+-]?(nan|inf|infinity)` in any case, which VTK's
 /// legacy reader reads as NaN or ±∞ (VTK 9.7.2, session 23: 13 such words
 /// in a point coordinate and a scalar, each read; `nan(1)`, `nanx`, `na`,
@@ -1419,7 +1549,7 @@ pub(crate) fn vtkio_version_line(bytes: &[u8]) -> Option<Vec<u8>> {
 
 #[cfg(test)]
 mod tests {
-    use super::{check, decimal, header_major, integer};
+    use super::{check, decimal, header_major, integer, kept_integer, kind, spliced, walk, Kind};
 
     const HEAD: &str = "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n";
 
@@ -1509,6 +1639,62 @@ mod tests {
     }
 
     #[test]
+    fn integers_are_kept_as_vtk_keeps_them() {
+        // VTK 9.7.2 read each `Some` of these as a scalar's first value,
+        // the same as psi-render now, and refused the files of the
+        // `None`s (session 28, one file each; 387 probe files of such
+        // values as coordinates, scalars and FIELD arrays read the same).
+        let kept = |word: &str, ty: &str| match kind(ty.as_bytes()) {
+            Ok(Kind::Int { bytes, min, max }) => kept_integer(word.as_bytes(), bytes, min, max),
+            other => panic!("{ty}: {other:?}"),
+        };
+        for (word, ty, want) in [
+            ("156", "char", Some(-100)),
+            ("156", "signed_char", Some(-100)),
+            ("-100", "unsigned_char", Some(156)),
+            ("300", "unsigned_char", Some(44)),
+            ("-129", "char", Some(127)),
+            ("2147483647", "char", Some(-1)),
+            ("2147483648", "char", None),
+            ("-2147483648", "unsigned_char", Some(0)),
+            ("+5", "unsigned_char", Some(5)),
+            ("-0", "unsigned_short", Some(0)),
+            ("-1", "unsigned_short", Some(65535)),
+            ("-65535", "unsigned_short", Some(1)),
+            ("65536", "unsigned_short", None),
+            ("-65536", "unsigned_short", None),
+            ("32768", "short", None),
+            ("-32768", "short", Some(-32768)),
+            ("-1", "unsigned_int", Some(4294967295)),
+            ("4294967296", "unsigned_int", None),
+            ("2147483648", "vtkIdType", None),
+            ("-1", "vtktypeuint64", Some(u64::MAX.into())),
+            ("18446744073709551616", "unsigned_long", None),
+            ("-9223372036854775809", "long", None),
+            ("0005", "int", Some(5)),
+        ] {
+            assert_eq!(kept(word, ty), want, "{word} as {ty}");
+        }
+        // Handed to vtkio as written where it reads the same number.
+        let file = format!(
+            "{HEAD}POINTS 1 unsigned_char\n-0 +7 300\nPOINT_DATA 1\n\
+             SCALARS d unsigned_short\nLOOKUP_TABLE default\n-1\n\
+             FIELD f 1\nq 1 2 char\n156 -5\n"
+        );
+        let (verdict, edits) = walk(file.as_bytes(), "d");
+        verdict.unwrap();
+        let out = String::from_utf8(spliced(file.as_bytes(), &edits)).unwrap();
+        assert_eq!(
+            out,
+            format!(
+                "{HEAD}POINTS 1 double\n0 7 44\nPOINT_DATA 1\n\
+                 SCALARS d unsigned_short\nLOOKUP_TABLE default\n65535\n\
+                 FIELD f 1\nq 1 2 char\n-100 -5\n"
+            )
+        );
+    }
+
+    #[test]
     fn what_vtk_refuses_is_refused() {
         let pts = "POINTS 1 float\n0 0 0\nPOINT_DATA 1\n";
         let cases = [
@@ -1528,9 +1714,15 @@ mod tests {
                 format!("{pts}SCALARS d float\nLOOKUP_TABLE default\nnan\n"),
                 "\"nan\"",
             ),
+            // outside a type's range (a byte VTK reads as an int, and
+            // keeps its low 8 bits: `integers_are_kept_as_vtk_keeps_them`)
             (
-                format!("{pts}SCALARS d unsigned_char\nLOOKUP_TABLE default\n256\n"),
-                "\"256\"",
+                format!("{pts}SCALARS d short\nLOOKUP_TABLE default\n32768\n"),
+                "\"32768\"",
+            ),
+            (
+                format!("{pts}SCALARS d unsigned_char\nLOOKUP_TABLE default\n2147483648\n"),
+                "\"2147483648\"",
             ),
             // a count that does not match the mesh
             (
@@ -1719,6 +1911,89 @@ mod tests {
             len(&[0x3f, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, b'a'], 1),
             None
         );
+    }
+
+    #[test]
+    fn integer_points_and_cells_are_handed_to_vtkio_in_the_types_it_reads() {
+        let spliced = |file: &[u8]| {
+            let (verdict, edits) = super::walk(file, "d");
+            verdict.unwrap();
+            super::spliced(file, &edits)
+        };
+        // ASCII: the type word alone; vtkio reads the integers as doubles.
+        let file = format!("{HEAD}POINTS 2 short\n-1 0 2\n3 4 32767\nCELLS 0 0\n");
+        assert_eq!(
+            spliced(file.as_bytes()),
+            file.replace("short", "double").into_bytes()
+        );
+        let file = format!(
+            "{HEAD}POINTS 0 float\nCELLS 2 4\nOFFSETS int\n0 4\nCONNECTIVITY unsigned_char\n\
+             0 1 2 3\n"
+        );
+        let want = file
+            .replace("OFFSETS int", "OFFSETS vtktypeint64")
+            .replace("CONNECTIVITY unsigned_char", "CONNECTIVITY vtktypeint64");
+        assert_eq!(spliced(file.as_bytes()), want.into_bytes());
+        // Binary: each value as VTK reads it (big-endian, signed or not),
+        // in 8 bytes; the METADATA block after it kept.
+        let binary = HEAD.replace("ASCII", "BINARY").replace("5.1", "4.2");
+        let mut file = binary.clone().into_bytes();
+        file.extend_from_slice(b"POINTS 1 char\n\xff\x7f\x80\nMETADATA\nINFORMATION 0\n\n");
+        let mut want = binary.clone().into_bytes();
+        want.extend_from_slice(b"POINTS 1 double\n");
+        for v in [-1.0f64, 127.0, -128.0] {
+            want.extend_from_slice(&v.to_be_bytes());
+        }
+        want.extend_from_slice(b"\nMETADATA\nINFORMATION 0\n\n");
+        assert_eq!(spliced(&file), want);
+        let mut file = binary.clone().into_bytes();
+        file.extend_from_slice(b"POINTS 1 unsigned_short\n\xff\xff\x00\x01\x80\x00\n");
+        let mut want = binary.clone().into_bytes();
+        want.extend_from_slice(b"POINTS 1 double\n");
+        for v in [65535.0f64, 1.0, 32768.0] {
+            want.extend_from_slice(&v.to_be_bytes());
+        }
+        want.push(b'\n');
+        assert_eq!(spliced(&file), want);
+        // 64-bit integers beyond 2^53 rounded to the nearest double.
+        let mut file = binary.clone().into_bytes();
+        file.extend_from_slice(b"POINTS 1 vtktypeuint64\n");
+        for v in [u64::MAX, (1 << 53) + 1, 0] {
+            file.extend_from_slice(&v.to_be_bytes());
+        }
+        let out = spliced(&file);
+        let values = &out[out.len() - 24..];
+        let got: Vec<f64> = (values.chunks_exact(8))
+            .map(|c| f64::from_be_bytes(c.try_into().unwrap()))
+            .collect();
+        assert_eq!(got, [u64::MAX as f64, (1u64 << 53) as f64, 0.0]);
+        // Cells of a signed type keep their bits; vtkio reads them as
+        // unsigned, and -1 is then no point's index.
+        let v5 = HEAD.replace("ASCII", "BINARY");
+        let mut file = v5.clone().into_bytes();
+        file.extend_from_slice(b"POINTS 0 float\nCELLS 2 1\nOFFSETS int\n");
+        file.extend_from_slice(b"\0\0\0\0\0\0\0\x01\nCONNECTIVITY short\n\xff\xff\n");
+        let mut want = v5.into_bytes();
+        want.extend_from_slice(b"POINTS 0 float\nCELLS 2 1\nOFFSETS vtktypeint64\n");
+        want.extend_from_slice(&[0; 8]);
+        want.extend_from_slice(&[0, 0, 0, 0, 0, 0, 0, 1]);
+        want.extend_from_slice(b"\nCONNECTIVITY vtktypeint64\n");
+        want.extend_from_slice(&[0xff; 8]);
+        want.push(b'\n');
+        assert_eq!(spliced(&file), want);
+        // Refused: bit points, cells given as floats, more points than
+        // psi-render's limit (before anything is converted).
+        let e = ascii("POINTS 1 bit\n0 1 1\n").unwrap_err();
+        assert!(e.contains("POINTS array of type bit"), "{e}");
+        let e = ascii("POINTS 0 float\nCELLS 2 4\nOFFSETS double\n0 4\n").unwrap_err();
+        assert!(e.contains("OFFSETS array has type double"), "{e}");
+        let mut file = binary.into_bytes();
+        file.extend_from_slice(
+            format!("POINTS {} unsigned_char\n", super::MAX_POINTS + 1).as_bytes(),
+        );
+        file.resize(file.len() + 3 * (super::MAX_POINTS + 1), 0);
+        let e = check_d(&file).unwrap_err();
+        assert!(e.contains("exceed psi-render's limit"), "{e}");
     }
 
     #[test]

@@ -149,6 +149,49 @@ def small(out):
     write_xml(p, f"{out}/vtk-polyhedron-appended-raw.vtu", "appended-raw", False)
     write_legacy(p, f"{out}/vtk-polyhedron.vtk", False)
     more_values(out)
+    integer_points(out)
+
+
+# vtkPoints data types and the word VTK's legacy writer gives each.
+POINT_TYPES = [(vtk.VTK_CHAR, "char"), (vtk.VTK_SIGNED_CHAR, "signed_char"),
+               (vtk.VTK_UNSIGNED_CHAR, "unsigned_char"), (vtk.VTK_SHORT, "short"),
+               (vtk.VTK_UNSIGNED_SHORT, "unsigned_short"), (vtk.VTK_INT, "int"),
+               (vtk.VTK_UNSIGNED_INT, "unsigned_int"), (vtk.VTK_LONG, "long"),
+               (vtk.VTK_UNSIGNED_LONG, "unsigned_long"), (vtk.VTK_ID_TYPE, "vtkIdType"),
+               (vtk.VTK_LONG_LONG, "vtktypeint64"), (vtk.VTK_UNSIGNED_LONG_LONG, "vtktypeuint64")]
+
+
+def integer_points(out):
+    """Two tetrahedra with points of each integer type VTK's legacy writer
+    writes with its type (`POINTS 5 unsigned_char`), as ASCII 5.1 and
+    binary 4.2 files. vtkio 0.7 reads points only as float or double; VTK
+    reads these (session 28, finding 104). Signed types get a negative
+    coordinate."""
+    for t, word in POINT_TYPES:
+        signed = word in ("char", "signed_char", "short", "int", "long", "vtkIdType",
+                          "vtktypeint64")
+        low = -100 if signed else 0
+        g = vtk.vtkUnstructuredGrid()
+        pts = vtk.vtkPoints()
+        pts.SetDataType(t)
+        for x in [(low, 0, 0), (120, 0, 0), (0, 120, 0), (0, 0, 120), (120, 120, 120)]:
+            pts.InsertNextPoint(*x)
+        g.SetPoints(pts)
+        g.InsertNextCell(vtk.VTK_TETRA, 4, [0, 1, 2, 3])
+        g.InsertNextCell(vtk.VTK_TETRA, 4, [1, 2, 3, 4])
+        dens = vtk.vtkFloatArray()
+        dens.SetName("density")
+        for i in range(5):
+            dens.InsertNextValue(i / 4.0)
+        g.GetPointData().AddArray(dens)
+        for binary in (False, True):
+            w = vtk.vtkUnstructuredGridWriter()
+            w.SetInputData(g)
+            w.SetFileName(f"{out}/vtk-points-{word}-{'binary-4.2' if binary else 'ascii-5.1'}.vtk")
+            if binary:
+                w.SetFileTypeToBinary()
+                w.SetFileVersion(42)
+            assert w.Write() == 1
 
 
 def more_values(out):
