@@ -8,7 +8,7 @@ differential check of psi-render's readers against VTK's (session 7).
 
 Small tetrahedral meshes (1, 5, 1,024 and 2,045 cells: 1,024 cells fill
 whole 32 KiB compression blocks with their connectivity) with a "density"
-point array of every numeric type, points in float and double, and other
+point array of every numeric type (`char` with values below 0), points in float and double, and other
 arrays around it (vectors, normals, tensors, other point and cell arrays,
 the data set's field data, string arrays of points, cells and the data
 set, the density as the active scalars with and without a lookup table,
@@ -25,6 +25,7 @@ import sys
 import vtk
 
 INTEGER = {
+    vtk.VTK_CHAR,
     vtk.VTK_SIGNED_CHAR,
     vtk.VTK_UNSIGNED_CHAR,
     vtk.VTK_SHORT,
@@ -50,6 +51,7 @@ DTYPES = {
     "u64": vtk.VTK_UNSIGNED_LONG_LONG,
     "long": vtk.VTK_LONG,
     "id": vtk.VTK_ID_TYPE,
+    "char": vtk.VTK_CHAR,
 }
 EXTRAS = [
     (),
@@ -71,7 +73,13 @@ def array(rng, dtype, name, comps, n):
     a.SetName(name)
     a.SetNumberOfComponents(comps)
     for _ in range(n * comps):
-        a.InsertNextValue(rng.randint(0, 100) if dtype in INTEGER else rng.random())
+        # `char` values below 0 too: VTK's legacy writer writes them
+        # unsigned, -100 as 156 (finding 105, session 28).
+        # (Python's vtkCharArray.InsertNextValue takes a one-character string.)
+        if dtype == vtk.VTK_CHAR:
+            a.InsertNextTuple1(rng.randint(-100, 100))
+        else:
+            a.InsertNextValue(rng.randint(0, 100) if dtype in INTEGER else rng.random())
     return a
 
 
