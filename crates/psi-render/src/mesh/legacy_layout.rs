@@ -802,7 +802,7 @@ impl<'a> Walker<'a> {
             Ok(Kind::Bit) if points => {
                 return Err(self.at("a POINTS array of type bit, which psi-render does not read"));
             }
-            // VTK 9.7.2 reads these too (9 of 9 probe files), although its
+            // VTK 9.7.2 reads these too (17 probe files), although its
             // writer writes `vtktypeint64` only.
             Ok(Kind::Bit | Kind::Float { .. }) if !points => {
                 return Err(self.at(&format!(
