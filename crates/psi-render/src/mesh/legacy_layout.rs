@@ -984,18 +984,21 @@ impl<'a> Walker<'a> {
                      used here (vtkio 0.7) does not read"
                 )));
             }
-            if !fine(word) {
-                return Err(self.unexpected(word, "a number of the array's type"));
-            }
-            if let Kind::Int { bytes, min, max } = kind {
-                // Handed to vtkio as the number VTK keeps, where it is
-                // written otherwise: vtkio reads no sign before an unsigned
-                // number, and no number outside the type's range.
-                let kept = kept_integer(word, bytes, min, max).unwrap_or_default();
-                let kept = kept.to_string().into_bytes();
-                if kept != word {
-                    self.foreign.push((self.pos - word.len()..self.pos, kept));
+            let Kind::Int { bytes, min, max } = kind else {
+                if !fine(word) {
+                    return Err(self.unexpected(word, "a number of the array's type"));
                 }
+                continue;
+            };
+            let v = integer(word)
+                .filter(|&v| readable(v, bytes, min, max))
+                .ok_or_else(|| self.unexpected(word, "a number of the array's type"))?;
+            // Handed to vtkio as the number VTK keeps, where it is written
+            // otherwise: vtkio reads no sign before an unsigned number, and
+            // no number outside the type's range.
+            if !(min..=max).contains(&v) || !canonical(word) {
+                let kept = wrapped(v, bytes, min, max).to_string().into_bytes();
+                self.foreign.push((self.pos - word.len()..self.pos, kept));
             }
         }
         Ok(start..self.pos)
@@ -1416,20 +1419,42 @@ pub(super) fn integer(word: &[u8]) -> Option<i128> {
 /// - an unsigned one takes a `-` too, fails where the digits exceed its
 ///   range, and wraps a negative value (`-1` is its largest).
 fn kept_integer(word: &[u8], bytes: usize, min: i128, max: i128) -> Option<i128> {
-    let v = integer(word)?;
+    integer(word)
+        .filter(|&v| readable(v, bytes, min, max))
+        .map(|v| wrapped(v, bytes, min, max))
+}
+
+/// Whether VTK's read of the integer `v` succeeds ([`kept_integer`]).
+fn readable(v: i128, bytes: usize, min: i128, max: i128) -> bool {
     if bytes == 1 {
-        let v = i32::try_from(v).ok()?;
-        return Some(if min < 0 {
+        (i128::from(i32::MIN)..=i128::from(i32::MAX)).contains(&v)
+    } else if min < 0 {
+        (min..=max).contains(&v)
+    } else {
+        -max <= v && v <= max
+    }
+}
+
+/// The value VTK keeps of a [`readable`] integer `v`.
+fn wrapped(v: i128, bytes: usize, min: i128, max: i128) -> i128 {
+    if bytes == 1 {
+        if min < 0 {
             i128::from(v as i8)
         } else {
             i128::from(v as u8)
-        });
-    }
-    if min < 0 {
-        (min..=max).contains(&v).then_some(v)
+        }
+    } else if v < 0 && min == 0 {
+        v + max + 1
     } else {
-        (v.abs() <= max).then(|| v.rem_euclid(max + 1))
+        v
     }
+}
+
+/// Whether `word`, an integer ([`integer`]), is written as Rust writes
+/// its value: no `+`, no leading zero, no `-0`.
+fn canonical(word: &[u8]) -> bool {
+    let digits = word.strip_prefix(b"-").unwrap_or(word);
+    matches!(digits, [b'1'..=b'9', ..]) || word == b"0"
 }
 
 /// Whether `word` is `[+-]?(nan|inf|infinity)` in any case, which VTK's
