@@ -785,7 +785,8 @@ impl<'a> Walker<'a> {
     /// array of another integer type is handed to vtkio as `double` or
     /// `vtktypeint64`: its type word replaced and, in a binary file, its
     /// values rewritten in 8 big-endian bytes each, the value VTK reads
-    /// (an ASCII file's integers vtkio reads as written).
+    /// (an ASCII file's integers are handed over as [`Walker::values`]
+    /// hands every ASCII integer: as the number VTK keeps).
     fn retyped_array(
         &mut self,
         what: &str,
