@@ -44,7 +44,7 @@ pub struct TransferFunction {
     pub(crate) x: Vec<f32>,
     /// Per control point: τ, r, g, b.
     pub(crate) v: Vec<[f32; 4]>,
-    /// Per interval k (between x[k] and x[k+1]): slope of τ, r, g, b per unit scalar.
+    /// Per interval k (between `x[k]` and `x[k+1]`): slope of τ, r, g, b per unit scalar.
     pub(crate) slope: Vec<[f32; 4]>,
     points: Vec<ControlPoint>,
 }
@@ -166,8 +166,8 @@ impl TransferFunction {
         &self.points
     }
 
-    /// Index k of the interval holding `s`: 0 ≤ k ≤ n−1 where s < x[0]
-    /// gives 0 and x[k] ≤ s < x[k+1] gives k+1... see [`Self::eval`].
+    /// Index k of the interval holding `s`: 0 ≤ k ≤ n−1 where `s < x[0]`
+    /// gives 0 and `x[k] ≤ s < x[k+1]` gives k+1... see [`Self::eval`].
     /// Returns the number of control points ≤ s (0..=n).
     #[inline]
     pub(crate) fn rank(&self, s: f32) -> usize {
