@@ -31,6 +31,35 @@ pub(crate) fn scale(a: V3, s: f64) -> V3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
+/// `v` divided by the power of two below its largest component (so that
+/// component lies in [1, 2)), exactly; `v` itself if it is zero or not
+/// finite. Its direction and the sign of its dot product with anything
+/// are `v`'s, bit for bit wherever neither underflows or overflows.
+pub(crate) fn pow2_normalized(v: V3) -> V3 {
+    let m = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if m > 0.0 && m.is_finite() {
+        let p = pow2_floor(m);
+        v.map(|x| x / p)
+    } else {
+        v
+    }
+}
+
+/// The largest power of two at most `x`, for a positive finite `x` (normal
+/// or subnormal). Dividing by it is exact, so geometry divided by it keeps
+/// every bit while its size moves to [1, 2): the same signs, the same
+/// comparisons and, multiplied back, the same lengths.
+pub(crate) fn pow2_floor(x: f64) -> f64 {
+    const EXPONENT: u64 = 0xFFF0_0000_0000_0000;
+    if x >= f64::MIN_POSITIVE {
+        f64::from_bits(x.to_bits() & EXPONENT)
+    } else {
+        // Subnormal: scale up by 2^64 (exact), take the power, scale back.
+        let up = x * 18_446_744_073_709_551_616.0;
+        f64::from_bits(up.to_bits() & EXPONENT) / 18_446_744_073_709_551_616.0
+    }
+}
+
 /// A validated perspective camera with an orthonormal basis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
@@ -128,6 +157,24 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pow2_floor_is_the_power_of_two_below() {
+        for (x, p) in [
+            (1.0, 1.0),
+            (1.999, 1.0),
+            (2.0, 2.0),
+            (0.75, 0.5),
+            (3e38, 2f64.powi(127)),
+            (f64::MAX, 2f64.powi(1023)),
+            (f64::MIN_POSITIVE, f64::MIN_POSITIVE),
+            (1.5e-310, 2f64.powi(-1030)),
+            (5e-324, 5e-324),
+        ] {
+            assert_eq!(pow2_floor(x), p, "{x:e}");
+            assert!((1.0..2.0).contains(&(x / p)), "{x:e}");
+        }
+    }
 
     #[test]
     fn projection_inverts_ray_dir() {

@@ -118,16 +118,26 @@ impl SegBuf {
         });
     }
 
-    /// Push the cell segment [t0, t1] (t0 nearer the eye) whose scalar runs
-    /// linearly from s0 to s1, split at the control points it crosses.
+    /// Push the cell segment [t0, t1] (t0 nearer the eye; ray parameters
+    /// in units of `unit`, [`Frame`]'s) whose scalar runs linearly from s0
+    /// to s1, split at the control points it crosses.
     #[inline]
-    pub(crate) fn push_split(&mut self, tf: &TransferFunction, t0: f32, t1: f32, s0: f32, s1: f32) {
+    pub(crate) fn push_split(
+        &mut self,
+        tf: &TransferFunction,
+        unit: f32,
+        [t0, t1]: [f32; 2],
+        [s0, s1]: [f32; 2],
+    ) {
+        // (A length past f32::MAX, in a mesh near that size, saturates
+        // there rather than reach ∞, whose product with a τ of 0 is NaN.)
+        let length = |dt: f32| (dt * unit).min(f32::MAX);
         let r0 = tf.rank(s0);
         let r1 = tf.rank(s1);
         let v0 = tf.eval_ranked(s0, r0);
         if r0 == r1 {
             let v1 = tf.eval_ranked(s1, r1);
-            self.push(t1 - t0, v1, v0);
+            self.push(length(t1 - t0), v1, v0);
             return;
         }
         let inv = (t1 - t0) / (s1 - s0);
@@ -139,7 +149,7 @@ impl SegBuf {
             // found by fuzzing, regression vtk/huge-point-clamp-nan-e02b3cc5.vtk).
             let tk = (t0 + (tf.x[k] - s0) * inv).max(ta).min(t1);
             let vk = tf.v[k];
-            this.push(tk - ta, vk, va);
+            this.push(length(tk - ta), vk, va);
             ta = tk;
             va = vk;
         };
@@ -153,7 +163,7 @@ impl SegBuf {
             }
         }
         let v1 = tf.eval_ranked(s1, r1);
-        self.push(t1 - ta, v1, va);
+        self.push(length(t1 - ta), v1, va);
     }
 
     fn integrate(&mut self, table: &PsiTable) {
@@ -308,7 +318,7 @@ fn render_tile(
                 let mut cells = 0u64;
                 frame.advance(&mut r.st, hits, CELLS_PER_ROUND, |t0, t1, s0, s1| {
                     cells += 1;
-                    seg.push_split(tf, t0, t1, s0, s1);
+                    seg.push_split(tf, frame.unit, [t0, t1], [s0, s1]);
                 });
                 stats.cells += cells;
             }
@@ -370,7 +380,7 @@ mod tests {
             (1.0, 2.0, 0.0, 2.0),
         ] {
             let mut seg = SegBuf::default();
-            seg.push_split(&tf, t0, t1, s0, s1);
+            seg.push_split(&tf, 1.0, [t0, t1], [s0, s1]);
             assert!(seg.n() >= 1, "{t0} {t1} {s0} {s1}");
             for k in 0..seg.n() {
                 let s = seg.arrays.segment(k).unwrap();

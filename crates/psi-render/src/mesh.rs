@@ -15,7 +15,7 @@ mod vtkio_errors;
 mod vtu_arrays;
 mod xml_syntax;
 
-use crate::camera::{cross, dot, sub, V3};
+use crate::camera::{cross, dot, pow2_floor, sub, V3};
 use crate::Error;
 use std::path::{Path, PathBuf};
 use vtkio::model::{
@@ -98,25 +98,35 @@ impl TetMesh {
                 )));
             }
             let p = t.map(|v| points[v as usize]);
-            let (e1, e2, e3) = (sub(p[1], p[0]), sub(p[2], p[0]), sub(p[3], p[0]));
-            let det = dot(e1, cross(e2, e3));
-            let longest = [
-                e1,
-                e2,
-                e3,
+            let edges = [
+                sub(p[1], p[0]),
+                sub(p[2], p[0]),
+                sub(p[3], p[0]),
                 sub(p[2], p[1]),
                 sub(p[3], p[1]),
                 sub(p[3], p[2]),
-            ]
-            .iter()
-            .map(|e| dot(*e, *e))
-            .fold(0.0f64, f64::max)
-            .sqrt();
+            ];
+            // The test is of shape, not size: in units of the power of two
+            // below the largest edge component (dividing by it is exact), a
+            // cell 1e-200 or 1e200 across is not taken for flat because its
+            // volume underflows or overflows f64.
+            let m = edges.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            if !m.is_finite() {
+                return Err(bad(format!(
+                    "cell {c} spans more than a double can hold: its points {t:?} lie \
+                     more than {:e} apart along an axis",
+                    f64::MAX
+                )));
+            }
+            let unit = if m > 0.0 { pow2_floor(m) } else { 1.0 };
+            let e = edges.map(|e| e.map(|x| x / unit));
+            let det = dot(e[0], cross(e[1], e[2]));
+            let longest = e.iter().map(|e| dot(*e, *e)).fold(0.0f64, f64::max).sqrt();
             if det.abs() <= 1e-10 * longest * longest * longest {
                 return Err(bad(format!(
                     "cell {c} is a degenerate tetrahedron: its four points {t:?} are (nearly) \
                      coplanar, volume {:.3e}",
-                    det.abs() / 6.0
+                    det.abs() / 6.0 * unit * unit * unit
                 )));
             }
         }

@@ -20,6 +20,10 @@ use std::time::Instant;
 
 /// Largest sample rate accepted.
 pub const MAX_SAMPLES: f64 = 1e7;
+/// Most samples across the mesh (the rate times its longest side): a ray
+/// takes at most √3 times this plus one per cell it crosses. A mesh 1e20
+/// across at one sample per unit length would have taken 1e20 a ray.
+pub const MAX_SAMPLES_ACROSS: f64 = 1e8;
 
 /// Render by ray marching at `samples` per unit length.
 pub fn render(
@@ -57,8 +61,17 @@ pub fn render_cancellable(
             "--reference {samples}: the sample rate must be a number in (0, {MAX_SAMPLES}]"
         )));
     }
+    if samples * scene.size() > MAX_SAMPLES_ACROSS {
+        return Err(Error::Usage(format!(
+            "--reference {samples} over a mesh {:.3e} across is {:.3e} samples across it, \
+             more than the {MAX_SAMPLES_ACROSS:e} a ray may take: lower the rate",
+            scene.size(),
+            samples * scene.size()
+        )));
+    }
     let start = Instant::now();
     let frame = Frame::new(scene, camera, width, height)?;
+    let unit = f64::from(frame.unit);
     let setup = start.elapsed();
     let ntiles = frame.tiles_x * frame.tiles_y;
     let tiles: Vec<(Vec<[f32; 3]>, u64)> = (0..ntiles)
@@ -78,8 +91,11 @@ pub fn render_cancellable(
                 let mut color = [0.0f64; 3];
                 let mut trans = 1.0f64;
                 frame.advance(&mut st, hits, usize::MAX, |t0, t1, s0, s1| {
+                    if cancel.load(Ordering::Relaxed) {
+                        return; // (a ray may take 1e8 samples: stop within it)
+                    }
                     cells += 1;
-                    let d = f64::from(t1 - t0);
+                    let d = f64::from(t1 - t0) * unit;
                     let n = (d * samples).ceil().max(1.0);
                     let h = d / n;
                     let (s0, ds) = (f64::from(s0), f64::from(s1) - f64::from(s0));

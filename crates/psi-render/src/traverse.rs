@@ -16,10 +16,16 @@
 //! boundary face it resumes at the next entering boundary face behind that
 //! point, so non-convex meshes and meshes with holes render correctly.
 
-use crate::camera::{cross, dot, sub, Camera, V3};
+use crate::camera::{cross, dot, pow2_floor, pow2_normalized, sub, Camera, V3};
 use crate::mesh::TetMesh;
 use crate::Error;
 use std::path::PathBuf;
+
+/// Smallest mesh rendered: its bounding box's longest side (f32's least
+/// normal number; psi-render measures lengths in f32).
+pub const MIN_MESH_SIZE: f64 = f32::MIN_POSITIVE as f64;
+/// Largest mesh rendered: its bounding box's longest side (f32's largest).
+pub const MAX_MESH_SIZE: f64 = f32::MAX as f64;
 
 /// No neighbor across this face.
 pub const NONE: u32 = u32::MAX;
@@ -33,7 +39,13 @@ const FACE_VERTS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]]
 /// Mesh-only data for traversal.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The mesh's points in units of [`Scene::unit`].
     pub(crate) mesh_points: Vec<V3>,
+    /// A power of two near the mesh's size: the unit of everything here
+    /// and in [`Frame`] (points, planes, gradients, the eye, ray parameters).
+    pub(crate) unit: f64,
+    /// The mesh's size: its bounding box's longest side, in mesh units.
+    size: f64,
     pub(crate) tets: Vec<[u32; 4]>,
     pub(crate) scalars: Vec<f64>,
     /// Neighbor across face f, or [`NONE`].
@@ -106,7 +118,27 @@ impl Scene {
             i = j;
         }
         drop(keys);
-        let p = &mesh.points;
+        // Work in units of the power of two below the mesh's size, where
+        // the f32 planes, products and ray parameters fit whatever that
+        // size (a cube 1e20 or 1e-20 across had planes of ±∞ or 0 and
+        // rendered empty without a word, session 29). Dividing by a power
+        // of two is exact, so the walk is bit for bit what it was in
+        // mesh units wherever that did not overflow or underflow.
+        let (lo, hi) = bounds(&mesh.points);
+        let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
+        if !(MIN_MESH_SIZE..=MAX_MESH_SIZE).contains(&size) {
+            return Err(Error::Mesh {
+                path: PathBuf::from("<mesh>"),
+                message: format!(
+                    "the mesh is {size:.3e} across (its bounding box's longest side), outside \
+                     the {MIN_MESH_SIZE:.3e} to {MAX_MESH_SIZE:.3e} psi-render renders (the \
+                     range of f32, in which it measures lengths): scale its points"
+                ),
+            });
+        }
+        let unit = pow2_floor(size);
+        let points: Vec<V3> = mesh.points.iter().map(|q| q.map(|x| x / unit)).collect();
+        let p = &points;
         let mut planes = Vec::with_capacity(nt);
         let mut gradient = Vec::with_capacity(nt);
         for t in &mesh.tets {
@@ -115,7 +147,11 @@ impl Scene {
                 let mut k = [t[fv[0]], t[fv[1]], t[fv[2]]];
                 k.sort_unstable();
                 let (a, b, c) = (p[k[0] as usize], p[k[1] as usize], p[k[2] as usize]);
-                let mut n = cross(sub(b, a), sub(c, a));
+                // Each factor and the normal in [1, 2) (scaling by powers
+                // of two, exact): a cell's planes then fit f32 whatever its
+                // size beside the mesh's, and t = k/(n·d) is what it was.
+                let n = cross(pow2_normalized(sub(b, a)), pow2_normalized(sub(c, a)));
+                let mut n = pow2_normalized(n);
                 let mut d = dot(n, a);
                 let opposite = p[t[f] as usize];
                 if dot(n, opposite) - d > 0.0 {
@@ -139,7 +175,9 @@ impl Scene {
             gradient.push(g);
         }
         Ok(Scene {
-            mesh_points: mesh.points.clone(),
+            mesh_points: points,
+            unit,
+            size,
             tets: mesh.tets.clone(),
             scalars: mesh.scalars.clone(),
             neighbor,
@@ -149,6 +187,12 @@ impl Scene {
             boundary,
             scalar_range: mesh.scalar_range(),
         })
+    }
+
+    /// The mesh's size: its bounding box's longest side, in mesh units
+    /// (between [`MIN_MESH_SIZE`] and [`MAX_MESH_SIZE`]).
+    pub fn size(&self) -> f64 {
+        self.size
     }
 
     /// Number of tetrahedra.
@@ -161,7 +205,7 @@ impl Scene {
         self.boundary.len()
     }
 
-    /// Linear scalar of cell `c` at point x.
+    /// Linear scalar of cell `c` at point x (in units of [`Scene::unit`]).
     pub(crate) fn scalar_at(&self, c: usize, x: V3) -> f64 {
         let v0 = self.tets[c][0] as usize;
         self.scalars[v0] + dot(self.gradient[c], sub(x, self.mesh_points[v0]))
@@ -204,7 +248,11 @@ pub(crate) struct Hit {
 /// Camera-dependent data for one image.
 #[derive(Debug)]
 pub struct Frame<'s> {
+    /// The camera, its position in units of [`Frame::unit`].
     pub(crate) camera: Camera,
+    /// The scene's unit, in which the ray parameters t are measured: a
+    /// length is (t₁ − t₀)·unit.
+    pub(crate) unit: f32,
     pub(crate) width: usize,
     pub(crate) height: usize,
     pub(crate) tets: Vec<TetF>,
@@ -221,6 +269,15 @@ pub struct Frame<'s> {
     pub(crate) tiles_y: usize,
     max_steps: usize,
 }
+
+/// Least angle between neighboring pixels' rays, in radians: 2^-21, eight
+/// steps of an f32 direction near 1. Rays closer than that are not told
+/// apart in f32 (their directions and their ray parameters, whose
+/// resolution at distance t is t·2^-24 against a pixel's t·angle): a mesh
+/// framed by a view 1.26e-4° wide rendered 22/255 off at 128 rows, and at
+/// 1.26e-5° (0.29 steps a pixel) empty. Down to five steps a pixel the
+/// image stayed within 1/255 (session 29).
+pub const MIN_PIXEL_ANGLE: f64 = 1.0 / (1u64 << 21) as f64;
 
 /// Largest image side.
 pub const MAX_SIDE: usize = 16384;
@@ -245,7 +302,29 @@ impl<'s> Frame<'s> {
                 "image size {width}x{height} must be at least 1x1, at most {MAX_SIDE} a side and {MAX_PIXELS} pixels"
             )));
         }
-        let o = camera.position;
+        let spacing = 2.0 * camera.tan_half() / height as f64;
+        if spacing < MIN_PIXEL_ANGLE {
+            let least = 2.0 * (MIN_PIXEL_ANGLE * height as f64 / 2.0).atan().to_degrees();
+            return Err(Error::Camera(format!(
+                "a {}° view over {height} rows puts pixels {spacing:.2e} radians apart, \
+                 closer than the {MIN_PIXEL_ANGLE:.2e} f32 rays resolve: widen --view-angle \
+                 to at least {least:.3e}° (and move the camera closer to keep the framing) or \
+                 render fewer rows",
+                camera.view_angle
+            )));
+        }
+        // The camera in the scene's unit (its directions are unit vectors).
+        let o = camera.position.map(|x| x / scene.unit);
+        if o.iter().any(|x| !x.is_finite()) {
+            return Err(Error::Camera(format!(
+                "the camera at {:?} is too far from a mesh {:.3e} across",
+                camera.position, scene.unit
+            )));
+        }
+        let camera = &Camera {
+            position: o,
+            ..*camera
+        };
         let tets: Vec<TetF> = scene
             .planes
             .iter()
@@ -308,12 +387,15 @@ impl<'s> Frame<'s> {
             let mut k = FACE_VERTS[f as usize].map(|v| t[v]);
             k.sort_unstable();
             let pts = k.map(|v| sub(scene.mesh_points[v as usize], o));
+            // Each edge plane scaled by its own power of two: the same edge
+            // of two faces is the same vector (or its negation) either way,
+            // so the test stays watertight, and it fits f32 at any distance.
             let e = [
                 cross(pts[0], pts[1]),
                 cross(pts[1], pts[2]),
                 cross(pts[2], pts[0]),
             ]
-            .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32]);
+            .map(|v| pow2_normalized(v).map(|x| x as f32));
             let id = faces.len() as u32;
             faces.push(BFace { e, tet: c, face: f });
             let world = k.map(|v| scene.mesh_points[v as usize]);
@@ -358,6 +440,7 @@ impl<'s> Frame<'s> {
         let bin_faces = binned.into_iter().map(|(_, f)| f).collect();
         Ok(Frame {
             camera: *camera,
+            unit: scene.unit as f32,
             width,
             height,
             tets,
