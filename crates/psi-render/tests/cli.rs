@@ -455,6 +455,8 @@ fn bad_transfer_functions_and_arguments_are_refused_cleanly() {
         (13, "-1.7,-1.4,-2.1", "parallel"),
         (15, "180", "--view-angle"),
         (15, "-5", "--view-angle"),
+        // Pixels closer than f32 rays resolve (session 29).
+        (15, "1e-4", "--view-angle"),
     ] {
         let mut args = render_args(&mesh, &tf, &out);
         args[k] = v.into();
@@ -463,6 +465,17 @@ fn bad_transfer_functions_and_arguments_are_refused_cleanly() {
     let mut args = render_args(&mesh, &tf, &out);
     args.extend(["--reference".into(), "-3".into()]);
     fails(&args, &out, "--reference");
+    // A mesh smaller than f32 measures (session 29).
+    let tiny = d.path("tiny.vtk");
+    std::fs::write(
+        &tiny,
+        "# vtk DataFile Version 4.2\ntiny\nASCII\nDATASET UNSTRUCTURED_GRID\n\
+         POINTS 4 double\n0 0 0 1e-40 0 0 0 1e-40 0 0 0 1e-40\nCELLS 1 5\n4 0 1 2 3\n\
+         CELL_TYPES 1\n10\nPOINT_DATA 4\nSCALARS density double 1\nLOOKUP_TABLE default\n\
+         0 0.3 0.6 1\n",
+    )
+    .unwrap();
+    fails(&render_args(&tiny, &tf, &out), &out, "1.000e-40 across");
     let mut args = render_args(&mesh, &tf, &out);
     args.extend(["--table".into(), d.path("tf.json").to_str().unwrap().into()]);
     fails(&args, &out, "");
@@ -550,7 +563,8 @@ fn meshes_at_the_ends_of_f32_need_their_own_transfer_function() {
         );
         assert!(out.exists());
     }
-    // And the cube near f32::MAX in size renders with the default.
+    // And the cube near f32::MAX in size renders with the default, and is
+    // seen (until session 29 its f32 planes were ∞ and the image black).
     let out = d.path("huge.png");
     let o = bin()
         .args(["render", seed("seed-huge-binary.vtk").to_str().unwrap()])
@@ -565,4 +579,11 @@ fn meshes_at_the_ends_of_f32_need_their_own_transfer_function() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = psi_render::image::read_png(&out).unwrap();
+    let lit = img
+        .pixels
+        .iter()
+        .filter(|p| p.iter().any(|&c| c > 0.05))
+        .count();
+    assert!(lit >= 16, "{lit} of 64 pixels lit"); // (16, as the same cube 1 across)
 }
