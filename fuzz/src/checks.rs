@@ -604,7 +604,54 @@ pub fn check_mesh(m: &TetMesh) {
                     "pixel {p:?} of a valid mesh"
                 );
             }
+            if fov == 30.0 {
+                check_scale_invariance(m, &tf, (eye, target), &image);
+            }
         }
+    }
+}
+
+/// The mesh, eye and target times 2^±20, and the attenuation divided to
+/// match, render the same image: psi-render works in units of a power of
+/// two near the mesh's size, in which both are the same numbers (session
+/// 29; before, a mesh 1e20 or 1e-20 across rendered empty). Within 1e-6,
+/// not bit for bit, for attenuations that reach f32's subnormals.
+fn check_scale_invariance(
+    m: &TetMesh,
+    tf: &TransferFunction,
+    view: ([f64; 3], [f64; 3]),
+    image: &psi_render::integrate::Image,
+) {
+    let (lo, hi) = m.bounds();
+    let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
+    let s = if size < 1.0 {
+        1048576.0
+    } else {
+        1.0 / 1048576.0
+    };
+    let points = m.points.iter().map(|p| p.map(|x| x * s)).collect();
+    let Ok(scaled) = TetMesh::new(points, m.tets.clone(), m.scalars.clone(), "density") else {
+        return;
+    };
+    let Ok(scene) = Scene::new(&scaled) else {
+        return;
+    };
+    let points = tf.points().iter().map(|p| psi_render::tf::ControlPoint {
+        attenuation: p.attenuation / s,
+        ..*p
+    });
+    let Ok(tf) = TransferFunction::new(points.collect()) else {
+        return;
+    };
+    let (eye, target) = (view.0.map(|x| x * s), view.1.map(|x| x * s));
+    let Ok(camera) = Camera::new(eye, target, [0.0, 1.0, 0.0], 30.0) else {
+        return;
+    };
+    if let Ok((other, _)) =
+        psi_render::integrate::render(&scene, &tf, &camera, 6, 5, PsiTable::embedded())
+    {
+        let d = other.max_abs_diff(image).unwrap_or(f32::INFINITY);
+        assert!(d <= 1e-6, "scaled by {s:e}: {d:e} off");
     }
 }
 
