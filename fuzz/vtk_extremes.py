@@ -10,8 +10,10 @@ for the differential check against VTK (session 28):
 Three tetrahedra; the density's six values are an integer type's least
 and largest values, their neighbours, 0 and 1, or a float type's largest
 and least finite values, smallest normal and subnormal, -0 and a small
-number. Each is written as legacy 4.2 and 5.1 (ASCII and binary) and as
-`.vtu` (ASCII, binary, appended): 98 files. `fuzz/vtk_variants.py` writes
+number. Then a float density on points at the ends of double's and
+float's ranges (`POINT_SCALES`, session 29). Each is written as legacy 4.2
+and 5.1 (ASCII and binary) and as `.vtu` (ASCII, binary, appended): 161
+files. `fuzz/vtk_variants.py` writes
 integers from 0 to 100 only (and a `char` from -100): VTK writes a
 `char`'s -128 as `128` (finding 105), and a double's largest value as
 `1.7976931349e+308`, beyond the largest double, which VTK's own reader
@@ -43,11 +45,24 @@ FLOATS = {
                              2.2250738585072014e-308, -0.0, 0.1]),
 }
 
+POINT_SCALES = [
+    ("points-f64-1e-300", vtk.VTK_DOUBLE, 1e-300),
+    ("points-f64-1e-200", vtk.VTK_DOUBLE, 1e-200),
+    ("points-f64-1e-100", vtk.VTK_DOUBLE, 1e-100),
+    ("points-f64-1e100", vtk.VTK_DOUBLE, 1e100),
+    ("points-f64-1e200", vtk.VTK_DOUBLE, 1e200),
+    ("points-f64-1e300", vtk.VTK_DOUBLE, 1e300),
+    ("points-f32-1e-42", vtk.VTK_FLOAT, 1e-42),
+    ("points-f32-1e-38", vtk.VTK_FLOAT, 1e-38),
+    ("points-f32-1e38", vtk.VTK_FLOAT, 1e38),
+]
 
-def grid(density):
+
+def grid(density, scale=1.0, points_type=vtk.VTK_FLOAT):
     pts = vtk.vtkPoints()
+    pts.SetDataType(points_type)
     for p in [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1), (2, 0, 1)]:
-        pts.InsertNextPoint(p)
+        pts.InsertNextPoint(*[c * scale for c in p])
     g = vtk.vtkUnstructuredGrid()
     g.SetPoints(pts)
     for cell in ([0, 1, 2, 3], [1, 2, 3, 4], [1, 3, 4, 5]):
@@ -93,6 +108,14 @@ def main():
         for v in values:
             a.InsertNextValue(v)
         write(grid(a), out, name)
+    # Points at the ends of each type's range (session 29): cells 1e-300 or
+    # 1e300 across, which psi-render took for flat (their volume under- or
+    # overflowed) until then, and f32's subnormals and largest numbers.
+    for name, ty, scale in POINT_SCALES:
+        a = vtk.vtkFloatArray()
+        for v in [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]:
+            a.InsertNextValue(v)
+        write(grid(a, scale, ty), out, name)
     print(len(os.listdir(out)), "files in", out)
 
 

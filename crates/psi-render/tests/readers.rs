@@ -876,6 +876,40 @@ fn legacy_points_of_every_integer_type_are_read_as_vtk_reads_them() {
 }
 
 #[test]
+fn points_1e300_and_1e_300_across_are_read_and_refused_only_for_rendering() {
+    // VTK writes and reads them (make_vtk_meshes.py far_points); until
+    // session 29 their cells were taken for flat, their volumes under- or
+    // overflowing f64. A renderer measuring in f32 cannot render them, and
+    // says so by their size.
+    for scale in ["1e-300", "1e300"] {
+        let s: f64 = scale.parse().unwrap();
+        for name in [
+            format!("vtk-points-{scale}-binary-4.2.vtk"),
+            format!("vtk-points-{scale}-binary.vtu"),
+        ] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data")
+                .join(&name);
+            let m = mesh::read(&path, "density").unwrap_or_else(|e| panic!("{name}: {e}"));
+            let unit = [
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0; 3],
+            ];
+            let want: Vec<[f64; 3]> = unit.iter().map(|p| p.map(|x| x * s)).collect();
+            assert_eq!(m.points, want, "{name}");
+            assert_eq!(m.tets, [[0, 1, 2, 3], [1, 2, 3, 4]], "{name}");
+            let e = psi_render::traverse::Scene::new(&m)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(&format!("{s:.3e} across")), "{name}: {e}");
+        }
+    }
+}
+
+#[test]
 fn legacy_string_arrays_are_read_past_as_vtk_reads_them() {
     // Session 27: vtkio 0.7 reads no string array, so files with one were
     // refused, in the data set's field data where binary, in point and cell

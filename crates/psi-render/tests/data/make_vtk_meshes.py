@@ -150,6 +150,7 @@ def small(out):
     write_legacy(p, f"{out}/vtk-polyhedron.vtk", False)
     more_values(out)
     integer_points(out)
+    far_points(out)
 
 
 # vtkPoints data types and the word VTK's legacy writer gives each.
@@ -192,6 +193,34 @@ def integer_points(out):
                 w.SetFileTypeToBinary()
                 w.SetFileVersion(42)
             assert w.Write() == 1
+
+
+def far_points(out):
+    """Two tetrahedra with double points 1e-300 and 1e300 across, as a
+    binary 4.2 .vtk and a binary .vtu. VTK reads them; psi-render took the
+    cells for flat (their volumes under- and overflowed) until session 29,
+    and now reads them and refuses to render them by their size."""
+    for scale in ("1e-300", "1e300"):
+        g = vtk.vtkUnstructuredGrid()
+        pts = vtk.vtkPoints()
+        pts.SetDataTypeToDouble()
+        for x in [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]:
+            pts.InsertNextPoint(*[c * float(scale) for c in x])
+        g.SetPoints(pts)
+        g.InsertNextCell(vtk.VTK_TETRA, 4, [0, 1, 2, 3])
+        g.InsertNextCell(vtk.VTK_TETRA, 4, [1, 2, 3, 4])
+        dens = vtk.vtkFloatArray()
+        dens.SetName("density")
+        for i in range(5):
+            dens.InsertNextValue(i / 4.0)
+        g.GetPointData().AddArray(dens)
+        w = vtk.vtkUnstructuredGridWriter()
+        w.SetInputData(g)
+        w.SetFileName(f"{out}/vtk-points-{scale}-binary-4.2.vtk")
+        w.SetFileTypeToBinary()
+        w.SetFileVersion(42)
+        assert w.Write() == 1
+        write_xml(g, f"{out}/vtk-points-{scale}-binary.vtu", "binary", False)
 
 
 def more_values(out):
