@@ -228,7 +228,9 @@ pub fn render_cancellable(
     cancel: &AtomicBool,
 ) -> Result<(Image, RenderStats), Error> {
     let start = Instant::now();
-    let frame = Frame::new(scene, camera, width, height)?;
+    let (tf, scalar_origin) = tf.measured_from_first_point();
+    let tf = &*tf;
+    let frame = Frame::new(scene, camera, width, height, scalar_origin)?;
     let setup = start.elapsed();
     let ntiles = frame.tiles_x * frame.tiles_y;
     type TileResult = Result<(Vec<[f32; 3]>, TileStats), Error>;

@@ -70,7 +70,9 @@ pub fn render_cancellable(
         )));
     }
     let start = Instant::now();
-    let frame = Frame::new(scene, camera, width, height)?;
+    let (tf, scalar_origin) = tf.measured_from_first_point();
+    let tf = &*tf;
+    let frame = Frame::new(scene, camera, width, height, scalar_origin)?;
     let unit = f64::from(frame.unit);
     let setup = start.elapsed();
     let ntiles = frame.tiles_x * frame.tiles_y;

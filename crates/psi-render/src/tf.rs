@@ -113,8 +113,9 @@ impl TransferFunction {
             }
             if i > 0 && (p.scalar as f32) <= (points[i - 1].scalar as f32) {
                 return Err(tf_error(format!(
-                    "point {i}: scalar {} is not greater than the previous point's {}; \
-                     control points must be sorted by strictly increasing scalar",
+                    "point {i}: scalar {} is not greater than the previous point's {} as \
+                     f32 numbers, in which they are evaluated; control points must be sorted \
+                     by strictly increasing scalar",
                     p.scalar,
                     points[i - 1].scalar
                 )));
@@ -209,6 +210,27 @@ impl TransferFunction {
     /// Control-point scalars.
     pub fn scalars(&self) -> &[f32] {
         &self.x
+    }
+
+    /// This function with its scalars measured from its first control
+    /// point's, and that origin; or itself and 0 where the shifted points
+    /// would not validate (two of them one f32 apart about zero, two apart
+    /// beyond it). The renderers walk scalars in f32: from this origin a
+    /// scalar field 1e6 + [0, 1] keeps its detail, where in f32 from 0 it
+    /// came in steps of 1/16 (17/255 off, session 29).
+    pub(crate) fn measured_from_first_point(&self) -> (std::borrow::Cow<'_, TransferFunction>, f64) {
+        let origin = self.points[0].scalar;
+        if origin == 0.0 {
+            return (std::borrow::Cow::Borrowed(self), 0.0);
+        }
+        let shifted = self.points.iter().map(|p| ControlPoint {
+            scalar: p.scalar - origin,
+            ..*p
+        });
+        match TransferFunction::new(shifted.collect()) {
+            Ok(tf) => (std::borrow::Cow::Owned(tf), origin),
+            Err(_) => (std::borrow::Cow::Borrowed(self), 0.0),
+        }
     }
 }
 

@@ -221,7 +221,8 @@ pub(crate) struct TetF {
     nz: [f32; 4],
     /// k_f = d_f − n_f·eye: the ray o + t·d crosses plane f at t = k_f/(n_f·d).
     k: [f32; 4],
-    /// Scalar gradient and the scalar's linear function evaluated at the eye.
+    /// Scalar gradient, and the scalar's linear function at the eye less
+    /// the frame's scalar origin.
     g: [f32; 3],
     s_eye: f32,
     /// Neighbor across each face as (cell << 2) | its face index, or [`NONE`].
@@ -285,12 +286,14 @@ pub const MAX_SIDE: usize = 16384;
 pub const MAX_PIXELS: usize = 1 << 26;
 
 impl<'s> Frame<'s> {
-    /// Prepare a `width`×`height` image of `scene` seen by `camera`.
+    /// Prepare a `width`×`height` image of `scene` seen by `camera`, its
+    /// scalars (walked in f32) measured from `scalar_origin`.
     pub fn new(
         scene: &'s Scene,
         camera: &Camera,
         width: usize,
         height: usize,
+        scalar_origin: f64,
     ) -> Result<Frame<'s>, Error> {
         if width == 0
             || height == 0
@@ -340,7 +343,7 @@ impl<'s> Frame<'s> {
                     t.k[f] = (d - dot(n, o)) as f32;
                 }
                 t.g = [g[0] as f32, g[1] as f32, g[2] as f32];
-                t.s_eye = scene.scalar_at(c, o) as f32;
+                t.s_eye = (scene.scalar_at(c, o) - scalar_origin) as f32;
                 for f in 0..4 {
                     let n = scene.neighbor[c][f];
                     t.nbr[f] = if n == NONE {
@@ -721,10 +724,10 @@ mod tests {
             ([0.5, -0.5, 9.9], [4.0, 1.0, 11.0], 120.0),
         ] {
             let cam = Camera::new(eye, at, [0.0, 1.0, 0.0], angle).unwrap();
-            let binned = Frame::new(&scene, &cam, 48, 40).unwrap();
+            let binned = Frame::new(&scene, &cam, 48, 40, 0.0).unwrap();
             // The same frame with every entering face tested for every ray,
             // as faces reaching behind the eye had been.
-            let mut every = Frame::new(&scene, &cam, 48, 40).unwrap();
+            let mut every = Frame::new(&scene, &cam, 48, 40, 0.0).unwrap();
             every.global_faces = (0..every.faces.len() as u32).collect();
             every.bin_faces.clear();
             every.bin_start.iter_mut().for_each(|b| *b = 0);

@@ -1,7 +1,8 @@
-//! A mesh renders the same at any size f32 can measure, and what f32
-//! cannot resolve is refused, not rendered wrong (session 29: a blob 1e20
-//! or 1e-20 across rendered empty, and one framed by a view 1.3e-5° wide
-//! too, each without a word).
+//! A mesh renders the same at any size f32 can measure and with its
+//! scalars offset, and what f32 cannot resolve is refused, not rendered
+//! wrong (session 29: a blob 1e20 or 1e-20 across rendered empty, one
+//! framed by a view 1.3e-5° wide too, and one whose scalars were offset by
+//! 1e6 17/255 off, each without a word).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use psi_render::camera::Camera;
@@ -197,4 +198,53 @@ fn cells_tiny_or_huge_are_judged_by_their_shape() {
     ];
     let e = TetMesh::new(points, vec![[0, 1, 2, 3]], vec![0.0; 4], "density").unwrap_err();
     assert!(e.to_string().contains("more than a double can hold"), "{e}");
+}
+
+#[test]
+fn scalars_offset_from_zero_render_the_same() {
+    let blob = generate::generate("blob", 6).unwrap();
+    let tf = |offset: f64| {
+        TransferFunction::new(
+            [
+                (0.0, [0.0, 0.0, 0.0], 0.0),
+                (0.5, [1.0, 0.5, 0.2], 2.0),
+                (1.0, [1.0, 1.0, 1.0], 6.0),
+            ]
+            .map(|(scalar, color, attenuation)| ControlPoint {
+                scalar: scalar + offset,
+                color,
+                attenuation,
+            })
+            .to_vec(),
+        )
+        .unwrap()
+    };
+    let camera = Camera::new([0.3, -0.4, 5.0], [0.0; 3], [0.0, 1.0, 0.0], 30.0).unwrap();
+    let table = psi_lookup::PsiTable::embedded();
+    let render = |offset: f64, reference: bool| {
+        let scalars = blob.scalars.iter().map(|s| s + offset).collect();
+        let mesh =
+            TetMesh::new(blob.points.clone(), blob.tets.clone(), scalars, "density").unwrap();
+        let scene = Scene::new(&mesh).unwrap();
+        if reference {
+            reference::render(&scene, &tf(offset), &camera, N, N, 300.0)
+                .unwrap()
+                .0
+        } else {
+            integrate::render(&scene, &tf(offset), &camera, N, N, table)
+                .unwrap()
+                .0
+        }
+    };
+    for reference in [false, true] {
+        let zero = render(0.0, reference);
+        for offset in [-1e6, -3.0, 0.25, 1e3, 1e5, 1e6] {
+            let d = render(offset, reference).max_abs_diff(&zero).unwrap();
+            assert!(
+                d <= 1.0 / 255.0,
+                "{offset:e} (reference {reference}): {} / 255",
+                d * 255.0
+            );
+        }
+    }
 }
