@@ -218,7 +218,9 @@ impl TransferFunction {
     /// beyond it). The renderers walk scalars in f32: from this origin a
     /// scalar field 1e6 + [0, 1] keeps its detail, where in f32 from 0 it
     /// came in steps of 1/16 (17/255 off, session 29).
-    pub(crate) fn measured_from_first_point(&self) -> (std::borrow::Cow<'_, TransferFunction>, f64) {
+    pub(crate) fn measured_from_first_point(
+        &self,
+    ) -> (std::borrow::Cow<'_, TransferFunction>, f64) {
         let origin = self.points[0].scalar;
         if origin == 0.0 {
             return (std::borrow::Cow::Borrowed(self), 0.0);
