@@ -36,12 +36,17 @@ pub(crate) fn scale(a: V3, s: f64) -> V3 {
 /// finite. Its direction and the sign of its dot product with anything
 /// are `v`'s, bit for bit wherever neither underflows or overflows.
 pub(crate) fn pow2_normalized(v: V3) -> V3 {
-    let m = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    if m > 0.0 && m.is_finite() {
-        let p = pow2_floor(m);
-        v.map(|x| x / p)
+    let m = v[0].abs().max(v[1].abs()).max(v[2].abs());
+    if !(m > 0.0 && m.is_finite()) {
+        return v;
+    }
+    let p = pow2_floor(m);
+    if p >= f64::MIN_POSITIVE {
+        // 1/p is a power of two too, so multiplying by it is dividing.
+        let r = 1.0 / p;
+        v.map(|x| x * r)
     } else {
-        v
+        v.map(|x| x / p)
     }
 }
 

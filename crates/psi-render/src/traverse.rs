@@ -147,11 +147,17 @@ impl Scene {
                 let mut k = [t[fv[0]], t[fv[1]], t[fv[2]]];
                 k.sort_unstable();
                 let (a, b, c) = (p[k[0] as usize], p[k[1] as usize], p[k[2] as usize]);
-                // Each factor and the normal in [1, 2) (scaling by powers
-                // of two, exact): a cell's planes then fit f32 whatever its
-                // size beside the mesh's, and t = k/(n·d) is what it was.
-                let n = cross(pow2_normalized(sub(b, a)), pow2_normalized(sub(c, a)));
-                let mut n = pow2_normalized(n);
+                // The normal scaled into [1, 2) by a power of two (exact): a
+                // cell's planes then fit f32 whatever its size beside the
+                // mesh's (down to 1e-150 of it, where its edges' products
+                // underflow f64), and t = k/(n·d) is what it was.
+                let mut n = cross(sub(b, a), sub(c, a));
+                // (Only where it is far from 1: the test costs less than
+                // the scaling, 3.8 % of the load against 5.1 %.)
+                let (x, y, z) = (n[0].abs(), n[1].abs(), n[2].abs());
+                if !((x > 1e-18 || y > 1e-18 || z > 1e-18) && x < 1e18 && y < 1e18 && z < 1e18) {
+                    n = pow2_normalized(n);
+                }
                 let mut d = dot(n, a);
                 let opposite = p[t[f] as usize];
                 if dot(n, opposite) - d > 0.0 {
