@@ -173,7 +173,7 @@ mod tests {
             (3e38, 2f64.powi(127)),
             (f64::MAX, 2f64.powi(1023)),
             (f64::MIN_POSITIVE, f64::MIN_POSITIVE),
-            (1.5e-310, 2f64.powi(-1030)),
+            (1.5e-310, f64::from_bits(1 << 44)), // 2^-1030, subnormal
             (5e-324, 5e-324),
         ] {
             assert_eq!(pow2_floor(x), p, "{x:e}");
