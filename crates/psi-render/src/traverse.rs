@@ -330,6 +330,9 @@ impl<'s> Frame<'s> {
                 camera.position, scene.unit
             )));
         }
+        let (lo, hi) = bounds(&scene.mesh_points);
+        let diag = crate::camera::norm(sub(hi, lo));
+        let (o, eye_cell) = place_eye(scene, o, diag);
         let camera = &Camera {
             position: o,
             ..*camera
@@ -361,25 +364,6 @@ impl<'s> Frame<'s> {
                 t
             })
             .collect();
-
-        // The cell holding the eye: the one whose worst plane margin is best.
-        let mut eye_cell = None;
-        let mut best = f64::NEG_INFINITY;
-        for (c, pl) in scene.planes.iter().enumerate() {
-            let margin = pl
-                .iter()
-                .map(|(n, d)| (d - dot(*n, o)) / dot(*n, *n).sqrt())
-                .fold(f64::INFINITY, f64::min);
-            if margin > best {
-                best = margin;
-                eye_cell = Some(c as u32);
-            }
-        }
-        let (lo, hi) = bounds(&scene.mesh_points);
-        let diag = crate::camera::norm(sub(hi, lo));
-        if best < -1e-9 * diag {
-            eye_cell = None;
-        }
 
         // Entering boundary faces, with watertight edge planes through the eye.
         let tiles_x = width.div_ceil(TILE);
@@ -514,6 +498,43 @@ impl<'s> Frame<'s> {
         let d = self.camera.ray_dir(i, j, self.width, self.height);
         [d[0] as f32, d[1] as f32, d[2] as f32]
     }
+}
+
+/// The cell holding the eye (the one whose worst plane margin is best,
+/// none if it is farther than 1e-9 of the mesh's diagonal outside every
+/// cell), and the eye, moved by up to 1e-6 of the diagonal where it lies
+/// within 1e-9 of its cell's boundary. An eye on a vertex or an edge is on
+/// the planes of a ring of cells: each ray left cell after cell around it
+/// at t = 0 until its step limit, and the blob seen from one of its
+/// vertices rendered black but for a corner (2,104 cell segments against
+/// 37,873 with the eye 1e-7 away; session 29).
+fn place_eye(scene: &Scene, eye: V3, diag: f64) -> (V3, Option<u32>) {
+    // A fixed unit direction, off every grid's planes (axis and diagonal).
+    const AWAY: V3 = [0.48, 0.6, 0.64];
+    let mut o = eye;
+    for k in 0..8 {
+        let mut cell = None;
+        let mut best = f64::NEG_INFINITY;
+        for (c, pl) in scene.planes.iter().enumerate() {
+            let margin = pl
+                .iter()
+                .map(|(n, d)| (d - dot(*n, o)) / dot(*n, *n).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            if margin > best {
+                best = margin;
+                cell = Some(c as u32);
+            }
+        }
+        if best < -1e-9 * diag {
+            return (o, None);
+        }
+        if best > 1e-9 * diag || k == 7 {
+            return (o, cell);
+        }
+        let step = 4e-9 * diag * f64::from(1u32 << k);
+        o = std::array::from_fn(|i| eye[i] + step * AWAY[i]);
+    }
+    (o, None)
 }
 
 /// A point's pixel x, y and depth, as [`Camera::project`] gives them.

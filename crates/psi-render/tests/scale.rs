@@ -248,3 +248,34 @@ fn scalars_offset_from_zero_render_the_same() {
         }
     }
 }
+
+#[test]
+fn an_eye_on_a_vertex_edge_or_face_sees_what_an_eye_beside_it_sees() {
+    // Session 29: from one of the blob's vertices every ray left cell after
+    // cell around it at t = 0 until its step limit, and the image was black
+    // but for a corner (211/255 off the eye 1e-7 away).
+    let (scene, tf, _) = scaled(1.0);
+    let blob = generate::generate("blob", 6).unwrap();
+    let table = psi_lookup::PsiTable::embedded();
+    let image = |eye: [f64; 3]| {
+        let camera = Camera::new(eye, [5.0, 3.0, 2.0], [0.0, 1.0, 0.0], 90.0).unwrap();
+        integrate::render(&scene, &tf, &camera, 24, 24, table)
+            .unwrap()
+            .0
+    };
+    let inside = |p: &[f64; 3]| p.iter().all(|c| c.abs() < 0.5);
+    let mut eyes: Vec<[f64; 3]> = blob.points.iter().copied().filter(inside).collect();
+    for t in blob.tets.iter().take(300) {
+        let q = t.map(|v| blob.points[v as usize]);
+        eyes.push(std::array::from_fn(|k| 0.5 * (q[0][k] + q[1][k])));
+        eyes.push(std::array::from_fn(|k| (q[0][k] + q[1][k] + q[2][k]) / 3.0));
+    }
+    eyes.retain(inside);
+    assert!(eyes.len() > 100, "{} eyes", eyes.len());
+    for eye in eyes {
+        let at = image(eye);
+        let beside = image([eye[0] + 1e-7, eye[1] - 0.7e-7, eye[2] + 0.4e-7]);
+        let d = at.max_abs_diff(&beside).unwrap();
+        assert!(d <= 2.0 / 255.0, "eye {eye:?}: {} / 255", d * 255.0);
+    }
+}
