@@ -118,9 +118,10 @@ impl SegBuf {
         });
     }
 
-    /// Push the cell segment [t0, t1] (t0 nearer the eye; ray parameters
-    /// in units of `unit`, [`Frame`]'s) whose scalar runs linearly from s0
-    /// to s1, split at the control points it crosses.
+    /// Push the cell segment [t0, t1] (t0 nearer the eye; a Δt of ray
+    /// parameter is a length of Δt·`unit`, in the units of `tf`'s
+    /// attenuation) whose scalar runs linearly from s0 to s1, split at the
+    /// control points it crosses.
     #[inline]
     pub(crate) fn push_split(
         &mut self,
@@ -129,8 +130,8 @@ impl SegBuf {
         [t0, t1]: [f32; 2],
         [s0, s1]: [f32; 2],
     ) {
-        // (A length past f32::MAX, in a mesh near that size, saturates
-        // there rather than reach ∞, whose product with a τ of 0 is NaN.)
+        // (A length past f32::MAX saturates there rather than reach ∞,
+        // whose product with a τ of 0 is NaN.)
         let length = |dt: f32| (dt * unit).min(f32::MAX);
         let r0 = tf.rank(s0);
         let r1 = tf.rank(s1);
@@ -228,9 +229,13 @@ pub fn render_cancellable(
     cancel: &AtomicBool,
 ) -> Result<(Image, RenderStats), Error> {
     let start = Instant::now();
-    let (tf, scalar_origin) = tf.measured_from_first_point();
-    let tf = &*tf;
-    let frame = Frame::new(scene, camera, width, height, scalar_origin)?;
+    let rendered = tf.for_rendering();
+    let tf = &*rendered.tf;
+    let frame = Frame::new(scene, camera, width, height, rendered.scalar_origin)?;
+    // A piece's Δt times this is its length in units of the attenuation's
+    // unit (saturating: the optical depth is then past opaque anyway).
+    let length_unit =
+        (f64::from(frame.unit) * rendered.attenuation_unit).min(f64::from(f32::MAX)) as f32;
     let setup = start.elapsed();
     let ntiles = frame.tiles_x * frame.tiles_y;
     type TileResult = Result<(Vec<[f32; 3]>, TileStats), Error>;
@@ -240,7 +245,7 @@ pub fn render_cancellable(
             if cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
             }
-            render_tile(&frame, tf, table, tile, sc, cancel)
+            render_tile(&frame, tf, length_unit, table, tile, sc, cancel)
         })
         .collect();
     let mut image = Image {
@@ -283,6 +288,7 @@ pub(crate) fn for_tile_pixels(frame: &Frame<'_>, tile: usize, mut f: impl FnMut(
 fn render_tile(
     frame: &Frame<'_>,
     tf: &TransferFunction,
+    length_unit: f32,
     table: &PsiTable,
     tile: usize,
     sc: &mut Scratch,
@@ -320,7 +326,7 @@ fn render_tile(
                 let mut cells = 0u64;
                 frame.advance(&mut r.st, hits, CELLS_PER_ROUND, |t0, t1, s0, s1| {
                     cells += 1;
-                    seg.push_split(tf, frame.unit, [t0, t1], [s0, s1]);
+                    seg.push_split(tf, length_unit, [t0, t1], [s0, s1]);
                 });
                 stats.cells += cells;
             }

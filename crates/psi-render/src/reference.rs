@@ -70,9 +70,9 @@ pub fn render_cancellable(
         )));
     }
     let start = Instant::now();
-    let (tf, scalar_origin) = tf.measured_from_first_point();
-    let tf = &*tf;
-    let frame = Frame::new(scene, camera, width, height, scalar_origin)?;
+    let rendered = tf.for_rendering();
+    let (tf, tau_unit) = (&*rendered.tf, rendered.attenuation_unit);
+    let frame = Frame::new(scene, camera, width, height, rendered.scalar_origin)?;
     let unit = f64::from(frame.unit);
     let setup = start.elapsed();
     let ntiles = frame.tiles_x * frame.tiles_y;
@@ -104,7 +104,7 @@ pub fn render_cancellable(
                     for k in 0..n as u64 {
                         let s = s0 + ds * ((k as f64 + 0.5) / n);
                         let v = tf.eval(s as f32);
-                        let a = (-f64::from(v[0]) * h).exp();
+                        let a = (-f64::from(v[0]) * tau_unit * h).exp();
                         let w = trans * (1.0 - a);
                         color[0] += w * f64::from(v[1]);
                         color[1] += w * f64::from(v[2]);

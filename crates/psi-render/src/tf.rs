@@ -212,28 +212,57 @@ impl TransferFunction {
         &self.x
     }
 
-    /// This function with its scalars measured from its first control
-    /// point's, and that origin; or itself and 0 where the shifted points
-    /// would not validate (two of them one f32 apart about zero, two apart
-    /// beyond it). The renderers walk scalars in f32: from this origin a
-    /// scalar field 1e6 + [0, 1] keeps its detail, where in f32 from 0 it
-    /// came in steps of 1/16 (17/255 off, session 29).
-    pub(crate) fn measured_from_first_point(
-        &self,
-    ) -> (std::borrow::Cow<'_, TransferFunction>, f64) {
+    /// This function as the renderers evaluate it, in f32: its scalars
+    /// measured from its first control point's and its attenuation in
+    /// units of the power of two below its largest (exact), with that
+    /// origin and unit; or itself, 0 and 1 where the shifted and scaled
+    /// points would not validate (two of them one f32 apart about zero, two
+    /// apart beyond it, or a slope past f32). From this origin a scalar
+    /// field 1e6 + [0, 1] keeps its detail, where from 0 it came in f32
+    /// steps of 1/16 (17/255 off); in this unit an attenuation of 2.3e-38
+    /// over scalars 0 to 2.1e9 keeps its slope, which was 1e-47 and
+    /// underflowed to 0 (the cube 1e38 across rendered 0.25 off; both
+    /// session 29). τ times a length is the same product either way.
+    pub(crate) fn for_rendering(&self) -> Rendered<'_> {
         let origin = self.points[0].scalar;
-        if origin == 0.0 {
-            return (std::borrow::Cow::Borrowed(self), 0.0);
+        let most = self.points.iter().fold(0.0f64, |m, p| m.max(p.attenuation));
+        let unit = if most > 0.0 {
+            crate::camera::pow2_floor(most)
+        } else {
+            1.0
+        };
+        let unchanged = Rendered {
+            tf: std::borrow::Cow::Borrowed(self),
+            scalar_origin: 0.0,
+            attenuation_unit: 1.0,
+        };
+        if origin == 0.0 && unit == 1.0 {
+            return unchanged;
         }
-        let shifted = self.points.iter().map(|p| ControlPoint {
+        let moved = self.points.iter().map(|p| ControlPoint {
             scalar: p.scalar - origin,
+            attenuation: p.attenuation / unit,
             ..*p
         });
-        match TransferFunction::new(shifted.collect()) {
-            Ok(tf) => (std::borrow::Cow::Owned(tf), origin),
-            Err(_) => (std::borrow::Cow::Borrowed(self), 0.0),
+        match TransferFunction::new(moved.collect()) {
+            Ok(tf) => Rendered {
+                tf: std::borrow::Cow::Owned(tf),
+                scalar_origin: origin,
+                attenuation_unit: unit,
+            },
+            Err(_) => unchanged,
         }
     }
+}
+
+/// A transfer function as the renderers evaluate it
+/// ([`TransferFunction::for_rendering`]): at scalar `s` it gives what `tf`
+/// gives at `s − scalar_origin`, its attenuation times `attenuation_unit`.
+#[derive(Debug)]
+pub(crate) struct Rendered<'a> {
+    pub tf: std::borrow::Cow<'a, TransferFunction>,
+    pub scalar_origin: f64,
+    pub attenuation_unit: f64,
 }
 
 fn tf_error(message: String) -> Error {

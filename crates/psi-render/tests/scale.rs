@@ -57,9 +57,12 @@ fn a_mesh_scaled_by_a_power_of_two_renders_bit_for_bit_the_same() {
     assert!(segments > 1000, "{segments} segments");
     assert!(one.pixels.iter().flatten().any(|&c| c > 0.1));
     // 2^-96 keeps the attenuation (6·2^96) under the 1e30 a transfer
-    // function takes. At 2^126 (7.6e-6/255 off) the attenuation, 6·2^-126,
-    // interpolates into f32's subnormals, where dividing by 2^k is inexact.
-    for k in [-96, -80, -64, -40, -20, -1, 1, 20, 40, 64, 80, 100, 120] {
+    // function takes. At 2^126 the attenuation, 6·2^-126, interpolated into
+    // f32's subnormals (7.6e-6/255 off) until the renderers measured it in
+    // units of its largest value.
+    for k in [
+        -96, -80, -64, -40, -20, -1, 1, 20, 40, 64, 80, 100, 120, 126,
+    ] {
         let (img, _) = render(2f64.powi(k));
         assert!(
             img == one,
