@@ -162,6 +162,25 @@ POINT_TYPES = [(vtk.VTK_CHAR, "char"), (vtk.VTK_SIGNED_CHAR, "signed_char"),
                (vtk.VTK_LONG_LONG, "vtktypeint64"), (vtk.VTK_UNSIGNED_LONG_LONG, "vtktypeuint64")]
 
 
+def two_tetrahedra(points_type, points):
+    """Tetrahedra (0, 1, 2, 3) and (1, 2, 3, 4) on five points of the given
+    VTK type, with a float point scalar "density" 0, 0.25, ... 1."""
+    g = vtk.vtkUnstructuredGrid()
+    pts = vtk.vtkPoints()
+    pts.SetDataType(points_type)
+    for x in points:
+        pts.InsertNextPoint(*x)
+    g.SetPoints(pts)
+    g.InsertNextCell(vtk.VTK_TETRA, 4, [0, 1, 2, 3])
+    g.InsertNextCell(vtk.VTK_TETRA, 4, [1, 2, 3, 4])
+    dens = vtk.vtkFloatArray()
+    dens.SetName("density")
+    for i in range(5):
+        dens.InsertNextValue(i / 4.0)
+    g.GetPointData().AddArray(dens)
+    return g
+
+
 def integer_points(out):
     """Two tetrahedra with points of each integer type VTK's legacy writer
     writes with its type (`POINTS 5 unsigned_char`), as ASCII 5.1 and
@@ -172,19 +191,7 @@ def integer_points(out):
         signed = word in ("char", "signed_char", "short", "int", "long", "vtkIdType",
                           "vtktypeint64")
         low = -100 if signed else 0
-        g = vtk.vtkUnstructuredGrid()
-        pts = vtk.vtkPoints()
-        pts.SetDataType(t)
-        for x in [(low, 0, 0), (120, 0, 0), (0, 120, 0), (0, 0, 120), (120, 120, 120)]:
-            pts.InsertNextPoint(*x)
-        g.SetPoints(pts)
-        g.InsertNextCell(vtk.VTK_TETRA, 4, [0, 1, 2, 3])
-        g.InsertNextCell(vtk.VTK_TETRA, 4, [1, 2, 3, 4])
-        dens = vtk.vtkFloatArray()
-        dens.SetName("density")
-        for i in range(5):
-            dens.InsertNextValue(i / 4.0)
-        g.GetPointData().AddArray(dens)
+        g = two_tetrahedra(t, [(low, 0, 0), (120, 0, 0), (0, 120, 0), (0, 0, 120), (120, 120, 120)])
         for binary in (False, True):
             w = vtk.vtkUnstructuredGridWriter()
             w.SetInputData(g)
@@ -201,19 +208,8 @@ def far_points(out):
     cells for flat (their volumes under- and overflowed) until session 29,
     and now reads them and refuses to render them by their size."""
     for scale in ("1e-300", "1e300"):
-        g = vtk.vtkUnstructuredGrid()
-        pts = vtk.vtkPoints()
-        pts.SetDataTypeToDouble()
-        for x in [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]:
-            pts.InsertNextPoint(*[c * float(scale) for c in x])
-        g.SetPoints(pts)
-        g.InsertNextCell(vtk.VTK_TETRA, 4, [0, 1, 2, 3])
-        g.InsertNextCell(vtk.VTK_TETRA, 4, [1, 2, 3, 4])
-        dens = vtk.vtkFloatArray()
-        dens.SetName("density")
-        for i in range(5):
-            dens.InsertNextValue(i / 4.0)
-        g.GetPointData().AddArray(dens)
+        unit = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]
+        g = two_tetrahedra(vtk.VTK_DOUBLE, [[c * float(scale) for c in x] for x in unit])
         w = vtk.vtkUnstructuredGridWriter()
         w.SetInputData(g)
         w.SetFileName(f"{out}/vtk-points-{scale}-binary-4.2.vtk")
