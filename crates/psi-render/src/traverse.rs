@@ -147,13 +147,13 @@ impl Scene {
                 let mut k = [t[fv[0]], t[fv[1]], t[fv[2]]];
                 k.sort_unstable();
                 let (a, b, c) = (p[k[0] as usize], p[k[1] as usize], p[k[2] as usize]);
-                // The normal scaled into [1, 2) by a power of two (exact): a
-                // cell's planes then fit f32 whatever its size beside the
-                // mesh's (down to 1e-150 of it, where its edges' products
-                // underflow f64), and t = k/(n·d) is what it was.
+                // A normal far from 1 scaled into [1, 2) by a power of two
+                // (exact): a cell's planes then fit f32 whatever its size
+                // beside the mesh's (down to 1e-150 of it, where its edges'
+                // products underflow f64), and t = k/(n·d) is what it was.
+                // (Testing first costs less than scaling every normal: the
+                // load took 3.2 % more instructions than before, not 5.1 %.)
                 let mut n = cross(sub(b, a), sub(c, a));
-                // (Only where it is far from 1: the test costs less than
-                // the scaling, 3.8 % of the load against 5.1 %.)
                 let (x, y, z) = (n[0].abs(), n[1].abs(), n[2].abs());
                 if !((x > 1e-18 || y > 1e-18 || z > 1e-18) && x < 1e18 && y < 1e18 && z < 1e18) {
                     n = pow2_normalized(n);
@@ -327,7 +327,7 @@ impl<'s> Frame<'s> {
         if o.iter().any(|x| !x.is_finite()) {
             return Err(Error::Camera(format!(
                 "the camera at {:?} is too far from a mesh {:.3e} across",
-                camera.position, scene.unit
+                camera.position, scene.size
             )));
         }
         let (lo, hi) = bounds(&scene.mesh_points);
@@ -512,7 +512,8 @@ fn place_eye(scene: &Scene, eye: V3, diag: f64) -> (V3, Option<u32>) {
     // A fixed unit direction, off every grid's planes (axis and diagonal).
     const AWAY: V3 = [0.48, 0.6, 0.64];
     let mut o = eye;
-    for k in 0..8 {
+    let mut k = 0;
+    loop {
         let mut cell = None;
         let mut best = f64::NEG_INFINITY;
         for (c, pl) in scene.planes.iter().enumerate() {
@@ -533,8 +534,8 @@ fn place_eye(scene: &Scene, eye: V3, diag: f64) -> (V3, Option<u32>) {
         }
         let step = 4e-9 * diag * f64::from(1u32 << k);
         o = std::array::from_fn(|i| eye[i] + step * AWAY[i]);
+        k += 1;
     }
-    (o, None)
 }
 
 /// A point's pixel x, y and depth, as [`Camera::project`] gives them.

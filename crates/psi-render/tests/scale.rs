@@ -14,12 +14,14 @@ use psi_render::{generate, reference, Error};
 
 const N: usize = 40;
 
-/// The blob, its points times `s`, and a transfer function whose
-/// attenuation is divided by `s`: the same optical depths along every ray.
-fn scaled(s: f64) -> (Scene, TransferFunction, Camera) {
+/// The blob, its points times `s` and its scalars plus `offset`, and a
+/// transfer function whose attenuation is divided by `s` and whose scalars
+/// are moved by `offset`: the same image, seen by the camera times `s`.
+fn blob_view(s: f64, offset: f64) -> (Scene, TransferFunction, Camera) {
     let blob = generate::generate("blob", 6).unwrap();
     let points = blob.points.iter().map(|p| p.map(|x| x * s)).collect();
-    let mesh = TetMesh::new(points, blob.tets, blob.scalars, "density").unwrap();
+    let scalars = blob.scalars.iter().map(|v| v + offset).collect();
+    let mesh = TetMesh::new(points, blob.tets, scalars, "density").unwrap();
     let tf = TransferFunction::new(
         [
             (0.0, [0.0, 0.0, 0.0], 0.0),
@@ -27,7 +29,7 @@ fn scaled(s: f64) -> (Scene, TransferFunction, Camera) {
             (1.0, [1.0, 1.0, 1.0], 6.0),
         ]
         .map(|(scalar, color, attenuation)| ControlPoint {
-            scalar,
+            scalar: scalar + offset,
             color,
             attenuation: attenuation / s,
         })
@@ -42,6 +44,11 @@ fn scaled(s: f64) -> (Scene, TransferFunction, Camera) {
     )
     .unwrap();
     (Scene::new(&mesh).unwrap(), tf, camera)
+}
+
+/// [`blob_view`] unmoved.
+fn scaled(s: f64) -> (Scene, TransferFunction, Camera) {
+    blob_view(s, 0.0)
 }
 
 fn render(s: f64) -> (Image, u64) {
@@ -205,36 +212,15 @@ fn cells_tiny_or_huge_are_judged_by_their_shape() {
 
 #[test]
 fn scalars_offset_from_zero_render_the_same() {
-    let blob = generate::generate("blob", 6).unwrap();
-    let tf = |offset: f64| {
-        TransferFunction::new(
-            [
-                (0.0, [0.0, 0.0, 0.0], 0.0),
-                (0.5, [1.0, 0.5, 0.2], 2.0),
-                (1.0, [1.0, 1.0, 1.0], 6.0),
-            ]
-            .map(|(scalar, color, attenuation)| ControlPoint {
-                scalar: scalar + offset,
-                color,
-                attenuation,
-            })
-            .to_vec(),
-        )
-        .unwrap()
-    };
-    let camera = Camera::new([0.3, -0.4, 5.0], [0.0; 3], [0.0, 1.0, 0.0], 30.0).unwrap();
     let table = psi_lookup::PsiTable::embedded();
     let render = |offset: f64, reference: bool| {
-        let scalars = blob.scalars.iter().map(|s| s + offset).collect();
-        let mesh =
-            TetMesh::new(blob.points.clone(), blob.tets.clone(), scalars, "density").unwrap();
-        let scene = Scene::new(&mesh).unwrap();
+        let (scene, tf, camera) = blob_view(1.0, offset);
         if reference {
-            reference::render(&scene, &tf(offset), &camera, N, N, 300.0)
+            reference::render(&scene, &tf, &camera, N, N, 300.0)
                 .unwrap()
                 .0
         } else {
-            integrate::render(&scene, &tf(offset), &camera, N, N, table)
+            integrate::render(&scene, &tf, &camera, N, N, table)
                 .unwrap()
                 .0
         }
