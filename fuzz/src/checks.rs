@@ -70,9 +70,12 @@ pub fn uncontained_panics() -> usize {
 /// broke it by 1.7e-6 at Ψ(1e4, 0); these checks found it, 12195bd fixed it.)
 pub const KERNEL_TOLERANCE: f32 = 1e-6;
 
+/// What a fuzz target asserts of one input.
+pub type Check = fn(&[u8]);
+
 /// Every fuzz target by name, for the harnesses that take the target as an
 /// argument (`fuzz/afl`) and the stable replay test.
-pub const TARGETS: [(&str, fn(&[u8])); 8] = [
+pub const TARGETS: [(&str, Check); 8] = [
     ("table_bytes", table_bytes),
     ("psit_header", psit_header),
     ("psit_fixed", psit_fixed),
@@ -607,6 +610,9 @@ pub fn check_mesh(m: &TetMesh) {
             if fov == 30.0 {
                 check_scale_invariance(m, &tf, (eye, target), &image);
             }
+            if fov != 3.0 {
+                check_split_invariance(m, &tf, &camera, &image);
+            }
         }
     }
 }
@@ -653,6 +659,101 @@ fn check_scale_invariance(
         let d = other.max_abs_diff(image).unwrap_or(f32::INFINITY);
         assert!(d <= 1e-6, "scaled by {s:e}: {d:e} off");
     }
+}
+
+/// The mesh with every cell cut into four at its centroid renders the same
+/// image within 1/255 (`generate::split_at_centroids`: the same linear
+/// field on more, smaller cells; the property, which
+/// `crates/psi-render/tests/split.rs` checks on generated meshes, held here
+/// to every mesh the fuzzers build). What differs is the walk: new faces
+/// and edges inside every cell, a new vertex where the view from inside
+/// starts (the centroid of the first cell), and more pieces composited.
+fn check_split_invariance(
+    m: &TetMesh,
+    tf: &TransferFunction,
+    camera: &Camera,
+    image: &psi_render::integrate::Image,
+) {
+    if m.tets.len() > 1000 || cells_overlap(m) {
+        return;
+    }
+    let Ok(split) = psi_render::generate::split_at_centroids(m, |_| true) else {
+        return;
+    };
+    let Ok(scene) = Scene::new(&split) else {
+        return;
+    };
+    if let Ok((other, _)) =
+        psi_render::integrate::render(&scene, tf, camera, 6, 5, PsiTable::embedded())
+    {
+        let d = other.max_abs_diff(image).unwrap_or(f32::INFINITY);
+        assert!(
+            d <= 1.0 / 255.0,
+            "split at centroids: {:.2}/255 off",
+            d * 255.0
+        );
+    }
+}
+
+/// Whether two cells of `m` overlap, beyond 1e-9 of the mesh's size: no
+/// face normal of either and no cross product of their edges is a
+/// separating axis (the separating axis theorem for convex polyhedra; cells
+/// that share a face, an edge or a point touch on such an axis). Where
+/// cells overlap the image is whatever the walk makes of them (a soup of
+/// overlapping cells, or cells that share no face because their points are
+/// duplicated), and the split oracle does not apply. psi-render refuses the
+/// overlaps it can see from a face (`Scene::new`: a face shared by three
+/// cells, or two cells on the same side of their face).
+fn cells_overlap(m: &TetMesh) -> bool {
+    type V = [f64; 3];
+    let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let cross = |a: V, b: V| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let dot = |a: V, b: V| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (lo, hi) = m.bounds();
+    let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
+    let cells: Vec<[V; 4]> = m
+        .tets
+        .iter()
+        .map(|t| t.map(|v| sub(m.points[v as usize], lo)))
+        .collect();
+    let edges =
+        |c: &[V; 4]| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(i, j)| sub(c[j], c[i]));
+    let normals = |c: &[V; 4]| {
+        [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)]
+            .map(|(i, j, k)| cross(sub(c[j], c[i]), sub(c[k], c[i])))
+    };
+    let separates = |a: &[V; 4], b: &[V; 4], axis: V| {
+        let len = dot(axis, axis).sqrt();
+        if len.is_nan() || len <= 0.0 {
+            return false;
+        }
+        let eps = 1e-9 * size * len;
+        let (mut alo, mut ahi, mut blo, mut bhi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for k in 0..4 {
+            let (x, y) = (dot(axis, a[k]), dot(axis, b[k]));
+            (alo, ahi, blo, bhi) = (alo.min(x), ahi.max(x), blo.min(y), bhi.max(y));
+        }
+        ahi <= blo + eps || bhi <= alo + eps
+    };
+    for (i, a) in cells.iter().enumerate() {
+        for b in &cells[i + 1..] {
+            let axes = normals(a).into_iter().chain(normals(b)).chain(
+                edges(a)
+                    .into_iter()
+                    .flat_map(|e| edges(b).map(move |f| cross(e, f))),
+            );
+            if !axes.into_iter().any(|axis| separates(a, b, axis)) {
+                return true;
+            }
+        }
+    }
+    false
 }
 
 /// psi-render's transfer-function parser; an accepted function evaluates to

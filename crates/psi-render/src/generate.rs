@@ -149,3 +149,49 @@ pub fn generate(name: &str, n: usize) -> Result<TetMesh, Error> {
     let scalars = kept.iter().map(|&p| scalar(p)).collect();
     TetMesh::new(kept, tets, scalars, "density")
 }
+
+/// The same field on finer cells: every cell `keep(c)` selects is cut into
+/// four at its centroid, where the scalar is the mean of its corners, the
+/// value of the cell's linear field there. Each new cell replaces one corner
+/// by the centroid, so it keeps the original's orientation; the boundary is
+/// unchanged. Rendering the result gives the same image as the original (the
+/// segment formula is exact for linear profiles; only the traversal and the
+/// number of pieces composited differ): `tests/split.rs` and the fuzz
+/// targets' split oracle hold psi-render to that.
+///
+/// Refused, as [`TetMesh::new`] refuses, when the result exceeds the mesh
+/// limits or a new cell is degenerate (cutting a near-flat cell can give a
+/// flat one).
+pub fn split_at_centroids(mesh: &TetMesh, keep: impl Fn(usize) -> bool) -> Result<TetMesh, Error> {
+    let mut points = mesh.points.clone();
+    let mut scalars = mesh.scalars.clone();
+    let mut tets = Vec::new();
+    for (c, t) in mesh.tets.iter().enumerate() {
+        if !keep(c) {
+            tets.push(*t);
+            continue;
+        }
+        // Past u32, TetMesh::new refuses the count before any index is used.
+        let m = u32::try_from(points.len()).unwrap_or(u32::MAX);
+        let centroid: V3 = std::array::from_fn(|k| {
+            t.iter()
+                .map(|&v| 0.25 * mesh.points[v as usize][k])
+                .sum::<f64>()
+        });
+        points.push(centroid);
+        scalars.push(
+            t.iter()
+                .map(|&v| 0.25 * mesh.scalars[v as usize])
+                .sum::<f64>(),
+        );
+        for k in 0..4 {
+            let mut u = *t;
+            u[k] = m;
+            tets.push(u);
+        }
+        if points.len() > crate::mesh::MAX_POINTS || tets.len() > crate::mesh::MAX_CELLS {
+            break;
+        }
+    }
+    TetMesh::new(points, tets, scalars, &mesh.scalar_name)
+}

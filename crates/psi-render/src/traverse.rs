@@ -159,8 +159,12 @@ impl Scene {
                     n = pow2_normalized(n);
                 }
                 let mut d = dot(n, a);
+                // Which side the cell is on, from the opposite vertex's
+                // offset from the face (n·(q − a), not n·q − d: for a small
+                // cell far from the origin the two products are nearly
+                // equal and their difference is rounding).
                 let opposite = p[t[f] as usize];
-                if dot(n, opposite) - d > 0.0 {
+                if dot(n, sub(opposite, a)) > 0.0 {
                     n = [-n[0], -n[1], -n[2]];
                     d = -d;
                 }
@@ -179,6 +183,28 @@ impl Scene {
                 (d1 * c23[2] + d2 * c31[2] + d3 * c12[2]) / det,
             ];
             gradient.push(g);
+        }
+        // A shared face's two planes are one computation, negated for one
+        // of the cells: equal, the two cells lie on the same side of their
+        // face and overlap beside it (a fold, or duplicate cells). Their
+        // walk would be through cells the ray is not in (session 30).
+        for (ta, nb) in neighbor.iter().enumerate() {
+            for (fa, &tb) in nb.iter().enumerate() {
+                let fb = neighbor_face[ta][fa] as usize;
+                if tb != NONE && ta < tb as usize && planes[ta][fa].0 == planes[tb as usize][fb].0 {
+                    let t = mesh.tets[ta];
+                    let mut face = FACE_VERTS[fa].map(|v| t[v]);
+                    face.sort_unstable();
+                    return Err(Error::Mesh {
+                        path: PathBuf::from("<mesh>"),
+                        message: format!(
+                            "cells {ta} and {tb} lie on the same side of the face with points \
+                             {face:?} that they share: the mesh folds over itself (inverted, \
+                             overlapping or duplicate cells)"
+                        ),
+                    });
+                }
+            }
         }
         Ok(Scene {
             mesh_points: points,
@@ -779,5 +805,71 @@ mod tests {
             }
             assert!(hits > all / 4, "{eye:?}: {hits} hits over {all} rays");
         }
+    }
+
+    /// Two cells on one face, with their far points `p` and `q`.
+    fn on_one_face(p: V3, q: V3) -> Result<Scene, Error> {
+        let points = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], p, q];
+        let tets = vec![[0, 1, 2, 3], [0, 1, 2, 4]];
+        Scene::new(&TetMesh::new(points, tets, vec![0.0; 5], "density").unwrap())
+    }
+
+    #[test]
+    fn cells_on_the_same_side_of_their_face_are_refused() {
+        assert!(on_one_face([0.2, 0.2, 1.0], [0.3, 0.1, -1.0]).is_ok());
+        for q in [[0.3, 0.1, 2.0], [0.3, 0.1, 0.5], [0.2, 0.2, 1.0]] {
+            let e = on_one_face([0.2, 0.2, 1.0], q).unwrap_err().to_string();
+            assert!(
+                e.contains("cells 0 and 1 lie on the same side of the face with points [0, 1, 2]")
+                    && e.contains("folds over itself"),
+                "{e}"
+            );
+        }
+        // The same cell twice: all four faces shared, each on one side.
+        let points = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let mesh = TetMesh::new(points, vec![[0, 1, 2, 3], [3, 2, 1, 0]], vec![0.0; 4], "d");
+        let e = Scene::new(&mesh.unwrap()).unwrap_err().to_string();
+        assert!(e.contains("folds over itself"), "{e}");
+    }
+
+    /// A thin cell far from the origin: edges about 1 long at 1e7, the
+    /// point over its first face one step of f64 there (2^-29) high, which
+    /// `TetMesh::new` accepts (volume 3e-10 of its longest edge cubed).
+    /// n·q and n·a, both ~1e7, differ by little more than their rounding:
+    /// 24 of these 200 cells had a plane facing in when the side was taken
+    /// from n·q − d. Every face's plane must face away from the cell.
+    #[test]
+    fn planes_face_out_of_thin_cells_far_from_the_origin() {
+        const STEP: f64 = 1.0 / (1u64 << 29) as f64;
+        let mut wrong = 0;
+        for i in 0..200 {
+            let o = 1e7 + i as f64 * 0.37;
+            let z = 0.3 + (i % 7) as f64 * 0.1;
+            let (b, c) = ([1.0, 0.2, z], [0.3, 1.0, 0.5]);
+            let n = cross(b, c);
+            let len = dot(n, n).sqrt();
+            let q: V3 = std::array::from_fn(|k| (b[k] + c[k]) / 3.0 + STEP * n[k] / len);
+            let points = vec![
+                [o, o, o],
+                b.map(|x| o + x),
+                c.map(|x| o + x),
+                q.map(|x| o + x),
+            ];
+            let mesh = TetMesh::new(points, vec![[0, 1, 2, 3]], vec![0.0; 4], "d").unwrap();
+            let scene = Scene::new(&mesh).unwrap();
+            let p = &scene.mesh_points;
+            for (f, (n, _)) in scene.planes[0].iter().enumerate() {
+                let a = p[FACE_VERTS[f].iter().map(|&v| v as u32).min().unwrap() as usize];
+                if dot(*n, sub(p[f], a)) >= 0.0 {
+                    wrong += 1;
+                }
+            }
+        }
+        assert_eq!(wrong, 0);
     }
 }

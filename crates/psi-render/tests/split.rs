@@ -30,30 +30,7 @@ fn tf() -> TransferFunction {
 
 /// Cut every cell `keep(c)` selects into four at its centroid.
 fn split(mesh: &TetMesh, keep: impl Fn(usize) -> bool) -> TetMesh {
-    let mut points = mesh.points.clone();
-    let mut scalars = mesh.scalars.clone();
-    let mut tets = Vec::with_capacity(mesh.tets.len() * 4);
-    for (c, t) in mesh.tets.iter().enumerate() {
-        if !keep(c) {
-            tets.push(*t);
-            continue;
-        }
-        let centroid: [f64; 3] = std::array::from_fn(|k| {
-            t.iter().map(|&v| mesh.points[v as usize][k]).sum::<f64>() / 4.0
-        });
-        let s = t.iter().map(|&v| mesh.scalars[v as usize]).sum::<f64>() / 4.0;
-        let m = points.len() as u32;
-        points.push(centroid);
-        scalars.push(s);
-        // Replace each vertex in turn by the centroid: four cells with the
-        // orientation of the original.
-        for k in 0..4 {
-            let mut u = *t;
-            u[k] = m;
-            tets.push(u);
-        }
-    }
-    TetMesh::new(points, tets, scalars, &mesh.scalar_name).unwrap()
+    generate::split_at_centroids(mesh, keep).unwrap()
 }
 
 fn render(mesh: &TetMesh, cam: &Camera) -> Image {
