@@ -588,6 +588,9 @@ pub fn check_mesh(m: &TetMesh) {
     let Ok(tf) = tf else {
         return;
     };
+    // The oracles that hold the image to the mesh's field need cells that
+    // do not overlap; the O(n log n + pairs) test is for small meshes.
+    let disjoint = m.tets.len() <= 1000 && !cells_overlap(m);
     // The whole mesh in view; a 3° close-up, most faces off screen; and the
     // view from inside.
     for (eye, target, fov) in [
@@ -610,8 +613,11 @@ pub fn check_mesh(m: &TetMesh) {
             if fov == 30.0 {
                 check_scale_invariance(m, &tf, (eye, target), &image);
             }
-            if fov != 3.0 {
+            if disjoint && fov != 3.0 {
                 check_split_invariance(m, &tf, &camera, &image);
+            }
+            if disjoint {
+                check_against_clipping(m, &tf, &camera, &image);
             }
         }
     }
@@ -674,9 +680,6 @@ fn check_split_invariance(
     camera: &Camera,
     image: &psi_render::integrate::Image,
 ) {
-    if m.tets.len() > 1000 || cells_overlap(m) {
-        return;
-    }
     let Ok(split) = psi_render::generate::split_at_centroids(m, |_| true) else {
         return;
     };
@@ -692,6 +695,130 @@ fn check_split_invariance(
             "split at centroids: {:.2}/255 off",
             d * 255.0
         );
+    }
+}
+
+/// Every pixel of `image` against the same ray integrated without the walk:
+/// each cell clipped against the ray in f64 on its own (its four planes,
+/// relative to the eye; no adjacency, boundary faces, tiles, f32 or eye
+/// placement), the pieces sorted by distance and composited front to back
+/// with the segment formula and the closed-form Ψ (`exact::psi`). The cells
+/// must not overlap; `tf` is [`check_mesh`]'s two-point function, linear
+/// over the mesh's scalars, so τ and C are linear along every piece. Within
+/// 1/255, for meshes no farther from the origin than 1e6 of their size
+/// (beyond, the f32 walk relative to the eye is documented to lose
+/// accuracy, `docs/psi-render.md`). psi-render stops a ray once its
+/// transmittance is below `OPAQUE`; so does this.
+fn check_against_clipping(
+    m: &TetMesh,
+    tf: &TransferFunction,
+    camera: &Camera,
+    image: &psi_render::integrate::Image,
+) {
+    type V = [f64; 3];
+    let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: V, b: V| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: V, b: V| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let (lo, hi) = m.bounds();
+    let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
+    let far = (0..3)
+        .map(|k| lo[k].abs().max(hi[k].abs()))
+        .fold(0.0, f64::max);
+    let [p0, p1] = tf.points() else {
+        return;
+    };
+    if far > 1e6 * size {
+        return;
+    }
+    let o = camera.position;
+    // (τ, r, g, b) at scalar s: linear between the two points, clamped.
+    let eval = |s: f64| -> [f64; 4] {
+        let w = ((s - p0.scalar) / (p1.scalar - p0.scalar)).clamp(0.0, 1.0);
+        let lerp = |x: f64, y: f64| x + w * (y - x);
+        [
+            lerp(p0.attenuation, p1.attenuation),
+            lerp(p0.color[0], p1.color[0]),
+            lerp(p0.color[1], p1.color[1]),
+            lerp(p0.color[2], p1.color[2]),
+        ]
+    };
+    // Per cell: its outward planes n·x = k relative to the eye, and each
+    // plane's value at its opposite point, for barycentric coordinates.
+    let cells: Vec<[(V, f64, f64, f64); 4]> = m
+        .tets
+        .iter()
+        .map(|t| {
+            let q = t.map(|v| sub(m.points[v as usize], o));
+            std::array::from_fn(|f| {
+                let [a, b, c] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]][f].map(|v| q[v]);
+                let mut n = cross(sub(b, a), sub(c, a));
+                if dot(n, sub(q[f], a)) > 0.0 {
+                    n = n.map(|x| -x);
+                }
+                let k = dot(n, a);
+                (n, k, dot(n, q[f]) - k, m.scalars[t[f] as usize])
+            })
+        })
+        .collect();
+    let scalar = |c: &[(V, f64, f64, f64); 4], x: V| -> f64 {
+        c.iter()
+            .map(|&(n, k, h, s)| (dot(n, x) - k) / h * s)
+            .sum::<f64>()
+    };
+    let (w, h) = (image.width, image.height);
+    for j in 0..h {
+        for i in 0..w {
+            let d = camera.ray_dir(i, j, w, h);
+            let mut pieces = Vec::new();
+            for c in &cells {
+                let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+                for &(n, k, _, _) in c {
+                    let nd = dot(n, d);
+                    if nd > 0.0 {
+                        t1 = t1.min(k / nd);
+                    } else if nd < 0.0 {
+                        t0 = t0.max(k / nd);
+                    } else if k < 0.0 {
+                        t1 = -1.0;
+                    }
+                }
+                if t0 < t1 {
+                    let at = |t: f64| d.map(|x| x * t);
+                    pieces.push((t0, t1, scalar(c, at(t0)), scalar(c, at(t1))));
+                }
+            }
+            pieces.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (mut color, mut trans) = ([0.0f64; 3], 1.0f64);
+            for (t0, t1, s_front, s_back) in pieces {
+                let (front, back) = (eval(s_front), eval(s_back));
+                let length = t1 - t0;
+                let (a, b) = (back[0] * length, front[0] * length);
+                let psi = psi_lookup::exact::psi(a, b);
+                let zeta = (-(0.5 * a + 0.5 * b)).exp();
+                for k in 0..3 {
+                    color[k] += trans * (back[k + 1] * (psi - zeta) + front[k + 1] * (1.0 - psi));
+                }
+                trans *= zeta;
+                if trans < f64::from(psi_render::integrate::OPAQUE) {
+                    break;
+                }
+            }
+            let p = image.pixels[j * w + i];
+            let off = (0..3)
+                .map(|k| (f64::from(p[k]) - color[k]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                off <= 1.0 / 255.0,
+                "pixel ({i}, {j}): {p:?} rendered, {color:?} by clipping each cell ({:.2}/255 off)",
+                off * 255.0
+            );
+        }
     }
 }
 
@@ -741,8 +868,29 @@ fn cells_overlap(m: &TetMesh) -> bool {
         }
         ahi <= blo + eps || bhi <= alo + eps
     };
-    for (i, a) in cells.iter().enumerate() {
-        for b in &cells[i + 1..] {
+    // Sweep along x: only pairs whose bounding boxes meet are tested.
+    let boxes: Vec<(V, V)> = cells
+        .iter()
+        .map(|c| {
+            let lo = std::array::from_fn(|k| c.iter().map(|p| p[k]).fold(f64::MAX, f64::min));
+            let hi = std::array::from_fn(|k| c.iter().map(|p| p[k]).fold(f64::MIN, f64::max));
+            (lo, hi)
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..cells.len()).collect();
+    order.sort_by(|&i, &j| boxes[i].0[0].total_cmp(&boxes[j].0[0]));
+    let eps = 1e-9 * size;
+    for (n, &i) in order.iter().enumerate() {
+        for &j in &order[n + 1..] {
+            if boxes[j].0[0] >= boxes[i].1[0] - eps {
+                break;
+            }
+            if (1..3).any(|k| {
+                boxes[j].0[k] >= boxes[i].1[k] - eps || boxes[i].0[k] >= boxes[j].1[k] - eps
+            }) {
+                continue;
+            }
+            let (a, b) = (&cells[i], &cells[j]);
             let axes = normals(a).into_iter().chain(normals(b)).chain(
                 edges(a)
                     .into_iter()
