@@ -617,7 +617,7 @@ pub fn check_mesh(m: &TetMesh) {
                 check_split_invariance(m, &tf, &camera, &image);
             }
             if disjoint {
-                check_against_clipping(m, &tf, &camera, &image);
+                check_against_clipping(m, &tf, &camera, &image, 1.0 / 255.0);
             }
         }
     }
@@ -705,15 +705,16 @@ fn check_split_invariance(
 /// with the segment formula and the closed-form Ψ (`exact::psi`). The cells
 /// must not overlap; `tf` is [`check_mesh`]'s two-point function, linear
 /// over the mesh's scalars, so τ and C are linear along every piece. Within
-/// 1/255, for meshes no farther from the origin than 1e6 of their size
-/// (beyond, the f32 walk relative to the eye is documented to lose
-/// accuracy, `docs/psi-render.md`). psi-render stops a ray once its
-/// transmittance is below `OPAQUE`; so does this.
-fn check_against_clipping(
+/// `tolerance` (the fuzz targets: 1/255), for meshes no farther from the
+/// origin than 1e6 of their size (beyond, the f32 walk relative to the eye
+/// is documented to lose accuracy, `docs/psi-render.md`). psi-render stops
+/// a ray once its transmittance is below `OPAQUE`; so does this.
+pub fn check_against_clipping(
     m: &TetMesh,
     tf: &TransferFunction,
     camera: &Camera,
     image: &psi_render::integrate::Image,
+    tolerance: f64,
 ) {
     type V = [f64; 3];
     let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -749,20 +750,26 @@ fn check_against_clipping(
         ]
     };
     // Per cell: its outward planes n·x = k relative to the eye, and each
-    // plane's value at its opposite point, for barycentric coordinates.
+    // plane's value at its opposite point, for barycentric coordinates. A
+    // face's plane is computed from its points in sorted order, so the two
+    // cells that share it get bitwise-opposite planes and agree on which
+    // of them holds a ray that lies in it.
     let cells: Vec<[(V, f64, f64, f64); 4]> = m
         .tets
         .iter()
         .map(|t| {
-            let q = t.map(|v| sub(m.points[v as usize], o));
+            let q = |v: u32| sub(m.points[v as usize], o);
             std::array::from_fn(|f| {
-                let [a, b, c] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]][f].map(|v| q[v]);
+                let mut face = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]][f].map(|v| t[v]);
+                face.sort_unstable();
+                let [a, b, c] = face.map(q);
+                let opposite = q(t[f]);
                 let mut n = cross(sub(b, a), sub(c, a));
-                if dot(n, sub(q[f], a)) > 0.0 {
+                if dot(n, sub(opposite, a)) > 0.0 {
                     n = n.map(|x| -x);
                 }
                 let k = dot(n, a);
-                (n, k, dot(n, q[f]) - k, m.scalars[t[f] as usize])
+                (n, k, dot(n, opposite) - k, m.scalars[t[f] as usize])
             })
         })
         .collect();
@@ -784,7 +791,10 @@ fn check_against_clipping(
                         t1 = t1.min(k / nd);
                     } else if nd < 0.0 {
                         t0 = t0.max(k / nd);
-                    } else if k < 0.0 {
+                    } else if k < 0.0 || (k == 0.0 && n.map(|x| x > 0.0) <= n.map(|x| x < 0.0)) {
+                        // Parallel to the plane and outside it, or in it
+                        // and the cell whose normal is not the first
+                        // positive (the other one holds the ray).
                         t1 = -1.0;
                     }
                 }
@@ -814,9 +824,8 @@ fn check_against_clipping(
                 .map(|k| (f64::from(p[k]) - color[k]).abs())
                 .fold(0.0, f64::max);
             assert!(
-                off <= 1.0 / 255.0,
-                "pixel ({i}, {j}): {p:?} rendered, {color:?} by clipping each cell ({:.2}/255 off)",
-                off * 255.0
+                off <= tolerance,
+                "pixel ({i}, {j}): {p:?} rendered, {color:?} by clipping each cell ({off:.3e} off)"
             );
         }
     }
@@ -831,7 +840,7 @@ fn check_against_clipping(
 /// duplicated), and the split oracle does not apply. psi-render refuses the
 /// overlaps it can see from a face (`Scene::new`: a face shared by three
 /// cells, or two cells on the same side of their face).
-fn cells_overlap(m: &TetMesh) -> bool {
+pub fn cells_overlap(m: &TetMesh) -> bool {
     type V = [f64; 3];
     let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let cross = |a: V, b: V| {

@@ -1,0 +1,56 @@
+//! psi-render's walk against a renderer without one: every pixel of
+//! generated meshes, from outside, close up, from inside and along a plane
+//! of faces, within 1e-4 (not 1e-5: one pixel is 1.4e-5 off) of each cell
+//! clipped against the pixel's ray in f64 on its own and the pieces
+//! composited with the closed-form Ψ (`checks::check_against_clipping`, the
+//! oracle the fuzz targets hold every accepted mesh to, there within
+//! 1/255). The reference renderer (`psi_render::reference`) shares the walk;
+//! this does not. A re-entry scalar 0.1 % off fails it (2.4e-4).
+
+#[allow(dead_code, clippy::all)]
+#[path = "../../fuzz/src/checks.rs"]
+mod checks;
+
+use psi_lookup::PsiTable;
+use psi_render::camera::Camera;
+use psi_render::generate;
+use psi_render::tf::{ControlPoint, TransferFunction};
+use psi_render::traverse::Scene;
+
+#[test]
+fn generated_meshes_render_as_their_cells_clipped_one_by_one() {
+    for (name, res) in [("marschner-lobb", 5), ("blob", 8), ("torus", 10)] {
+        let mesh = generate::generate(name, res).unwrap();
+        let scene = Scene::new(&mesh).unwrap();
+        let (lo, hi) = mesh.scalar_range();
+        let tf = TransferFunction::new(vec![
+            ControlPoint {
+                scalar: lo,
+                color: [0.1, 0.3, 1.0],
+                attenuation: 0.2,
+            },
+            ControlPoint {
+                scalar: hi,
+                color: [1.0, 0.6, 0.1],
+                attenuation: 6.0,
+            },
+        ])
+        .unwrap();
+        for (eye, target, fov) in [
+            ([2.6, 1.9, 3.4], [0.0; 3], 35.0),
+            ([0.1, -4.0, 0.3], [0.0; 3], 30.0),
+            ([0.4, 0.3, 2.5], [0.3, 0.2, 0.0], 4.0),
+            // Inside, looking across; and along a grid plane (x = 0).
+            ([0.05, 0.1, 0.02], [1.0, 0.3, 0.2], 70.0),
+            ([0.0, 0.0, 5.0], [0.0; 3], 40.0),
+        ] {
+            let camera = Camera::new(eye, target, [0.0, 1.0, 0.0], fov).unwrap();
+            let (image, stats) =
+                psi_render::integrate::render(&scene, &tf, &camera, 40, 32, PsiTable::embedded())
+                    .unwrap();
+            assert!(stats.segments > 500, "{name} from {eye:?}: {stats:?}");
+            eprintln!("{name} from {eye:?}");
+            checks::check_against_clipping(&mesh, &tf, &camera, &image, 1e-4);
+        }
+    }
+}
