@@ -191,7 +191,11 @@ impl Scene {
         for (ta, nb) in neighbor.iter().enumerate() {
             for (fa, &tb) in nb.iter().enumerate() {
                 let fb = neighbor_face[ta][fa] as usize;
-                if tb != NONE && ta < tb as usize && planes[ta][fa].0 == planes[tb as usize][fb].0 {
+                let n = planes[ta][fa].0;
+                // (A normal that underflowed to 0, of cells 1e-150 of the
+                // mesh's size beside it, has no side to compare.)
+                if tb != NONE && ta < tb as usize && n == planes[tb as usize][fb].0 && n != [0.0; 3]
+                {
                     let t = mesh.tets[ta];
                     let mut face = FACE_VERTS[fa].map(|v| t[v]);
                     face.sort_unstable();
@@ -825,6 +829,20 @@ mod tests {
                 "{e}"
             );
         }
+        // Two cells 1e-170 across beside one 1 across: their normals
+        // underflow f64 in the mesh's units, and are not compared.
+        let s = 1e-170;
+        let mut points = vec![[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0]];
+        points.extend([[0.2 * s, 0.2 * s, s], [0.3 * s, 0.1 * s, -s]]);
+        points.extend([
+            [2.0, 0.0, 0.0],
+            [3.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [2.0, 0.0, 1.0],
+        ]);
+        let tets = vec![[0, 1, 2, 3], [0, 1, 2, 4], [5, 6, 7, 8]];
+        let tiny = TetMesh::new(points, tets, vec![0.0; 9], "d").unwrap();
+        assert!(Scene::new(&tiny).is_ok());
         // The same cell twice: all four faces shared, each on one side.
         let points = vec![
             [0.0, 0.0, 0.0],
