@@ -1,5 +1,5 @@
 //! psi-render's walk against a renderer without one: every pixel of
-//! generated meshes, from outside, close up, from inside and along a plane
+//! generated meshes and a VTK-written one, from outside, close up, from inside and along a plane
 //! of faces, within 1e-4 (not 1e-5: one pixel is 1.4e-5 off) of each cell
 //! clipped against the pixel's ray in f64 on its own and the pieces
 //! composited with the closed-form Ψ (`checks::check_against_clipping`, the
@@ -18,9 +18,27 @@ use psi_render::tf::{ControlPoint, TransferFunction};
 use psi_render::traverse::Scene;
 
 #[test]
-fn generated_meshes_render_as_their_cells_clipped_one_by_one() {
-    for (name, res) in [("marschner-lobb", 5), ("blob", 8), ("torus", 10)] {
-        let mesh = generate::generate(name, res).unwrap();
+fn generated_and_vtk_written_meshes_render_as_their_cells_clipped_one_by_one() {
+    // The generated meshes span [-1, 1]³; VTK's Delaunay cube (170 cells
+    // over 40 scattered points) spans [0, 1]³, and the views are mapped.
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../crates/psi-render/tests/data/vtk-binary.vtu");
+    let meshes = [
+        (
+            "marschner-lobb",
+            generate::generate("marschner-lobb", 5).unwrap(),
+            1.0,
+        ),
+        ("blob", generate::generate("blob", 8).unwrap(), 1.0),
+        ("torus", generate::generate("torus", 10).unwrap(), 1.0),
+        (
+            "delaunay cube",
+            psi_render::mesh::read(&data, "density").unwrap(),
+            0.5,
+        ),
+    ];
+    for (name, mesh, scale) in meshes {
+        let view = |p: [f64; 3]| p.map(|x| x * scale + (1.0 - scale));
         let scene = Scene::new(&mesh).unwrap();
         let (lo, hi) = mesh.scalar_range();
         let tf = TransferFunction::new(vec![
@@ -44,6 +62,7 @@ fn generated_meshes_render_as_their_cells_clipped_one_by_one() {
             ([0.05, 0.1, 0.02], [1.0, 0.3, 0.2], 70.0),
             ([0.0, 0.0, 5.0], [0.0; 3], 40.0),
         ] {
+            let (eye, target) = (view(eye), view(target));
             let camera = Camera::new(eye, target, [0.0, 1.0, 0.0], fov).unwrap();
             let (image, stats) =
                 psi_render::integrate::render(&scene, &tf, &camera, 40, 32, PsiTable::embedded())
