@@ -621,6 +621,39 @@ pub fn check_mesh(m: &TetMesh) {
             }
         }
     }
+    // A function of four points inside the scalars' range, so that pieces
+    // are cut where their scalar crosses one (where the points are too close
+    // for f32 to tell apart, the function is refused and this skipped).
+    if !disjoint || shi <= slo {
+        return;
+    }
+    let r = shi - slo;
+    let a = 4.0 / diag.max(1e-30);
+    let cut = [(0.0, 0.0), (0.25, 2.0 * a), (0.6, 0.25 * a), (1.0, a)];
+    let colors = [
+        [0.0, 0.2, 1.0],
+        [1.0, 1.0, 0.3],
+        [0.1, 0.9, 0.2],
+        [1.0, 0.2, 0.6],
+    ];
+    let points =
+        cut.iter()
+            .zip(colors)
+            .map(|(&(w, attenuation), color)| psi_render::tf::ControlPoint {
+                scalar: if w == 1.0 { shi } else { slo + w * r },
+                color,
+                attenuation,
+            });
+    let Ok(tf) = TransferFunction::new(points.collect()) else {
+        return;
+    };
+    if let Ok(camera) = Camera::new(outside, center, [0.0, 1.0, 0.0], 30.0) {
+        if let Ok((image, _)) =
+            psi_render::integrate::render(&scene, &tf, &camera, 6, 5, PsiTable::embedded())
+        {
+            check_against_clipping(m, &tf, &camera, &image, 1.0 / 255.0);
+        }
+    }
 }
 
 /// The mesh, eye and target times 2^±20, and the attenuation divided to
@@ -703,12 +736,15 @@ fn check_split_invariance(
 /// relative to the eye; no adjacency, boundary faces, tiles, f32 or eye
 /// placement), the pieces sorted by distance and composited front to back
 /// with the segment formula and the closed-form Ψ (`exact::psi`). The cells
-/// must not overlap; `tf` is [`check_mesh`]'s two-point function, linear
-/// over the mesh's scalars, so τ and C are linear along every piece. Within
+/// must not overlap. Each piece is cut where its scalar crosses one of
+/// `tf`'s control points (in f64, where psi-render cuts in f32), so that τ
+/// and C are linear along every part. Within
 /// `tolerance` (the fuzz targets: 1/255), for meshes no farther from the
 /// origin than 1e6 of their size (beyond, the f32 walk relative to the eye
 /// is documented to lose accuracy, `docs/psi-render.md`). psi-render stops
-/// a ray once its transmittance is below `OPAQUE`; so does this.
+/// a ray once its transmittance is below `OPAQUE`, at the end of a round
+/// of cells: its pixel may lie anywhere from the light in front of that
+/// point to all of it.
 pub fn check_against_clipping(
     m: &TetMesh,
     tf: &TransferFunction,
@@ -731,15 +767,18 @@ pub fn check_against_clipping(
     let far = (0..3)
         .map(|k| lo[k].abs().max(hi[k].abs()))
         .fold(0.0, f64::max);
-    let [p0, p1] = tf.points() else {
-        return;
-    };
     if far > 1e6 * size {
         return;
     }
     let o = camera.position;
-    // (τ, r, g, b) at scalar s: linear between the two points, clamped.
+    // (τ, r, g, b) at scalar s: linear between control points, the end
+    // points' values beyond them.
+    let points = tf.points();
     let eval = |s: f64| -> [f64; 4] {
+        let i = points
+            .partition_point(|p| p.scalar <= s)
+            .clamp(1, points.len() - 1);
+        let (p0, p1) = (&points[i - 1], &points[i]);
         let w = ((s - p0.scalar) / (p1.scalar - p0.scalar)).clamp(0.0, 1.0);
         let lerp = |x: f64, y: f64| x + w * (y - x);
         [
@@ -804,8 +843,25 @@ pub fn check_against_clipping(
                 }
             }
             pieces.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let (mut color, mut trans) = ([0.0f64; 3], 1.0f64);
-            for (t0, t1, s_front, s_back) in pieces {
+            let (mut color, mut trans, mut opaque) = ([0.0f64; 3], 1.0f64, None);
+            // Each piece cut where its scalar crosses a control point: τ and
+            // C are linear in t between the cuts.
+            let mut parts = Vec::new();
+            for (t0, t1, s0, s1) in pieces {
+                let mut cuts: Vec<(f64, f64)> = points
+                    .iter()
+                    .filter(|p| (s0.min(s1) < p.scalar) && (p.scalar < s0.max(s1)))
+                    .map(|p| (t0 + (t1 - t0) * ((p.scalar - s0) / (s1 - s0)), p.scalar))
+                    .collect();
+                cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let mut from = (t0, s0);
+                for cut in cuts {
+                    parts.push((from.0, cut.0, from.1, cut.1));
+                    from = cut;
+                }
+                parts.push((from.0, t1, from.1, s1));
+            }
+            for (t0, t1, s_front, s_back) in parts {
                 let (front, back) = (eval(s_front), eval(s_back));
                 let length = t1 - t0;
                 let (a, b) = (back[0] * length, front[0] * length);
@@ -815,17 +871,24 @@ pub fn check_against_clipping(
                     color[k] += trans * (back[k + 1] * (psi - zeta) + front[k + 1] * (1.0 - psi));
                 }
                 trans *= zeta;
-                if trans < f64::from(psi_render::integrate::OPAQUE) {
-                    break;
+                if trans < f64::from(psi_render::integrate::OPAQUE) && opaque.is_none() {
+                    opaque = Some(color);
                 }
             }
+            // psi-render stops between the light up to the first part that
+            // leaves less than OPAQUE through and all of it.
+            let least = opaque.unwrap_or(color);
             let p = image.pixels[j * w + i];
             let off = (0..3)
-                .map(|k| (f64::from(p[k]) - color[k]).abs())
+                .map(|k| {
+                    let x = f64::from(p[k]);
+                    (least[k] - x).max(x - color[k]).max(0.0)
+                })
                 .fold(0.0, f64::max);
             assert!(
                 off <= tolerance,
-                "pixel ({i}, {j}): {p:?} rendered, {color:?} by clipping each cell ({off:.3e} off)"
+                "pixel ({i}, {j}): {p:?} rendered, {least:?} to {color:?} by clipping each cell \
+                 ({off:.3e} off)"
             );
         }
     }

@@ -1,11 +1,14 @@
 //! psi-render's walk against a renderer without one: every pixel of
-//! generated meshes and a VTK-written one, from outside, close up, from inside and along a plane
-//! of faces, within 1e-4 (not 1e-5: one pixel is 1.4e-5 off) of each cell
+//! generated meshes and a VTK-written one, from outside, close up, from
+//! inside and along planes of faces, within 1e-4 (not 1e-5: one pixel is 1.6e-5 off) of each cell
 //! clipped against the pixel's ray in f64 on its own and the pieces
 //! composited with the closed-form Ψ (`checks::check_against_clipping`, the
 //! oracle the fuzz targets hold every accepted mesh to, there within
 //! 1/255). The reference renderer (`psi_render::reference`) shares the walk;
-//! this does not. A re-entry scalar 0.1 % off fails it (2.4e-4).
+//! this does not. Two functions: one linear over the scalars and the
+//! shipped Marschner–Lobb one (eight points). A re-entry scalar 0.1 % off
+//! fails it (2.4e-4), and so does a cut at a control point 0.2 % off
+//! (3.1e-3).
 
 #[allow(dead_code, clippy::all)]
 #[path = "../../fuzz/src/checks.rs"]
@@ -54,22 +57,38 @@ fn generated_and_vtk_written_meshes_render_as_their_cells_clipped_one_by_one() {
             },
         ])
         .unwrap();
+        // The shipped function for Marschner–Lobb: eight points, narrow
+        // peaks, so that most segments are cut where the scalar crosses one.
+        let shipped = TransferFunction::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../crates/psi-render/tf/marschner-lobb.json"),
+        )
+        .unwrap();
         for (eye, target, fov) in [
             ([2.6, 1.9, 3.4], [0.0; 3], 35.0),
             ([0.1, -4.0, 0.3], [0.0; 3], 30.0),
             ([0.4, 0.3, 2.5], [0.3, 0.2, 0.0], 4.0),
-            // Inside, looking across; and along a grid plane (x = 0).
+            // Inside, looking across; and from where the pixels with x = y
+            // look along the diagonal planes of the Kuhn cells.
             ([0.05, 0.1, 0.02], [1.0, 0.3, 0.2], 70.0),
             ([0.0, 0.0, 5.0], [0.0; 3], 40.0),
         ] {
             let (eye, target) = (view(eye), view(target));
             let camera = Camera::new(eye, target, [0.0, 1.0, 0.0], fov).unwrap();
-            let (image, stats) =
-                psi_render::integrate::render(&scene, &tf, &camera, 40, 32, PsiTable::embedded())
-                    .unwrap();
-            assert!(stats.segments > 500, "{name} from {eye:?}: {stats:?}");
-            eprintln!("{name} from {eye:?}");
-            checks::check_against_clipping(&mesh, &tf, &camera, &image, 1e-4);
+            for tf in [&tf, &shipped] {
+                let (image, stats) = psi_render::integrate::render(
+                    &scene,
+                    tf,
+                    &camera,
+                    40,
+                    32,
+                    PsiTable::embedded(),
+                )
+                .unwrap();
+                assert!(stats.segments > 500, "{name} from {eye:?}: {stats:?}");
+                eprintln!("{name} from {eye:?}, {} points", tf.points().len());
+                checks::check_against_clipping(&mesh, tf, &camera, &image, 1e-4);
+            }
         }
     }
 }
