@@ -384,6 +384,28 @@ fn bad_meshes_are_refused_cleanly() {
         "shared by 3 cells",
     ));
     cases.push((
+        "twice.vtk",
+        legacy_ascii(&TET, &[(10, &[0, 1, 2, 3]), (10, &[3, 2, 1, 0])], "0 1 2 3").into_bytes(),
+        "the mesh folds over itself",
+    ));
+    let fold = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.2, 0.2, 1.0],
+        [0.3, 0.1, 0.5],
+    ];
+    cases.push((
+        "fold.vtk",
+        legacy_ascii(
+            &fold,
+            &[(10, &[0, 1, 2, 3]), (10, &[0, 1, 2, 4])],
+            "0 1 2 3 4",
+        )
+        .into_bytes(),
+        "cells 0 and 1 lie on the same side of the face with points [0, 1, 2]",
+    ));
+    cases.push((
         "nan.vtk",
         legacy_binary_tet([0.0, f64::NAN, 1.0, 0.5]),
         "every value must be finite",
