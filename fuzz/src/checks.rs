@@ -731,6 +731,25 @@ fn check_split_invariance(
     }
 }
 
+/// f64 3-vectors of the oracles below, their own (not psi-render's).
+type V = [f64; 3];
+
+fn sub(a: V, b: V) -> V {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: V, b: V) -> V {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
 /// Every pixel of `image` against the same ray integrated without the walk:
 /// each cell clipped against the ray in f64 on its own (its four planes,
 /// relative to the eye; no adjacency, boundary faces, tiles, f32 or eye
@@ -752,16 +771,6 @@ pub fn check_against_clipping(
     image: &psi_render::integrate::Image,
     tolerance: f64,
 ) {
-    type V = [f64; 3];
-    let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: V, b: V| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let cross = |a: V, b: V| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
     let (lo, hi) = m.bounds();
     let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
     let far = (0..3)
@@ -900,20 +909,11 @@ pub fn check_against_clipping(
 /// that share a face, an edge or a point touch on such an axis). Where
 /// cells overlap the image is whatever the walk makes of them (a soup of
 /// overlapping cells, or cells that share no face because their points are
-/// duplicated), and the split oracle does not apply. psi-render refuses the
-/// overlaps it can see from a face (`Scene::new`: a face shared by three
-/// cells, or two cells on the same side of their face).
+/// duplicated), and neither the split nor the clipping oracle applies.
+/// psi-render refuses the overlaps it can see from a face (`Scene::new`: a
+/// face shared by three cells, or two cells on the same side of their
+/// face).
 pub fn cells_overlap(m: &TetMesh) -> bool {
-    type V = [f64; 3];
-    let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |a: V, b: V| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let dot = |a: V, b: V| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let (lo, hi) = m.bounds();
     let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
     let cells: Vec<[V; 4]> = m

@@ -882,7 +882,8 @@ mod tests {
             let scene = Scene::new(&mesh).unwrap();
             let p = &scene.mesh_points;
             for (f, (n, _)) in scene.planes[0].iter().enumerate() {
-                let a = p[FACE_VERTS[f].iter().map(|&v| v as u32).min().unwrap() as usize];
+                // The cell is [0, 1, 2, 3]: a face's least point comes first.
+                let a = p[FACE_VERTS[f][0]];
                 if dot(*n, sub(p[f], a)) >= 0.0 {
                     wrong += 1;
                 }
