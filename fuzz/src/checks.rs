@@ -706,29 +706,52 @@ fn check_scale_invariance(
 /// `crates/psi-render/tests/split.rs` checks on generated meshes, held here
 /// to every mesh the fuzzers build). What differs is the walk: new faces
 /// and edges inside every cell, a new vertex where the view from inside
-/// starts (the centroid of the first cell), and more pieces composited.
+/// starts (the centroid of the first cell), and more pieces composited. So
+/// does the mesh with its points [`unmerged`]: the same cells, walked by
+/// re-entering at boundary faces instead of across shared ones.
 fn check_split_invariance(
     m: &TetMesh,
     tf: &TransferFunction,
     camera: &Camera,
     image: &psi_render::integrate::Image,
 ) {
-    let Ok(split) = psi_render::generate::split_at_centroids(m, |_| true) else {
-        return;
-    };
-    let Ok(scene) = Scene::new(&split) else {
-        return;
-    };
-    if let Ok((other, _)) =
-        psi_render::integrate::render(&scene, tf, camera, 6, 5, PsiTable::embedded())
-    {
-        let d = other.max_abs_diff(image).unwrap_or(f32::INFINITY);
-        assert!(
-            d <= 1.0 / 255.0,
-            "split at centroids: {:.2}/255 off",
-            d * 255.0
-        );
+    let split = psi_render::generate::split_at_centroids(m, |_| true).ok();
+    for (what, mesh) in [("split at centroids", split), ("unmerged", unmerged(m))] {
+        let Some(scene) = mesh.and_then(|mesh| Scene::new(&mesh).ok()) else {
+            continue;
+        };
+        if let Ok((other, _)) =
+            psi_render::integrate::render(&scene, tf, camera, 6, 5, PsiTable::embedded())
+        {
+            let d = other.max_abs_diff(image).unwrap_or(f32::INFINITY);
+            assert!(d <= 1.0 / 255.0, "{what}: {:.2}/255 off", d * 255.0);
+        }
     }
+}
+
+/// `m` with no point shared: every cell gets its own copies of its four
+/// points, listed in an order of its own (one of five by its index), as
+/// VTK filters that work cell by cell leave a mesh. No face is shared, so
+/// the walk goes from cell to cell by re-entering at the next boundary
+/// face, whose plane is computed from other points in another order.
+pub fn unmerged(m: &TetMesh) -> Option<TetMesh> {
+    let (mut points, mut scalars, mut tets) = (Vec::new(), Vec::new(), Vec::new());
+    for (c, t) in m.tets.iter().enumerate() {
+        let order = [
+            [0, 1, 2, 3],
+            [2, 0, 3, 1],
+            [3, 2, 1, 0],
+            [1, 3, 0, 2],
+            [0, 2, 1, 3],
+        ][c % 5];
+        let b = u32::try_from(points.len()).ok()?;
+        for k in order {
+            points.push(m.points[t[k] as usize]);
+            scalars.push(m.scalars[t[k] as usize]);
+        }
+        tets.push([b, b + 1, b + 2, b + 3]);
+    }
+    TetMesh::new(points, tets, scalars, &m.scalar_name).ok()
 }
 
 /// f64 3-vectors of the oracles below, their own (not psi-render's).

@@ -92,3 +92,41 @@ fn generated_and_vtk_written_meshes_render_as_their_cells_clipped_one_by_one() {
         }
     }
 }
+
+/// Points not merged (`checks::unmerged`): every face a boundary face, the
+/// walk from cell to cell through the re-entry at the next one, whose plane
+/// is computed from other points in another order. The same field, so the
+/// same image within 1e-4 (measured: at most 1.4e-5, where an entry's t
+/// differs in its last bits), with the same number of segments.
+/// (With re-entry only strictly behind the exit, Marschner–Lobb's first
+/// view had 4,506 segments of 8,779.)
+#[test]
+fn unmerged_points_render_the_same_image() {
+    let tf = TransferFunction::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../crates/psi-render/tf/marschner-lobb.json"),
+    )
+    .unwrap();
+    for name in ["marschner-lobb", "blob", "torus"] {
+        let mesh = generate::generate(name, 8).unwrap();
+        let apart = checks::unmerged(&mesh).unwrap();
+        let (whole, parts) = (Scene::new(&mesh).unwrap(), Scene::new(&apart).unwrap());
+        assert_eq!(parts.num_boundary_faces(), 4 * mesh.tets.len());
+        for (eye, target, fov) in [
+            ([2.6, 1.9, 3.4], [0.0; 3], 35.0),
+            ([0.1, -4.0, 0.3], [0.0; 3], 30.0),
+            ([0.05, 0.1, 0.02], [1.0, 0.3, 0.2], 60.0),
+        ] {
+            let camera = Camera::new(eye, target, [0.0, 1.0, 0.0], fov).unwrap();
+            let render = |scene| {
+                psi_render::integrate::render(scene, &tf, &camera, 64, 48, PsiTable::embedded())
+                    .unwrap()
+            };
+            let ((a, sa), (b, sb)) = (render(&whole), render(&parts));
+            assert!(sa.segments > 1000, "{name} from {eye:?}: {sa:?}");
+            assert_eq!(sa.segments, sb.segments, "{name} from {eye:?}");
+            let d = a.max_abs_diff(&b).unwrap();
+            assert!(d <= 1e-4, "{name} from {eye:?}: {d:e} off");
+        }
+    }
+}
