@@ -130,3 +130,56 @@ fn unmerged_points_render_the_same_image() {
         }
     }
 }
+
+/// Finding 115: where a ray passes within rounding of an edge, the cell it
+/// leaves and the next one's boundary face can be met in the other order.
+/// The cells of Marschner–Lobb 40³ with a point within 0.05 of the ray of
+/// pixel (84, 243) of a 512² view, unmerged: three boundary faces there lie
+/// within two f32 steps of t, and re-entry at exactly the exit had skipped
+/// the middle cell (160 segments of 161, 2.7e-3 off).
+#[test]
+fn a_cell_entered_a_step_before_the_last_one_left_is_not_skipped() {
+    let mesh = generate::generate("marschner-lobb", 40).unwrap();
+    let view = Camera::new([0.1, -4.0, 0.3], [0.0; 3], [0.0, 1.0, 0.0], 30.0).unwrap();
+    let (o, d) = (view.position, view.ray_dir(84, 243, 512, 512));
+    let near = |p: [f64; 3]| {
+        let v: [f64; 3] = std::array::from_fn(|k| p[k] - o[k]);
+        let t: f64 = (0..3).map(|k| v[k] * d[k]).sum();
+        (0..3).map(|k| (v[k] - t * d[k]).powi(2)).sum::<f64>() < 0.05f64.powi(2)
+    };
+    let mut index = vec![None; mesh.points.len()];
+    let (mut points, mut scalars, mut tets) = (Vec::new(), Vec::new(), Vec::new());
+    for t in &mesh.tets {
+        if !t.iter().any(|&v| near(mesh.points[v as usize])) {
+            continue;
+        }
+        tets.push(t.map(|v| {
+            *index[v as usize].get_or_insert_with(|| {
+                points.push(mesh.points[v as usize]);
+                scalars.push(mesh.scalars[v as usize]);
+                points.len() as u32 - 1
+            })
+        }));
+    }
+    let tube = psi_render::mesh::TetMesh::new(points, tets, scalars, "density").unwrap();
+    let apart = checks::unmerged(&tube).unwrap();
+    let tf = TransferFunction::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../crates/psi-render/tf/marschner-lobb.json"),
+    )
+    .unwrap();
+    let ray = Camera::new(o, std::array::from_fn(|k| o[k] + d[k]), view.up, 10.0).unwrap();
+    let render = |m| {
+        let scene = Scene::new(m).unwrap();
+        psi_render::integrate::render(&scene, &tf, &ray, 1, 1, PsiTable::embedded()).unwrap()
+    };
+    let ((a, sa), (b, sb)) = (render(&tube), render(&apart));
+    assert_eq!((sa.segments, sb.segments), (161, 161));
+    let off = a.max_abs_diff(&b).unwrap();
+    assert!(
+        off <= 1e-5,
+        "{:?} merged, {:?} unmerged",
+        a.pixels,
+        b.pixels
+    );
+}

@@ -671,13 +671,21 @@ impl Frame<'_> {
         st
     }
 
-    /// Move to the first boundary hit at t ≥ `after`, or finish.
+    /// Move to the first boundary hit not yet passed at t ≥ `after` less
+    /// four f32 steps, or finish. (The steps: where the ray passes within
+    /// rounding of an edge, a cell the ray leaves and the next one's
+    /// boundary face can be met in the other order by a step or two of t.
+    /// In a mesh whose cells share no points, exactly `after` had skipped
+    /// that next cell: 2.7e-3 off at one pixel of Marschner–Lobb 40³,
+    /// session 30.) A hit is taken at most once, so a cell is walked again
+    /// only for those steps.
     #[inline]
     fn reenter(&self, st: &mut RayState, hits: &[Hit], after: f32) {
+        let floor = after - after * (4.0 * f32::EPSILON);
         while st.hit_next < st.hit_end {
             let h = hits[st.hit_next as usize];
             st.hit_next += 1;
-            if h.t >= after {
+            if h.t >= floor {
                 st.tet = h.tet;
                 st.entry_face = h.face;
                 st.t = h.t;
