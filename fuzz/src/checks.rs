@@ -806,6 +806,9 @@ pub fn check_against_clipping(
     // (τ, r, g, b) at scalar s: linear between control points, the end
     // points' values beyond them.
     let points = tf.points();
+    if points.len() < 2 {
+        return;
+    }
     let eval = |s: f64| -> [f64; 4] {
         let i = points
             .partition_point(|p| p.scalar <= s)
