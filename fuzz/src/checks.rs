@@ -804,17 +804,19 @@ pub fn check_against_clipping(
     }
     let o = camera.position;
     // (τ, r, g, b) at scalar s: linear between control points, the end
-    // points' values beyond them.
+    // points' values beyond them (a single point's everywhere).
     let points = tf.points();
-    if points.len() < 2 {
-        return;
-    }
     let eval = |s: f64| -> [f64; 4] {
-        let i = points
-            .partition_point(|p| p.scalar <= s)
-            .clamp(1, points.len() - 1);
-        let (p0, p1) = (&points[i - 1], &points[i]);
-        let w = ((s - p0.scalar) / (p1.scalar - p0.scalar)).clamp(0.0, 1.0);
+        let i = points.partition_point(|p| p.scalar <= s);
+        let (p0, p1) = match points.len() {
+            1 => (&points[0], &points[0]),
+            n => (&points[i.clamp(1, n - 1) - 1], &points[i.clamp(1, n - 1)]),
+        };
+        let w = if points.len() == 1 {
+            0.0
+        } else {
+            ((s - p0.scalar) / (p1.scalar - p0.scalar)).clamp(0.0, 1.0)
+        };
         let lerp = |x: f64, y: f64| x + w * (y - x);
         [
             lerp(p0.attenuation, p1.attenuation),
