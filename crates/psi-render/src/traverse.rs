@@ -634,7 +634,6 @@ pub(crate) struct RayState {
     pub tet: u32,
     pub entry_face: u8,
     pub t: f32,
-    pub s: f32,
     /// Range of this ray's boundary hits in the caller's hit buffer.
     pub hit_next: u32,
     pub hit_end: u32,
@@ -656,7 +655,6 @@ impl Frame<'_> {
             tet: 0,
             entry_face: 4,
             t: 0.0,
-            s: 0.0,
             hit_next: hit_begin,
             hit_end,
             steps: 0,
@@ -664,7 +662,6 @@ impl Frame<'_> {
         };
         if let Some(c) = self.eye_cell {
             st.tet = c;
-            st.s = self.tets[c as usize].s_eye;
         } else {
             self.reenter(&mut st, hits, 0.0);
         }
@@ -689,9 +686,6 @@ impl Frame<'_> {
                 st.tet = h.tet;
                 st.entry_face = h.face;
                 st.t = h.t;
-                let tf = &self.tets[h.tet as usize];
-                st.s = tf.s_eye
-                    + h.t * (tf.g[0] * st.dir[0] + tf.g[1] * st.dir[1] + tf.g[2] * st.dir[2]);
                 return;
             }
         }
@@ -744,9 +738,16 @@ impl Frame<'_> {
                 continue;
             }
             let t_exit = t_exit.max(st.t);
-            let s_exit = tf.s_eye + t_exit * (tf.g[0] * d[0] + tf.g[1] * d[1] + tf.g[2] * d[2]);
+            // Both ends from this cell's own field, not the entry from the
+            // cell before: a sliver's gradient is huge, its f32 scalars are
+            // off by its rounding of s_eye, and the next cell took its
+            // exit's error along the whole next segment (12.9/255 behind a
+            // cell 1.2e-7 of its edges thick, found by the clipping
+            // oracle, session 30).
+            let gd = tf.g[0] * d[0] + tf.g[1] * d[1] + tf.g[2] * d[2];
+            let s_exit = tf.s_eye + t_exit * gd;
             if t_exit > st.t {
-                emit(st.t, t_exit, st.s, s_exit);
+                emit(st.t, t_exit, tf.s_eye + st.t * gd, s_exit);
             }
             let next = tf.nbr[exit];
             if next == NONE {
@@ -755,7 +756,6 @@ impl Frame<'_> {
                 st.entry_face = (next & 3) as u8;
                 st.tet = next >> 2;
                 st.t = t_exit;
-                st.s = s_exit;
             }
         }
     }
