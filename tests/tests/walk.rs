@@ -20,6 +20,14 @@ use psi_render::generate;
 use psi_render::tf::{ControlPoint, TransferFunction};
 use psi_render::traverse::Scene;
 
+/// psi-render's shipped function for Marschner–Lobb: eight points, narrow
+/// peaks.
+fn shipped_function() -> TransferFunction {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../crates/psi-render/tf/marschner-lobb.json");
+    TransferFunction::load(&path).unwrap()
+}
+
 #[test]
 fn generated_and_vtk_written_meshes_render_as_their_cells_clipped_one_by_one() {
     // The generated meshes span [-1, 1]³; VTK's Delaunay cube (170 cells
@@ -59,11 +67,7 @@ fn generated_and_vtk_written_meshes_render_as_their_cells_clipped_one_by_one() {
         .unwrap();
         // The shipped function for Marschner–Lobb: eight points, narrow
         // peaks, so that most segments are cut where the scalar crosses one.
-        let shipped = TransferFunction::load(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../crates/psi-render/tf/marschner-lobb.json"),
-        )
-        .unwrap();
+        let shipped = shipped_function();
         for (eye, target, fov) in [
             ([2.6, 1.9, 3.4], [0.0; 3], 35.0),
             ([0.1, -4.0, 0.3], [0.0; 3], 30.0),
@@ -102,11 +106,7 @@ fn generated_and_vtk_written_meshes_render_as_their_cells_clipped_one_by_one() {
 /// view had 4,506 segments of 8,779.)
 #[test]
 fn unmerged_points_render_the_same_image() {
-    let tf = TransferFunction::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../crates/psi-render/tf/marschner-lobb.json"),
-    )
-    .unwrap();
+    let tf = shipped_function();
     for name in ["marschner-lobb", "blob", "torus"] {
         let mesh = generate::generate(name, 8).unwrap();
         let apart = checks::unmerged(&mesh).unwrap();
@@ -163,11 +163,7 @@ fn a_cell_entered_a_step_before_the_last_one_left_is_not_skipped() {
     }
     let tube = psi_render::mesh::TetMesh::new(points, tets, scalars, "density").unwrap();
     let apart = checks::unmerged(&tube).unwrap();
-    let tf = TransferFunction::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../crates/psi-render/tf/marschner-lobb.json"),
-    )
-    .unwrap();
+    let tf = shipped_function();
     let ray = Camera::new(o, std::array::from_fn(|k| o[k] + d[k]), view.up, 10.0).unwrap();
     let render = |m| {
         let scene = Scene::new(m).unwrap();
