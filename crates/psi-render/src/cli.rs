@@ -295,6 +295,13 @@ fn render(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Error> {
         return Err(Error::Cancelled);
     }
     image::write_png(&args.output, &img)?;
+    if let Some(pairs) = scene.overlaps_untested() {
+        let _ = writeln!(
+            std::io::stdout(),
+            "note: cells not tested for overlaps ({pairs} candidate pairs, more than {} a cell)",
+            crate::traverse::MAX_OVERLAP_PAIRS_PER_CELL
+        );
+    }
     print_stats(&stats, &args, load_time, w, h, scene.num_boundary_faces());
     Ok(())
 }

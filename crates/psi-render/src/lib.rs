@@ -29,6 +29,7 @@ pub mod generate;
 pub mod image;
 pub mod integrate;
 pub mod mesh;
+mod overlap;
 pub mod reference;
 pub mod tf;
 pub mod traverse;

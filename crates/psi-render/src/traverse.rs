@@ -18,6 +18,7 @@
 
 use crate::camera::{cross, dot, pow2_floor, pow2_normalized, sub, Camera, V3};
 use crate::mesh::TetMesh;
+use crate::overlap::{self, Overlap};
 use crate::Error;
 use std::path::PathBuf;
 
@@ -26,6 +27,8 @@ use std::path::PathBuf;
 pub const MIN_MESH_SIZE: f64 = f32::MIN_POSITIVE as f64;
 /// Largest mesh rendered: its bounding box's longest side (f32's largest).
 pub const MAX_MESH_SIZE: f64 = f32::MAX as f64;
+
+pub use crate::overlap::MAX_PAIRS_PER_CELL as MAX_OVERLAP_PAIRS_PER_CELL;
 
 /// No neighbor across this face.
 pub const NONE: u32 = u32::MAX;
@@ -60,6 +63,9 @@ pub struct Scene {
     pub(crate) boundary: Vec<(u32, u8)>,
     /// Scalar range.
     pub scalar_range: (f64, f64),
+    /// The candidate pairs, when there were too many to test for
+    /// overlaps.
+    overlaps_untested: Option<usize>,
 }
 
 impl Scene {
@@ -210,6 +216,25 @@ impl Scene {
                 }
             }
         }
+        // Cells overlapping without a shared face (crate::overlap).
+        let r = overlap::radius(&points, size / unit);
+        let found = overlap::find(&points, &mesh.tets, &boundary, r);
+        let overlaps_untested = match found {
+            Overlap::Unchecked { pairs } => Some(pairs),
+            _ => None,
+        };
+        if let Overlap::Cells { a, b, radius } = found {
+            return Err(Error::Mesh {
+                path: PathBuf::from("<mesh>"),
+                message: format!(
+                    "cells {a} and {b} overlap (a ball {:.3e} across fits inside both, {:.1e} \
+                     of the mesh's size) though they share no face: the mesh has overlapping \
+                     cells",
+                    2.0 * radius * unit,
+                    radius / (size / unit)
+                ),
+            });
+        }
         Ok(Scene {
             mesh_points: points,
             unit,
@@ -222,6 +247,7 @@ impl Scene {
             gradient,
             boundary,
             scalar_range: mesh.scalar_range(),
+            overlaps_untested,
         })
     }
 
@@ -229,6 +255,14 @@ impl Scene {
     /// (between [`MIN_MESH_SIZE`] and [`MAX_MESH_SIZE`]).
     pub fn size(&self) -> f64 {
         self.size
+    }
+
+    /// `None` when the cells were tested for overlaps (and none was found:
+    /// [`Scene::new`] refuses a mesh with one); else the number of
+    /// candidate pairs, over [`MAX_OVERLAP_PAIRS_PER_CELL`] a cell plus
+    /// 2²⁰, for which the test was not run (cells fanned around a point).
+    pub fn overlaps_untested(&self) -> Option<usize> {
+        self.overlaps_untested
     }
 
     /// Number of tetrahedra.
@@ -767,16 +801,33 @@ mod tests {
     use super::*;
 
     /// Disjoint tetrahedra around the eye's plane z = 10, some of them
-    /// reaching behind it, in view of a wide camera among them.
+    /// reaching behind it, in view of a wide camera among them: two over
+    /// the halves of each 64th of the ring between radii 2 and 4.
     fn around_the_eye() -> TetMesh {
         let (mut points, mut tets, mut scalars) = (Vec::new(), Vec::new(), Vec::new());
+        let at = |r: f64, a: f64, z: f64| [r * a.cos(), r * a.sin(), z];
         for i in 0..64 {
-            let a = i as f64 * 0.7;
-            let (x, y, z) = (3.0 * a.cos(), 3.0 * a.sin(), 8.5 + (i % 5) as f64 * 0.6);
-            let v = points.len() as u32;
-            points.extend([[x, y, z], [x + 1.0, y, z], [x, y + 1.0, z], [x, y, z + 2.0]]);
-            scalars.extend([0.2, 0.4, 0.6, 0.8]);
-            tets.push([v, v + 1, v + 2, v + 3]);
+            let [a, b] = [i, i + 1].map(|k| k as f64 * std::f64::consts::TAU / 64.0);
+            let [z, w] = [i, i + 2].map(|k| 8.5 + (k % 5) as f64 * 0.6);
+            for q in [
+                [
+                    at(2.0, a, z),
+                    at(4.0, a, z),
+                    at(2.0, b, z),
+                    at(2.0, a, z + 2.0),
+                ],
+                [
+                    at(4.0, a, w),
+                    at(4.0, b, w),
+                    at(2.0, b, w),
+                    at(4.0, b, w + 2.0),
+                ],
+            ] {
+                let v = points.len() as u32;
+                points.extend(q);
+                scalars.extend([0.2, 0.4, 0.6, 0.8]);
+                tets.push([v, v + 1, v + 2, v + 3]);
+            }
         }
         TetMesh::new(points, tets, scalars, "density").unwrap()
     }
@@ -824,6 +875,49 @@ mod tests {
         let points = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], p, q];
         let tets = vec![[0, 1, 2, 3], [0, 1, 2, 4]];
         Scene::new(&TetMesh::new(points, tets, vec![0.0; 5], "density").unwrap())
+    }
+
+    #[test]
+    fn cells_overlapping_without_a_shared_face_are_refused_by_name() {
+        // The unit tetrahedron and a copy shifted by a tenth, far from the
+        // origin: the message names both cells and the ball, in mesh units.
+        let q = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let far = |p: V3, dx: f64| [p[0] + 1e6 + dx, p[1], p[2]];
+        let points: Vec<V3> = q
+            .iter()
+            .map(|&p| far(p, 0.0))
+            .chain(q.iter().map(|&p| far(p, 0.1)))
+            .collect();
+        let mesh = TetMesh::new(
+            points,
+            vec![[0, 1, 2, 3], [4, 5, 6, 7]],
+            vec![0.0; 8],
+            "density",
+        );
+        let e = Scene::new(&mesh.unwrap()).unwrap_err().to_string();
+        assert!(e.contains("cells 0 and 1 overlap (a ball 3."), "{e}");
+        assert!(e.contains("though they share no face"), "{e}");
+        // Moved apart, the two are a mesh, and tested.
+        let points: Vec<V3> = q
+            .iter()
+            .map(|&p| far(p, 0.0))
+            .chain(q.iter().map(|&p| far(p, 1.0)))
+            .collect();
+        let mesh = TetMesh::new(
+            points,
+            vec![[0, 1, 2, 3], [4, 5, 6, 7]],
+            vec![0.0; 8],
+            "density",
+        );
+        assert_eq!(
+            Scene::new(&mesh.unwrap()).unwrap().overlaps_untested(),
+            None
+        );
     }
 
     #[test]

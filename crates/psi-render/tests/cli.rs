@@ -405,6 +405,27 @@ fn bad_meshes_are_refused_cleanly() {
         .into_bytes(),
         "cells 0 and 1 lie on the same side of the face with points [0, 1, 2]",
     ));
+    // A small cell inside the unit tetrahedron, sharing no point with it.
+    let inside = [
+        TET[0],
+        TET[1],
+        TET[2],
+        TET[3],
+        [0.1, 0.1, 0.1],
+        [0.3, 0.1, 0.1],
+        [0.1, 0.3, 0.1],
+        [0.1, 0.1, 0.3],
+    ];
+    cases.push((
+        "inside.vtk",
+        legacy_ascii(
+            &inside,
+            &[(10, &[0, 1, 2, 3]), (10, &[4, 5, 6, 7])],
+            "0 1 2 3 4 5 6 7",
+        )
+        .into_bytes(),
+        "cells 0 and 1 overlap (a ball",
+    ));
     cases.push((
         "nan.vtk",
         legacy_binary_tet([0.0, f64::NAN, 1.0, 0.5]),
