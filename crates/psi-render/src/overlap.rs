@@ -96,6 +96,7 @@ pub(crate) fn radius(points: &[V3], size: f64) -> f64 {
 /// The first overlapping pair (by the lower cell's index, whatever the
 /// number of threads): `boundary` the (cell, face) pairs without a
 /// neighbor, `points` and `r` in one unit.
+// (Not inlined, so that profiles show its cost as its own.)
 #[inline(never)]
 pub(crate) fn find(points: &[V3], tets: &[[u32; 4]], boundary: &[(u32, u8)], r: f64) -> Overlap {
     let Some(lo) = low_corner(points) else {
