@@ -227,11 +227,11 @@ impl Scene {
             return Err(Error::Mesh {
                 path: PathBuf::from("<mesh>"),
                 message: format!(
-                    "cells {a} and {b} overlap (a ball {:.3e} across fits inside both, {:.1e} \
-                     of the mesh's size) though they share no face: the mesh has overlapping \
-                     cells",
+                    "cells {a} and {b} overlap (a ball {:.3e} across, {:.1e} of the mesh's \
+                     size, fits inside both) though they share no face: the mesh has \
+                     overlapping cells",
                     2.0 * radius * unit,
-                    radius / (size / unit)
+                    2.0 * radius * unit / size
                 ),
             });
         }
