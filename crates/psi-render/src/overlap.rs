@@ -523,6 +523,14 @@ mod tests {
         [1.0, 1.0, 1.0],
     ];
 
+    /// The corner tetrahedron x, y, z ≥ 0, x + y + z ≤ 1.
+    const UNIT: [V3; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+
     /// The faces that no other cell has.
     fn boundary(tets: &[[u32; 4]]) -> Vec<(u32, u8)> {
         let mut count = std::collections::HashMap::new();
@@ -569,12 +577,7 @@ mod tests {
 
     #[test]
     fn the_largest_common_ball_is_found() {
-        let q = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
+        let q = UNIT;
         // A tetrahedron with itself: its inradius, 1/(3 + √3).
         let inr = 1.0 / (3.0 + 3f64.sqrt());
         assert!((common_ball(&q, &q) - inr).abs() < 1e-12);
@@ -589,12 +592,7 @@ mod tests {
     fn cells_overlap_when_their_common_ball_reaches_the_radius() {
         // A corner of one cell pushed 0.06 into another: their largest
         // common ball decides, on either side of the radius.
-        let a = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
+        let a = UNIT;
         let b = [
             [0.8, 0.05, 0.05],
             [2.0, 0.0, 0.0],
@@ -622,12 +620,7 @@ mod tests {
             assert!(common_ball(&q(i), &q(j)) < 1e-12, "{i} {j}");
         }
         // Mirrored through a point: touching at the origin.
-        let a = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
+        let a = UNIT;
         let b = a.map(|p| p.map(|x: f64| -x));
         assert!(separated(&a, &b, 1e-9));
         assert!(common_ball(&a, &b) <= 1e-15);

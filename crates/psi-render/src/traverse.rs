@@ -879,45 +879,27 @@ mod tests {
 
     #[test]
     fn cells_overlapping_without_a_shared_face_are_refused_by_name() {
-        // The unit tetrahedron and a copy shifted by a tenth, far from the
-        // origin: the message names both cells and the ball, in mesh units.
-        let q = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
-        let far = |p: V3, dx: f64| [p[0] + 1e6 + dx, p[1], p[2]];
-        let points: Vec<V3> = q
-            .iter()
-            .map(|&p| far(p, 0.0))
-            .chain(q.iter().map(|&p| far(p, 0.1)))
-            .collect();
-        let mesh = TetMesh::new(
-            points,
-            vec![[0, 1, 2, 3], [4, 5, 6, 7]],
-            vec![0.0; 8],
-            "density",
-        );
-        let e = Scene::new(&mesh.unwrap()).unwrap_err().to_string();
+        // The unit tetrahedron and a copy shifted by `dx`, far from the
+        // origin.
+        let two = |dx: f64| {
+            let q = [
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ];
+            let far = |p: V3, dx: f64| [p[0] + 1e6 + dx, p[1], p[2]];
+            let points = q.iter().map(|&p| far(p, 0.0));
+            let points = points.chain(q.iter().map(|&p| far(p, dx))).collect();
+            let tets = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
+            Scene::new(&TetMesh::new(points, tets, vec![0.0; 8], "density").unwrap())
+        };
+        // By a tenth: the message names both cells and the ball.
+        let e = two(0.1).unwrap_err().to_string();
         assert!(e.contains("cells 0 and 1 overlap (a ball 3."), "{e}");
         assert!(e.contains("though they share no face"), "{e}");
-        // Moved apart, the two are a mesh, and tested.
-        let points: Vec<V3> = q
-            .iter()
-            .map(|&p| far(p, 0.0))
-            .chain(q.iter().map(|&p| far(p, 1.0)))
-            .collect();
-        let mesh = TetMesh::new(
-            points,
-            vec![[0, 1, 2, 3], [4, 5, 6, 7]],
-            vec![0.0; 8],
-            "density",
-        );
-        assert_eq!(
-            Scene::new(&mesh.unwrap()).unwrap().overlaps_untested(),
-            None
-        );
+        // By 1, they touch at a point: a mesh, and tested.
+        assert_eq!(two(1.0).unwrap().overlaps_untested(), None);
     }
 
     #[test]
