@@ -171,11 +171,15 @@ impl TetMesh {
         })
     }
 
-    /// Axis-aligned bounds (min, max).
+    /// Axis-aligned bounds (min, max) of the points the cells use. A point
+    /// no cell uses is not drawn, and does not count: one 1.8e19 away made
+    /// the mesh's size, and every tolerance relative to it, as large, so
+    /// that overlapping cells passed for touching (session 31).
     pub fn bounds(&self) -> (V3, V3) {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
-        for p in &self.points {
+        for &v in self.tets.iter().flatten() {
+            let p = self.points[v as usize];
             for k in 0..3 {
                 lo[k] = lo[k].min(p[k]);
                 hi[k] = hi[k].max(p[k]);

@@ -80,11 +80,15 @@ pub(crate) enum Overlap {
     Unchecked { pairs: usize },
 }
 
-/// The ball radius of the definition, for the points of a mesh `size`
-/// across.
-pub(crate) fn radius(points: &[V3], size: f64) -> f64 {
-    let max_abs = points.iter().flatten().fold(0.0f64, |m, &x| m.max(x.abs()));
-    let single = points.iter().flatten().all(|&x| x as f32 as f64 == x);
+/// The ball radius of the definition, for the cells `tets` over `points`
+/// within `bounds` (their low and high corners).
+pub(crate) fn radius(points: &[V3], tets: &[[u32; 4]], bounds: [V3; 2]) -> f64 {
+    let size = (0..3)
+        .map(|k| bounds[1][k] - bounds[0][k])
+        .fold(0.0, f64::max);
+    let max_abs = bounds.iter().flatten().fold(0.0f64, |m, &x| m.max(x.abs()));
+    let used = || tets.iter().flatten().map(|&v| points[v as usize]);
+    let single = used().flatten().all(|x| x as f32 as f64 == x);
     let rounding = if single {
         2f64.powi(-20)
     } else {
@@ -95,13 +99,18 @@ pub(crate) fn radius(points: &[V3], size: f64) -> f64 {
 
 /// The first overlapping pair (by the lower cell's index, whatever the
 /// number of threads): `boundary` the (cell, face) pairs without a
-/// neighbor, `points` and `r` in one unit.
+/// neighbor, `extent` the low and high corners of the points the cells
+/// use; `points`, `extent` and `r` in one unit.
 // (Not inlined, so that profiles show its cost as its own.)
 #[inline(never)]
-pub(crate) fn find(points: &[V3], tets: &[[u32; 4]], boundary: &[(u32, u8)], r: f64) -> Overlap {
-    let Some(lo) = low_corner(points) else {
-        return Overlap::None;
-    };
+pub(crate) fn find(
+    points: &[V3],
+    tets: &[[u32; 4]],
+    boundary: &[(u32, u8)],
+    extent: [V3; 2],
+    r: f64,
+) -> Overlap {
+    let lo = extent[0];
     let corners = |c: usize| tets[c].map(|v| sub(points[v as usize], lo));
     let shrunk = |b: [V3; 2]| [b[0].map(|x| x + r), b[1].map(|x| x - r)];
     // The boundary faces of cells that can hold a ball of radius r: the
@@ -125,9 +134,7 @@ pub(crate) fn find(points: &[V3], tets: &[[u32; 4]], boundary: &[(u32, u8)], r: 
         return Overlap::None;
     }
     let cell_box = |c: usize| bounds(&corners(c));
-    let hi = points.iter().fold([0.0; 3], |m: V3, p| {
-        std::array::from_fn(|k| m[k].max(p[k] - lo[k]))
-    });
+    let hi = sub(extent[1], lo);
     let grid = Grid::new(&faces, hi, tets.len(), cell_box);
     // The candidates of each cell (the entries of the grid cells its box
     // covers), counted before any is tested, so the test gives up, or
@@ -223,13 +230,6 @@ fn meet(x: &[V3; 2], y: &[V3; 2]) -> bool {
         & (y[0][1] <= x[1][1])
         & (x[0][2] <= y[1][2])
         & (y[0][2] <= x[1][2])
-}
-
-fn low_corner(points: &[V3]) -> Option<V3> {
-    let first = *points.first()?;
-    Some(points.iter().fold(first, |m, p| {
-        [m[0].min(p[0]), m[1].min(p[1]), m[2].min(p[2])]
-    }))
 }
 
 /// 3·volume / surface area of the tetrahedron with corners `q` (0 for a
@@ -531,6 +531,26 @@ mod tests {
         [0.0, 0.0, 1.0],
     ];
 
+    /// [`find`] with the boundary faces and bounds it is given.
+    fn search(points: &[V3], tets: &[[u32; 4]], r: f64) -> Overlap {
+        find(points, tets, &boundary(tets), used_bounds(points, tets), r)
+    }
+
+    fn radius_of(points: &[V3], tets: &[[u32; 4]]) -> f64 {
+        radius(points, tets, used_bounds(points, tets))
+    }
+
+    fn used_bounds(points: &[V3], tets: &[[u32; 4]]) -> [V3; 2] {
+        let used: Vec<V3> = tets.iter().flatten().map(|&v| points[v as usize]).collect();
+        let (mut lo, mut hi) = (used[0], used[0]);
+        for p in &used {
+            for k in 0..3 {
+                (lo[k], hi[k]) = (lo[k].min(p[k]), hi[k].max(p[k]));
+            }
+        }
+        [lo, hi]
+    }
+
     /// The faces that no other cell has.
     fn boundary(tets: &[[u32; 4]]) -> Vec<(u32, u8)> {
         let mut count = std::collections::HashMap::new();
@@ -570,7 +590,7 @@ mod tests {
     #[test]
     fn a_conforming_mesh_has_no_overlap() {
         assert_eq!(
-            find(&CUBE, &kuhn(), &boundary(&kuhn()), radius(&CUBE, 1.0)),
+            search(&CUBE, &kuhn(), radius_of(&CUBE, &kuhn())),
             Overlap::None
         );
     }
@@ -603,9 +623,8 @@ mod tests {
         assert!(ball > 1e-3 && ball < 0.05, "{ball}");
         let points: Vec<V3> = a.into_iter().chain(b).collect();
         let tets = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
-        let faces = boundary(&tets);
-        assert_eq!(find(&points, &tets, &faces, 1.1 * ball), Overlap::None);
-        let Overlap::Cells { radius, .. } = find(&points, &tets, &faces, 0.9 * ball) else {
+        assert_eq!(search(&points, &tets, 1.1 * ball), Overlap::None);
+        let Overlap::Cells { radius, .. } = search(&points, &tets, 0.9 * ball) else {
             panic!("not found");
         };
         assert_eq!(radius, ball);
@@ -634,8 +653,7 @@ mod tests {
         points.extend(CUBE.map(|p| [p[0] + 0.5, p[1] + 0.25, p[2]]));
         let mut tets = kuhn();
         tets.extend(kuhn().iter().map(|t| t.map(|v| v + 8)));
-        let Overlap::Cells { a, b, radius } =
-            find(&points, &tets, &boundary(&tets), radius(&points, 1.5))
+        let Overlap::Cells { a, b, radius } = search(&points, &tets, radius_of(&points, &tets))
         else {
             panic!("not found");
         };
@@ -646,8 +664,8 @@ mod tests {
             .build()
             .unwrap();
         assert_eq!(
-            one.install(|| find(&points, &tets, &boundary(&tets), 1e-6)),
-            find(&points, &tets, &boundary(&tets), 1e-6)
+            one.install(|| search(&points, &tets, 1e-6)),
+            search(&points, &tets, 1e-6)
         );
     }
 
@@ -664,24 +682,18 @@ mod tests {
         let mut tets = kuhn();
         tets.push([1, 3, 8, 9]);
         tets.push([1, 5, 8, 9]);
-        let r = radius(&points, 2.0);
+        let r = radius_of(&points, &tets);
         assert_eq!(r, 2.0 / 1048576.0 + (far + 2.0) / 1048576.0);
-        assert_eq!(find(&points, &tets, &boundary(&tets), r), Overlap::None);
+        assert_eq!(search(&points, &tets, r), Overlap::None);
         // Pushed in by half the cube, it overlaps.
         points[8][0] = far + 0.5;
-        assert!(matches!(
-            find(&points, &tets, &boundary(&tets), r),
-            Overlap::Cells { .. }
-        ));
+        assert!(matches!(search(&points, &tets, r), Overlap::Cells { .. }));
         // With points in f64, pushed in by 1e-4 of the cube, it overlaps
         // too.
         points[8][0] = far + 1.0 - 1e-4;
-        let r = radius(&points, 2.0);
+        let r = radius_of(&points, &tets);
         assert!(r < 2e-6, "{r}");
-        assert!(matches!(
-            find(&points, &tets, &boundary(&tets), r),
-            Overlap::Cells { .. }
-        ));
+        assert!(matches!(search(&points, &tets, r), Overlap::Cells { .. }));
     }
 
     /// Cells `k` of `n` around the edge from (0, 0, 0) to (0, 0, 1), each
@@ -704,9 +716,9 @@ mod tests {
         // No two cells share a face on the same side (no fold), yet each
         // half of the ring covers the other: found at the outer faces.
         let (points, tets) = around_an_edge(12, 1);
-        assert_eq!(find(&points, &tets, &boundary(&tets), 1e-6), Overlap::None);
+        assert_eq!(search(&points, &tets, 1e-6), Overlap::None);
         let (points, tets) = around_an_edge(12, 2);
-        let Overlap::Cells { a, b, radius } = find(&points, &tets, &boundary(&tets), 1e-6) else {
+        let Overlap::Cells { a, b, radius } = search(&points, &tets, 1e-6) else {
             panic!("not found");
         };
         assert_eq!((a + 6, radius > 0.05), (b, true), "{a} {b} {radius}");
@@ -720,7 +732,7 @@ mod tests {
         let mut tets = kuhn();
         tets.extend(kuhn().iter().map(|t| t.map(|v| v + 8)));
         assert!(matches!(
-            find(&points, &tets, &boundary(&tets), 1e-6),
+            search(&points, &tets, 1e-6),
             Overlap::Cells { .. }
         ));
         // A small cell inside a Kuhn cell, sharing nothing.
@@ -734,7 +746,7 @@ mod tests {
         ]);
         let mut tets = kuhn();
         tets.push([8, 9, 10, 11]);
-        let Overlap::Cells { a, b, .. } = find(&points, &tets, &boundary(&tets), 1e-6) else {
+        let Overlap::Cells { a, b, .. } = search(&points, &tets, 1e-6) else {
             panic!("not found");
         };
         assert_eq!((a, b), (0, 6));
@@ -755,7 +767,7 @@ mod tests {
             points.push([0.0, 0.0, -1.0]);
             tets.push([0, p, p + 1, p + 2]);
         }
-        let r = match find(&points, &tets, &boundary(&tets), 1e-9) {
+        let r = match search(&points, &tets, 1e-9) {
             Overlap::Unchecked { pairs } => pairs,
             other => panic!("{other:?}"),
         };

@@ -66,6 +66,9 @@ pub struct Scene {
     /// The candidate pairs, when there were too many to test for
     /// overlaps.
     overlaps_untested: Option<usize>,
+    /// Low and high corners of the points the cells use
+    /// ([`TetMesh::bounds`]), in units of [`Scene::unit`].
+    cell_bounds: [V3; 2],
 }
 
 impl Scene {
@@ -130,7 +133,7 @@ impl Scene {
         // rendered empty without a word, session 29). Dividing by a power
         // of two is exact, so the walk is bit for bit what it was in
         // mesh units wherever that did not overflow or underflow.
-        let (lo, hi) = bounds(&mesh.points);
+        let (lo, hi) = mesh.bounds();
         let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
         if !(MIN_MESH_SIZE..=MAX_MESH_SIZE).contains(&size) {
             return Err(Error::Mesh {
@@ -217,8 +220,9 @@ impl Scene {
             }
         }
         // Cells overlapping without a shared face (crate::overlap).
-        let r = overlap::radius(&points, size / unit);
-        let found = overlap::find(&points, &mesh.tets, &boundary, r);
+        let cell_bounds = [lo, hi].map(|c| c.map(|x| x / unit));
+        let r = overlap::radius(&points, &mesh.tets, cell_bounds);
+        let found = overlap::find(&points, &mesh.tets, &boundary, cell_bounds, r);
         let overlaps_untested = match found {
             Overlap::Unchecked { pairs } => Some(pairs),
             _ => None,
@@ -248,6 +252,7 @@ impl Scene {
             boundary,
             scalar_range: mesh.scalar_range(),
             overlaps_untested,
+            cell_bounds,
         })
     }
 
@@ -394,7 +399,7 @@ impl<'s> Frame<'s> {
                 camera.position, scene.size
             )));
         }
-        let (lo, hi) = bounds(&scene.mesh_points);
+        let [lo, hi] = scene.cell_bounds;
         let diag = crate::camera::norm(sub(hi, lo));
         let (o, eye_cell) = place_eye(scene, o, diag);
         let camera = &Camera {
@@ -649,18 +654,6 @@ fn front_part(
     (n > 0).then_some((out, n))
 }
 
-fn bounds(p: &[V3]) -> (V3, V3) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for q in p {
-        for k in 0..3 {
-            lo[k] = lo[k].min(q[k]);
-            hi[k] = hi[k].max(q[k]);
-        }
-    }
-    (lo, hi)
-}
-
 /// Where a ray is in its walk.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RayState {
@@ -900,6 +893,32 @@ mod tests {
         assert!(e.contains("though they share no face"), "{e}");
         // By 1, they touch at a point: a mesh, and tested.
         assert_eq!(two(1.0).unwrap().overlaps_untested(), None);
+    }
+
+    #[test]
+    fn a_point_no_cell_uses_does_not_set_the_mesh_size() {
+        // Two overlapping cells and a point 1.8e19 away that neither uses
+        // (finding 117's input, from `vtk_mutants`): the overlap was
+        // judged at 2^-20 of 1.8e19, and passed.
+        let q = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let mut points: Vec<V3> = q.iter().chain(&q).map(|p| [p[0], p[1], p[2]]).collect();
+        points[4][0] += 0.1;
+        points.push([1.8e19, 1.0, 2.0]);
+        let mesh = TetMesh::new(
+            points,
+            vec![[0, 1, 2, 3], [4, 5, 6, 7]],
+            vec![0.0; 9],
+            "density",
+        );
+        let mesh = mesh.unwrap();
+        assert_eq!(mesh.bounds(), ([0.0; 3], [1.0; 3]));
+        let e = Scene::new(&mesh).unwrap_err().to_string();
+        assert!(e.contains("cells 0 and 1 overlap"), "{e}");
     }
 
     #[test]
