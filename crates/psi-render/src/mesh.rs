@@ -176,13 +176,20 @@ impl TetMesh {
     /// the mesh's size, and every tolerance relative to it, as large, so
     /// that overlapping cells passed for touching (session 31).
     pub fn bounds(&self) -> (V3, V3) {
+        // Marking the used points first reads each point once, not once a
+        // cell it is in (six times, in a mesh of cubes cut in six).
+        let mut used = vec![false; self.points.len()];
+        for &v in self.tets.iter().flatten() {
+            used[v as usize] = true;
+        }
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
-        for &v in self.tets.iter().flatten() {
-            let p = self.points[v as usize];
+        for (p, _) in self.points.iter().zip(&used).filter(|(_, &u)| u) {
             for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
+                // (Comparisons: the points are finite, and `f64::min`
+                // spends instructions on NaN.)
+                lo[k] = if p[k] < lo[k] { p[k] } else { lo[k] };
+                hi[k] = if p[k] > hi[k] { p[k] } else { hi[k] };
             }
         }
         (lo, hi)
