@@ -47,7 +47,8 @@ pub struct Scene {
     /// A power of two near the mesh's size: the unit of everything here
     /// and in [`Frame`] (points, planes, gradients, the eye, ray parameters).
     pub(crate) unit: f64,
-    /// The mesh's size: its bounding box's longest side, in mesh units.
+    /// The mesh's size: its bounding box's longest side ([`TetMesh::bounds`]:
+    /// of the points its cells use), in mesh units.
     size: f64,
     pub(crate) tets: Vec<[u32; 4]>,
     pub(crate) scalars: Vec<f64>,
