@@ -115,6 +115,7 @@ fn renders_every_vtk_written_format_identically() {
             stdout.contains("traversal") && stdout.contains("integration"),
             "{stdout}"
         );
+        assert!(!stdout.contains("note:"), "{stdout}");
         images.push(std::fs::read(&out).unwrap());
     }
     // ASCII files round decimals, so compare decoded pixels loosely via `diff`.
@@ -629,4 +630,39 @@ fn meshes_at_the_ends_of_f32_need_their_own_transfer_function() {
         .filter(|p| p.iter().any(|&c| c > 0.05))
         .count();
     assert!(lit >= 16, "{lit} of 64 pixels lit"); // (16, as the same cube 1 across)
+}
+
+#[test]
+fn a_mesh_too_fanned_to_test_for_overlaps_renders_with_a_note() {
+    // 4,000 cells around the point (0.5, 0.5, 1), sharing no face: every
+    // pair's boxes meet there, too many pairs to test.
+    let d = Dir::new();
+    let n = 4000;
+    let mut points = vec![[0.5, 0.5, 1.0]];
+    let mut cells = Vec::new();
+    for i in 0..n {
+        let [a, b] = [i, i + 1].map(|k| k as f64 / n as f64 * std::f64::consts::TAU);
+        let p = points.len() as u32;
+        points.push([0.5 + 0.5 * a.cos(), 0.5 + 0.5 * a.sin(), 0.0]);
+        points.push([0.5 + 0.5 * b.cos(), 0.5 + 0.5 * b.sin(), 0.0]);
+        points.push([0.5, 0.5, 0.0]);
+        cells.push([0, p, p + 1, p + 2]);
+    }
+    let cells: Vec<(u32, &[u32])> = cells.iter().map(|c| (10, &c[..])).collect();
+    let scalars = vec!["0.5"; points.len()].join(" ");
+    let mesh = d.path("fan.vtk");
+    std::fs::write(&mesh, legacy_ascii(&points, &cells, &scalars)).unwrap();
+    let out = d.path("fan.png");
+    let o = bin()
+        .args(render_args(&mesh, &d.path("tf.json"), &out))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("note: cells not tested for overlaps (")
+            && stdout.contains("more than 64 a cell)"),
+        "{stdout}"
+    );
+    assert!(out.exists());
 }
