@@ -40,8 +40,10 @@
 //! 3. Separating axis test (Gottschalk, Lin & Manocha 1996, for convex
 //!    polyhedra: the 4 + 4 face normals and the 36 cross products of an
 //!    edge of each). An axis `u` along which the two cells' projections
-//!    overlap by at most `r·|u|` proves no common ball of radius `r`
-//!    (one would project into both over `2r·|u|`), whatever `u`'s rounding.
+//!    overlap by less than `2r·|u|` proves no common ball of radius `r`
+//!    (one would project into both over `2r·|u|`), whatever `u`'s
+//!    rounding; the linear program below runs only for pairs that overlap
+//!    by more along every axis.
 //! 4. A pair no axis separates is decided exactly as defined: the largest
 //!    ball inside both (the Chebyshev center of their 8 half-spaces, the
 //!    linear program max s subject to uᵢ·x + s ≤ eᵢ with unit normals uᵢ,
@@ -257,7 +259,7 @@ fn separated(a: &[V3; 4], b: &[V3; 4], r: f64) -> bool {
     let normals = |q: &[V3; 4]| FACES.map(|f| cross(sub(q[f[1]], q[f[0]]), sub(q[f[2]], q[f[0]])));
     let edges = |q: &[V3; 4]| EDGES.map(|(i, j)| sub(q[j], q[i]));
     let apart = |u: V3| {
-        let slack = r * dot(u, u).sqrt();
+        let slack = 2.0 * r * dot(u, u).sqrt();
         if !(slack > 0.0 && slack.is_finite()) {
             return false;
         }
@@ -266,7 +268,7 @@ fn separated(a: &[V3; 4], b: &[V3; 4], r: f64) -> bool {
             let (x, y) = (dot(u, a[k]), dot(u, b[k]));
             (alo, ahi, blo, bhi) = (alo.min(x), ahi.max(x), blo.min(y), bhi.max(y));
         }
-        ahi <= blo + slack || bhi <= alo + slack
+        ahi < blo + slack || bhi < alo + slack
     };
     let (ea, eb) = (edges(a), edges(b));
     normals(a).into_iter().chain(normals(b)).any(apart)
@@ -628,6 +630,35 @@ mod tests {
             panic!("not found");
         };
         assert_eq!(radius, ball);
+    }
+
+    #[test]
+    fn a_thin_common_slab_is_not_separated_by_the_axis_test() {
+        // A cell whose base dips 0.1 into a larger one's top face: the two
+        // share a slab 0.1 thick, a ball 0.05 in radius, and project onto
+        // z over 0.1, twice that radius:
+        // the axis test must not reject the pair with a slack of more than
+        // 2r·|u| (with 4r it did).
+        let a = [
+            [-5.0, -5.0, 0.0],
+            [5.0, -5.0, 0.0],
+            [0.0, 5.0, 0.0],
+            [0.0, 0.0, 5.0],
+        ];
+        let b = [
+            [-20.0, -20.0, 0.1],
+            [20.0, -20.0, 0.1],
+            [0.0, 20.0, 0.1],
+            [0.0, 0.0, -20.0],
+        ];
+        let ball = common_ball(&a, &b);
+        assert!((ball - 0.05).abs() < 1e-12, "{ball}");
+        let points: Vec<V3> = a.into_iter().chain(b).collect();
+        let tets = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
+        assert!(matches!(
+            search(&points, &tets, 0.9 * ball),
+            Overlap::Cells { .. }
+        ));
     }
 
     #[test]
