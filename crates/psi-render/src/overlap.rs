@@ -29,8 +29,9 @@
 //! rim share a ball of radius `r` is found.
 //!
 //! **Method.**
-//! 1. Boundary faces go into a uniform grid of about the median face's
-//!    side, by their bounding boxes; each cell B looks up the grid cells
+//! 1. Boundary faces go into a uniform grid (the power of two below the
+//!    lesser of the median face's and the median cell's side), by their
+//!    bounding boxes; each cell B looks up the grid cells
 //!    its box covers, and a pair (face G of cell C, cell B) is taken once,
 //!    in the grid cell holding the low corner of the intersection of B's
 //!    and G's boxes.
@@ -49,10 +50,11 @@
 //!    linear program max s subject to uᵢ·x + s ≤ eᵢ with unit normals uᵢ,
 //!    solved at its vertices: 70 choices of 4 of the 8 planes).
 //!
-//! Points are taken relative to the mesh's low corner, where the
-//! differences of nearby points far from the origin are exact. The grid is
-//! coarsened until it holds at most 8 entries a face and each cell's box
-//! covers at most 8 of its cells on average; a mesh whose cells' boxes
+//! Points are taken relative to the low corner of the points the cells use,
+//! where the differences of nearby points far from the origin are exact.
+//! The grid is coarsened until it holds at most 8 entries a face and a
+//! cell, and each cell's box covers at most 27 of its cells on average
+//! (see [`Grid::new`]); a mesh whose cells' boxes
 //! still meet the faces' in more than [`MAX_PAIRS_PER_CELL`] pairs a cell
 //! (cells fanned around one point, none sharing a face: each pair's boxes
 //! meet there) is not tested (`Overlap::Unchecked`) rather than taking
@@ -99,8 +101,9 @@ pub(crate) fn radius(points: &[V3], tets: &[[u32; 4]], bounds: [V3; 2]) -> f64 {
     size * 2f64.powi(-20) + max_abs * rounding
 }
 
-/// The first overlapping pair (by the lower cell's index, whatever the
-/// number of threads): `boundary` the (cell, face) pairs without a
+/// An overlapping pair, the one of the lowest-numbered cell that overlaps
+/// a boundary face's cell (so the same whatever the number of threads),
+/// or none: `boundary` the (cell, face) pairs without a
 /// neighbor, `extent` the low and high corners of the points the cells
 /// use; `points`, `extent` and `r` in one unit.
 // (Not inlined, so that profiles show its cost as its own.)
