@@ -173,8 +173,9 @@ impl TetMesh {
 
     /// Axis-aligned bounds (min, max) of the points the cells use. A point
     /// no cell uses is not drawn, and does not count: one 1.8e19 away made
-    /// the mesh's size, and every tolerance relative to it, as large, so
-    /// that overlapping cells passed for touching (session 31).
+    /// the mesh's size, and every tolerance relative to it, as large (the
+    /// plane before the eye behind which faces are not binned culled every
+    /// face: an empty image; finding 117, session 31).
     pub fn bounds(&self) -> (V3, V3) {
         // Marking the used points first reads each point once, not once a
         // cell it is in (six times, in a mesh of cubes cut in six).

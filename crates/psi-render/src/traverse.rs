@@ -899,8 +899,9 @@ mod tests {
     #[test]
     fn a_point_no_cell_uses_does_not_set_the_mesh_size() {
         // Two overlapping cells and a point 1.8e19 away that neither uses
-        // (finding 117's input, from `vtk_mutants`): the overlap was
-        // judged at 2^-20 of 1.8e19, and passed.
+        // (finding 117: such a point, from `vtk_mutants`, made every
+        // tolerance relative to the size 1e19 times too large; this
+        // overlap was judged at 2^-20 of 1.8e19, and passed).
         let q = [
             [0.0, 0.0, 0.0],
             [1.0, 0.0, 0.0],
