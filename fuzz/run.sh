@@ -19,7 +19,9 @@ for spec in "$@"; do
   dict=()
   [ -f "dict/$t.dict" ] && dict=("-dict=dict/$t.dict")
   echo "start $t $(date +%s)" >> logs/times.log
-  nice -n 19 "$BIN/$t" -max_total_time="$secs" -timeout=10 \
+  # -timeout=30: at nice 19 beside a build, inputs that take 0.5 s alone
+  # were stopped at 10 s (session 31); a hang still stops the run.
+  nice -n 19 "$BIN/$t" -max_total_time="$secs" -timeout=30 \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 ${dict[@]+"${dict[@]}"} \
     -artifact_prefix="artifacts/$t/" "corpus/$t" > "logs/$t.log" 2>&1
   echo "end $t $(date +%s) rc=$?" >> logs/times.log
