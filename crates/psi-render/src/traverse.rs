@@ -28,6 +28,8 @@ pub const MIN_MESH_SIZE: f64 = f32::MIN_POSITIVE as f64;
 /// Largest mesh rendered: its bounding box's longest side (f32's largest).
 pub const MAX_MESH_SIZE: f64 = f32::MAX as f64;
 
+/// Candidate pairs a cell (plus 2²⁰ in all) beyond which [`Scene::new`]
+/// does not test the cells for overlaps ([`Scene::overlaps_untested`]).
 pub use crate::overlap::MAX_PAIRS_PER_CELL as MAX_OVERLAP_PAIRS_PER_CELL;
 
 /// No neighbor across this face.
@@ -74,7 +76,10 @@ pub struct Scene {
 
 impl Scene {
     /// Build adjacency, planes and gradients. Errors on a non-manifold mesh
-    /// (a face shared by more than two cells).
+    /// (a face shared by more than two cells), a mesh outside the sizes
+    /// f32 measures, a fold (two cells on the same side of a face they
+    /// share) and two cells that overlap without sharing a face
+    /// (`overlap.rs`: a ball 2⁻²⁰ of the mesh's size across fits in both).
     pub fn new(mesh: &TetMesh) -> Result<Scene, Error> {
         let nt = mesh.tets.len();
         // Sort (sorted face key, tet*4+face) to pair faces.
