@@ -263,7 +263,7 @@ fn render(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Error> {
         other => other,
     })?;
     let load_time = t0.elapsed();
-    let (lo, hi) = mesh.bounds();
+    let (lo, hi) = scene.bounds();
     let center = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
     let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
     let tf = match tf_given {

@@ -61,6 +61,7 @@
 //! quadratic time.
 
 use crate::camera::{cross, dot, pow2_floor, sub, V3};
+use crate::traverse::FACE_VERTS as FACES;
 use rayon::prelude::*;
 
 /// Pairs of bounding boxes tested, on average per cell, beyond which the
@@ -69,8 +70,6 @@ pub const MAX_PAIRS_PER_CELL: usize = 64;
 
 /// Edges of a tetrahedron, by vertex.
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-/// Faces of a tetrahedron, by vertex (face f opposite vertex f).
-const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
 
 /// What [`find`] found.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,10 +162,12 @@ pub(crate) fn find(
     drop(counts);
     let found = todo.par_iter().find_map_first(|&b| {
         let b = b as usize;
-        let bb = cell_box(b);
+        let qb = corners(b);
+        if inradius(&qb) < r {
+            return None;
+        }
+        let bb = bounds(&qb);
         let sb = shrunk(bb);
-        // Whether b can hold a ball of radius r, once it is needed.
-        let mut qb = None;
         let mut hit = None;
         grid.for_covered(&bb, |g| {
             for &i in grid.list(g) {
@@ -179,17 +180,11 @@ pub(crate) fn find(
                 if grid.cell_of(corner) != g {
                     continue;
                 }
-                let Some(qb) = qb.get_or_insert_with(|| {
-                    let q = corners(b);
-                    (inradius(&q) >= r).then_some(q)
-                }) else {
-                    return;
-                };
                 let qc = corners(c);
-                if separated(&qc, qb, r) {
+                if separated(&qc, &qb, r) {
                     continue;
                 }
-                let radius = common_ball(&qc, qb);
+                let radius = common_ball(&qc, &qb);
                 if radius >= r {
                     hit = Some(Overlap::Cells {
                         a: b.min(c),

@@ -39,7 +39,7 @@ pub const TILE: usize = 8;
 
 /// Vertices of face f (opposite vertex f), in an order that keeps the
 /// orientation consistent is not needed: planes are oriented explicitly.
-const FACE_VERTS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+pub(crate) const FACE_VERTS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
 
 /// Mesh-only data for traversal.
 #[derive(Debug, Clone)]
@@ -70,8 +70,8 @@ pub struct Scene {
     /// overlaps.
     overlaps_untested: Option<usize>,
     /// Low and high corners of the points the cells use
-    /// ([`TetMesh::bounds`]), in units of [`Scene::unit`].
-    cell_bounds: [V3; 2],
+    /// ([`TetMesh::bounds`]), in mesh units.
+    bounds: (V3, V3),
 }
 
 impl Scene {
@@ -258,7 +258,7 @@ impl Scene {
             boundary,
             scalar_range: mesh.scalar_range(),
             overlaps_untested,
-            cell_bounds,
+            bounds: (lo, hi),
         })
     }
 
@@ -266,6 +266,12 @@ impl Scene {
     /// (between [`MIN_MESH_SIZE`] and [`MAX_MESH_SIZE`]).
     pub fn size(&self) -> f64 {
         self.size
+    }
+
+    /// Low and high corners of the points the cells use, in mesh units
+    /// ([`TetMesh::bounds`], computed once here).
+    pub fn bounds(&self) -> (V3, V3) {
+        self.bounds
     }
 
     /// `None` when the cells were tested for overlaps (and none was found:
@@ -405,7 +411,7 @@ impl<'s> Frame<'s> {
                 camera.position, scene.size
             )));
         }
-        let [lo, hi] = scene.cell_bounds;
+        let [lo, hi] = [scene.bounds.0, scene.bounds.1].map(|c| c.map(|x| x / scene.unit));
         let diag = crate::camera::norm(sub(hi, lo));
         let (o, eye_cell) = place_eye(scene, o, diag);
         let camera = &Camera {
